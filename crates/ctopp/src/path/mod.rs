@@ -1,0 +1,27 @@
+//! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` for `s ∈ [0, 1]`.
+//!
+//! A [`JointPath`] is what the solver consumes. A tool path ([`ToolPath`]: position and yaw)
+//! becomes a joint path through the robot's inverse kinematics ([`IkPath`]).
+
+mod ik;
+mod tool;
+
+pub use ik::IkPath;
+pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
+
+use crate::error::Result;
+
+/// A joint-space path with its first two derivatives in `s`.
+pub trait JointPath: Send + Sync {
+    /// Number of joints.
+    fn dof(&self) -> usize;
+
+    /// Writes `q(s)`, `q'(s)`, `q''(s)` into the three slices (each of length `dof`).
+    /// Fails where the path is not defined at `s` (an unreachable or singular point).
+    fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()>;
+
+    /// The tool path behind this joint path, if any (for plots of tool pose).
+    fn tool_path(&self) -> Option<&dyn ToolPath> {
+        None
+    }
+}

@@ -1,0 +1,67 @@
+//! The solver's output: the profile `(s_k, b_k, a_k)` and its exact timing (SPEC §2).
+
+use crate::error::{Error, Result};
+
+/// `b_k = ṡ²(s_k)` at grid points, `a_k = s̈` on each interval, with `b_{k+1} − b_k = 2 a_k Δs_k`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    pub s: Vec<f64>,
+    pub b: Vec<f64>,
+    pub a: Vec<f64>,
+}
+
+impl Profile {
+    /// A profile from `b` at the grid points; `a` follows from `b` so the two agree exactly.
+    /// Round-off negatives in `b` are clipped to 0.
+    pub fn from_b(s: Vec<f64>, b: Vec<f64>) -> Self {
+        let b: Vec<f64> = b.into_iter().map(|v| v.max(0.0)).collect();
+        let a = s
+            .windows(2)
+            .zip(b.windows(2))
+            .map(|(s, b)| (b[1] - b[0]) / (2.0 * (s[1] - s[0])))
+            .collect();
+        Profile { s, b, a }
+    }
+
+    /// `Δt_k = 2 Δs_k / (√b_k + √b_{k+1})`, exact for `b` linear in `s`.
+    pub fn interval_times(&self) -> Result<Vec<f64>> {
+        let mut dt = Vec::with_capacity(self.a.len());
+        for k in 0..self.a.len() {
+            let v = self.b[k].sqrt() + self.b[k + 1].sqrt();
+            if v <= 0.0 {
+                return Err(Error::SolverFailed {
+                    solver: "profile".into(),
+                    status: format!(
+                        "the speed is zero at both ends of interval [{}, {}], which is never traversed",
+                        self.s[k],
+                        self.s[k + 1]
+                    ),
+                    iterations: 0,
+                });
+            }
+            dt.push(2.0 * (self.s[k + 1] - self.s[k]) / v);
+        }
+        Ok(dt)
+    }
+
+    /// Times `t_k` at the grid points, from `t_0 = 0`.
+    pub fn times(&self) -> Result<Vec<f64>> {
+        let mut t = Vec::with_capacity(self.b.len());
+        t.push(0.0);
+        for dt in self.interval_times()? {
+            let last = t[t.len() - 1];
+            t.push(last + dt);
+        }
+        Ok(t)
+    }
+
+    /// Total duration `T = Σ Δt_k`.
+    pub fn duration(&self) -> Result<f64> {
+        Ok(self.interval_times()?.iter().sum())
+    }
+
+    /// Path speed `ṡ_k = √b_k` at the grid points.
+    pub fn speeds(&self) -> Vec<f64> {
+        self.b.iter().map(|b| b.sqrt()).collect()
+    }
+}

@@ -1,0 +1,153 @@
+//! Robot models: the one trait the rest of ctopp talks to, and the built-in models.
+//!
+//! A robot provides inverse dynamics `τ = ID(q, q̇, q̈)`; everything else the solver needs
+//! (the path coefficients `m`, `c`, `g` of SPEC §1, the mass matrix for simulation) follows
+//! from it, with default implementations a model may override with closed forms.
+
+mod scara;
+
+pub use scara::{Scara, ScaraParams};
+
+use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+
+
+/// Whether a joint rotates (units rad, N·m) or slides (m, N).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum JointKind {
+    Revolute,
+    Prismatic,
+}
+
+/// A joint's name, kind and the limits its model carries (any may be absent).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointInfo {
+    pub name: String,
+    pub kind: JointKind,
+    /// Position range `(lower, upper)`.
+    pub position: Option<(f64, f64)>,
+    /// Effort (torque or force) limit, symmetric.
+    pub effort: Option<f64>,
+    /// Velocity limit, symmetric.
+    pub velocity: Option<f64>,
+}
+
+/// A rigid-body robot model.
+pub trait Robot: Send + Sync {
+    /// Number of joints.
+    fn dof(&self) -> usize;
+
+    /// Per-joint name, kind and model limits.
+    fn joints(&self) -> Vec<JointInfo>;
+
+    /// Inverse dynamics `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)` (+ Coulomb friction `F sign(q̇)` where
+    /// the model has it), written into `tau`. All slices have length [`Robot::dof`].
+    fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]);
+
+    /// Coulomb friction magnitudes per joint, if the model has friction.
+    fn coulomb_friction(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Path coefficients of SPEC §1 at a path point: `τ = m s̈ + c ṡ² + g` for `ṡ > 0`,
+    /// with `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q) + F sign(q')`.
+    ///
+    /// The default uses three inverse-dynamics calls; friction (constant along the motion
+    /// direction) goes into `g`, which keeps the problem convex.
+    fn path_coefficients(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        coeffs: &mut PathCoefficients<'_>,
+    ) {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        self.inverse_dynamics(q, &zeros, &zeros, coeffs.g);
+        self.inverse_dynamics(q, &zeros, dq, coeffs.m);
+        self.inverse_dynamics(q, dq, ddq, coeffs.c);
+        for i in 0..n {
+            coeffs.m[i] -= coeffs.g[i];
+            coeffs.c[i] -= coeffs.g[i];
+        }
+        if let Some(friction) = self.coulomb_friction() {
+            for i in 0..n {
+                let f = friction[i] * sign(dq[i]);
+                coeffs.c[i] -= f;
+                coeffs.g[i] += f;
+            }
+        }
+    }
+
+    /// Joint-space mass matrix `M(q)`, by default column by column from inverse dynamics.
+    fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        let mut gravity = vec![0.0; n];
+        self.inverse_dynamics(q, &zeros, &zeros, &mut gravity);
+        let mut unit = vec![0.0; n];
+        let mut column = vec![0.0; n];
+        let mut m = DMatrix::zeros(n, n);
+        for j in 0..n {
+            unit[j] = 1.0;
+            self.inverse_dynamics(q, &zeros, &unit, &mut column);
+            unit[j] = 0.0;
+            for i in 0..n {
+                m[(i, j)] = column[i] - gravity[i];
+            }
+        }
+        m
+    }
+
+    /// Bias forces `h(q, q̇) = C(q, q̇) q̇ + G(q)` (+ friction), the torque at zero acceleration.
+    fn bias_forces(&self, q: &[f64], qd: &[f64]) -> DVector<f64> {
+        let n = self.dof();
+        let zeros = vec![0.0; n];
+        let mut h = vec![0.0; n];
+        self.inverse_dynamics(q, qd, &zeros, &mut h);
+        DVector::from_vec(h)
+    }
+
+    /// The robot's tool kinematics in position + yaw, for models that have them.
+    fn tool_kinematics(&self) -> Option<&dyn ToolKinematics> {
+        None
+    }
+}
+
+/// Mutable views of the three path coefficient vectors at one path point.
+pub struct PathCoefficients<'a> {
+    pub m: &'a mut [f64],
+    pub c: &'a mut [f64],
+    pub g: &'a mut [f64],
+}
+
+/// A tool pose in position + yaw: `(x, y, z, yaw)`.
+pub type ToolPose = Vector4<f64>;
+
+/// Kinematics of a 4-DOF robot whose task is tool position and yaw (a SCARA): FK, IK,
+/// the task Jacobian and `J̇ q̇`, used to map a tool path to a joint path (SPEC §3).
+pub trait ToolKinematics: Send + Sync {
+    /// Tool pose `(x, y, z, yaw)` at joint position `q`.
+    fn forward_kinematics(&self, q: &Vector4<f64>) -> ToolPose;
+    /// Task Jacobian `∂(x, y, z, yaw)/∂q`.
+    fn jacobian(&self, q: &Vector4<f64>) -> Matrix4<f64>;
+    /// `J̇(q, q̇) q̇`, the velocity-product term of the task acceleration.
+    fn jacobian_dot_qdot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64>;
+    /// Joint position reaching `pose`; errors (as text) say why a pose is unreachable.
+    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String>;
+    /// A measure in `[0, 1]` of distance from singularity at `q` (0 = singular).
+    fn manipulability(&self, q: &Vector4<f64>) -> f64;
+    /// The periodic joints, whose values may be shifted by 2π without changing the pose.
+    fn periodic_joints(&self) -> [bool; 4];
+}
+
+/// Sign with `sign(0) = 0`, as friction uses it.
+pub(crate) fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}

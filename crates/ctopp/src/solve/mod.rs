@@ -1,0 +1,104 @@
+//! Solvers behind one interface: each turns constraint rows (and, for the SOCP, the
+//! objective's torque data) into a [`Profile`] with a [`SolverReport`].
+
+pub mod socp;
+
+use std::time::Duration;
+
+use crate::constraints::Constraints;
+use crate::error::Result;
+use crate::problem::{Limits, Objective};
+use crate::profile::Profile;
+use crate::samples::PathSamples;
+
+/// Which solver to run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverChoice {
+    /// The reachability solver for time-only objectives, the SOCP otherwise.
+    #[default]
+    Auto,
+    /// The convex program of SPEC §2 solved by Clarabel (any objective).
+    Socp,
+    /// Reachability analysis (time-only objectives).
+    Reachability,
+}
+
+/// Solver settings, with defaults that suit the problems ctopp builds.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverSettings {
+    pub solver: SolverChoice,
+    /// Interior-point iteration limit (SOCP).
+    pub max_iterations: u32,
+    /// Relative duality-gap and feasibility tolerance (SOCP).
+    pub tolerance: f64,
+    /// Print the interior-point log.
+    pub verbose: bool,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        SolverSettings {
+            solver: SolverChoice::Auto,
+            max_iterations: 200,
+            tolerance: 1e-8,
+            verbose: false,
+        }
+    }
+}
+
+/// How a solve ended; failures are errors, so a profile always comes with one of these.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolveStatus {
+    /// Solved to the requested tolerance: a certified global optimum.
+    Optimal,
+    /// Solved to a reduced accuracy (the solver's "almost solved").
+    AlmostOptimal,
+}
+
+impl std::fmt::Display for SolveStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            SolveStatus::Optimal => "optimal",
+            SolveStatus::AlmostOptimal => "almost optimal (reduced accuracy)",
+        })
+    }
+}
+
+/// A certificate of optimality: primal and dual objectives and residuals, as computed by
+/// ctopp from the solver's primal and dual vectors.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Certificate {
+    pub primal_objective: f64,
+    pub dual_objective: f64,
+    /// `|primal − dual| / max(1, |primal|)`.
+    pub relative_gap: f64,
+    /// `‖A x + s − b‖∞ / (1 + ‖b‖∞)`.
+    pub primal_residual: f64,
+    /// `‖Aᵀ z + q‖∞ / (1 + ‖q‖∞)`.
+    pub dual_residual: f64,
+}
+
+/// What the solver did.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SolverReport {
+    /// `"socp"` (Clarabel) or `"reachability"`.
+    pub solver: &'static str,
+    pub status: SolveStatus,
+    pub iterations: u32,
+    pub certificate: Option<Certificate>,
+    #[serde(skip)]
+    pub solve_time: Duration,
+}
+
+/// Runs the chosen solver on the discretized problem.
+pub fn solve_profile(
+    samples: &PathSamples,
+    constraints: &Constraints,
+    objective: &Objective,
+    limits: &Limits,
+    settings: &SolverSettings,
+) -> Result<(Profile, SolverReport)> {
+    socp::solve(samples, constraints, objective, limits, settings)
+}
