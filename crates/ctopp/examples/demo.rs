@@ -1,7 +1,18 @@
 //! Solves the seed SCARA ellipse of SPEC §3 and prints the duration and solver status.
 fn main() -> Result<(), ctopp::Error> {
-    let problem = ctopp::demo_problem(std::env::var("N").ok().and_then(|v| v.parse().ok()).unwrap_or(1001))?;
-    let solution = ctopp::solve(&problem, &ctopp::SolverSettings { verbose: std::env::var("VERBOSE").is_ok(), ..Default::default() })?;
+    let problem = ctopp::demo_problem(
+        std::env::var("N")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1001),
+    )?;
+    let solution = ctopp::solve(
+        &problem,
+        &ctopp::SolverSettings {
+            verbose: std::env::var("VERBOSE").is_ok(),
+            ..Default::default()
+        },
+    )?;
     let trajectory = solution.trajectory(&problem, 1000.0)?;
     let ratios = trajectory.limit_ratios(&problem.limits);
     println!(
@@ -13,6 +24,9 @@ fn main() -> Result<(), ctopp::Error> {
         solution.report.solve_time
     );
     println!("certificate {:?}", solution.report.certificate);
-    println!("max torque ratio per joint (sampled at 1 kHz): {:?}", ratios.torque);
+    println!(
+        "max torque ratio per joint (sampled at 1 kHz): {:?}",
+        ratios.torque
+    );
     Ok(())
 }

@@ -107,6 +107,14 @@ impl Constraints {
         &self.rows[self.row_start[k]..self.row_start[k + 1]]
     }
 
+    /// The maximum-velocity curve: per interval, the largest `b̂` for which some `a` satisfies
+    /// every row (∞ where the rows never bind), found by bisection on the feasible `a`-interval.
+    pub fn max_speed_curve(&self) -> Vec<f64> {
+        (0..self.intervals())
+            .map(|k| max_feasible_b(self.interval_rows(k)))
+            .collect()
+    }
+
     fn check_boundary_speeds(&self) -> Result<()> {
         let last = self.b_max.len() - 1;
         for (k, b, name) in [(0, self.b_start, "start"), (last, self.b_end, "end")] {
@@ -125,6 +133,51 @@ impl Constraints {
         }
         Ok(())
     }
+}
+
+/// The `a`-interval allowed by `rows` at `b̂ = b`, or `None` when empty.
+fn a_interval(rows: &[Row], b: f64) -> Option<(f64, f64)> {
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for r in rows {
+        let (l, h) = (r.lo - r.beta * b, r.hi - r.beta * b);
+        if r.alpha.abs() <= ZERO_COEFF {
+            if l > 0.0 || h < 0.0 {
+                return None;
+            }
+        } else if r.alpha > 0.0 {
+            lo = lo.max(l / r.alpha);
+            hi = hi.min(h / r.alpha);
+        } else {
+            lo = lo.max(h / r.alpha);
+            hi = hi.min(l / r.alpha);
+        }
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+/// Largest `b ≥ 0` with a non-empty `a`-interval (the feasible set in `b` is an interval
+/// containing 0 when any motion is possible, so bisection applies).
+fn max_feasible_b(rows: &[Row]) -> f64 {
+    if a_interval(rows, 0.0).is_none() {
+        return 0.0;
+    }
+    let mut hi = 1.0;
+    while a_interval(rows, hi).is_some() {
+        hi *= 4.0;
+        if hi > 1e12 {
+            return f64::INFINITY;
+        }
+    }
+    let mut lo = 0.0;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if a_interval(rows, mid).is_some() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
 }
 
 /// Adds a row unless it does not depend on `(a, b)`; such a row must hold as it stands

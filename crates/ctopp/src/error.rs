@@ -46,11 +46,19 @@ pub enum Error {
 
     /// The tool pose at `s` cannot be reached by the robot.
     #[error("the path point at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}) is unreachable: {why}", x = point[0], y = point[1], z = point[2], yaw = point[3])]
-    Unreachable { s: f64, point: [f64; 4], why: String },
+    Unreachable {
+        s: f64,
+        point: [f64; 4],
+        why: String,
+    },
 
     /// The robot is singular at `s`: the path derivatives `q'`, `q''` do not exist there.
     #[error("the path passes through a singular configuration at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}): {why}; move the path away from it (e.g. keep the arm from stretching out or folding fully)", x = point[0], y = point[1], z = point[2], yaw = point[3])]
-    Singular { s: f64, point: [f64; 4], why: String },
+    Singular {
+        s: f64,
+        point: [f64; 4],
+        why: String,
+    },
 
     /// No trajectory satisfies the limits.
     #[error("{}", infeasible_message(.0))]
@@ -94,7 +102,7 @@ impl Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Checks that every value is finite, naming the field and index of the first one that is not.
-pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<()> {
+pub fn check_finite(field: &str, values: &[f64]) -> Result<()> {
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
         Some(i) => Err(Error::invalid(
@@ -105,7 +113,7 @@ pub(crate) fn check_finite(field: &str, values: &[f64]) -> Result<()> {
 }
 
 /// Checks that every value is finite and strictly positive.
-pub(crate) fn check_positive(field: &str, values: &[f64]) -> Result<()> {
+pub fn check_positive(field: &str, values: &[f64]) -> Result<()> {
     check_finite(field, values)?;
     match values.iter().position(|v| *v <= 0.0) {
         None => Ok(()),
@@ -117,7 +125,7 @@ pub(crate) fn check_positive(field: &str, values: &[f64]) -> Result<()> {
 }
 
 /// Checks a vector's length against the robot's number of joints.
-pub(crate) fn check_len(field: &str, values: &[f64], dof: usize) -> Result<()> {
+pub fn check_len(field: &str, values: &[f64], dof: usize) -> Result<()> {
     if values.len() == dof {
         Ok(())
     } else {

@@ -51,16 +51,18 @@ pub struct Solution {
 pub fn solve(problem: &Problem, settings: &SolverSettings) -> Result<Solution> {
     problem.validate()?;
     let started = Instant::now();
-    let samples = PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
+    let samples =
+        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
     let constraints = Constraints::build(&samples, &problem.limits, &problem.boundary)?;
     let build_time = started.elapsed();
-    let (profile, report) = solve::solve_profile(
+    let (mut profile, report) = solve::solve_profile(
         &samples,
         &constraints,
         &problem.objective,
         &problem.limits,
         settings,
     )?;
+    profile.pin_ends(constraints.b_start, constraints.b_end);
     let terms = objective::evaluate(&profile, &samples, &problem.objective, &problem.limits)?;
     Ok(Solution {
         profile,

@@ -187,7 +187,11 @@ impl Grid {
         if let Some(k) = points.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::invalid(
                 format!("grid.points[{}]", k + 1),
-                format!("must be strictly increasing: {} follows {}", points[k + 1], points[k]),
+                format!(
+                    "must be strictly increasing: {} follows {}",
+                    points[k + 1],
+                    points[k]
+                ),
             ));
         }
         Ok(Grid { points })

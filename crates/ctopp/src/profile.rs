@@ -23,6 +23,17 @@ impl Profile {
         Profile { s, b, a }
     }
 
+    /// Sets `b_0` and `b_N` to the boundary values exactly (removing solver round-off) and
+    /// recomputes the two end accelerations so that `a` still agrees with `b`.
+    pub fn pin_ends(&mut self, b_start: f64, b_end: f64) {
+        let n = self.a.len();
+        self.b[0] = b_start;
+        self.b[n] = b_end;
+        for k in [0, n - 1] {
+            self.a[k] = (self.b[k + 1] - self.b[k]) / (2.0 * (self.s[k + 1] - self.s[k]));
+        }
+    }
+
     /// `Δt_k = 2 Δs_k / (√b_k + √b_{k+1})`, exact for `b` linear in `s`.
     pub fn interval_times(&self) -> Result<Vec<f64>> {
         let mut dt = Vec::with_capacity(self.a.len());

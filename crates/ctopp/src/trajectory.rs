@@ -51,7 +51,9 @@ impl Trajectory {
         if count > 50_000_000 {
             return Err(Error::invalid(
                 "output.rate_hz",
-                format!("{count} samples for a {duration:.3} s trajectory is too many; lower the rate"),
+                format!(
+                    "{count} samples for a {duration:.3} s trajectory is too many; lower the rate"
+                ),
             ));
         }
         let mut sample_times: Vec<f64> = (0..=count).map(|j| j as f64 / rate_hz).collect();

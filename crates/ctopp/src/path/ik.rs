@@ -95,16 +95,23 @@ fn kinematics(robot: &dyn Robot) -> Result<&dyn ToolKinematics> {
 
 fn solve_ik(kin: &dyn ToolKinematics, tool: &dyn ToolPath, s: f64) -> Result<Vector4<f64>> {
     let pose = tool.sample(s).pose;
-    let q = kin.inverse_kinematics(&pose).map_err(|why| Error::Unreachable {
-        s,
-        point: pose.into(),
-        why,
-    })?;
+    let q = kin
+        .inverse_kinematics(&pose)
+        .map_err(|why| Error::Unreachable {
+            s,
+            point: pose.into(),
+            why,
+        })?;
     check_singular(kin, &q, s, &pose)?;
     Ok(q)
 }
 
-fn check_singular(kin: &dyn ToolKinematics, q: &Vector4<f64>, s: f64, pose: &Vector4<f64>) -> Result<()> {
+fn check_singular(
+    kin: &dyn ToolKinematics,
+    q: &Vector4<f64>,
+    s: f64,
+    pose: &Vector4<f64>,
+) -> Result<()> {
     let w = kin.manipulability(q);
     if w < SINGULARITY_THRESHOLD {
         return Err(Error::Singular {

@@ -10,7 +10,6 @@ pub use scara::{Scara, ScaraParams};
 
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 
-
 /// Whether a joint rotates (units rad, N·m) or slides (m, N).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -77,7 +77,10 @@ impl Scara {
         if p.gravity < 0.0 {
             return Err(Error::invalid(
                 "robot.gravity",
-                format!("is the magnitude of gravity along −z and must be ≥ 0, got {}", p.gravity),
+                format!(
+                    "is the magnitude of gravity along −z and must be ≥ 0, got {}",
+                    p.gravity
+                ),
             ));
         }
         if p.elbow != 1.0 && p.elbow != -1.0 {
@@ -142,7 +145,12 @@ impl Scara {
     /// Coriolis/centrifugal vector `C(θ, θ̇) θ̇` of SPEC §3.
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Vector4<f64> {
         let bs2 = self.beta * q[1].sin();
-        Vector4::new(-bs2 * qd[1] * (2.0 * qd[0] + qd[1]), bs2 * qd[0] * qd[0], 0.0, 0.0)
+        Vector4::new(
+            -bs2 * qd[1] * (2.0 * qd[0] + qd[1]),
+            bs2 * qd[0] * qd[0],
+            0.0,
+            0.0,
+        )
     }
 
     /// Gravity vector `G(θ)`.

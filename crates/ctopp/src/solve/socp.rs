@@ -76,7 +76,9 @@ impl ConicProgram {
             atz[j] += v * z[i];
         }
         let inf_norm = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        let primal_res: Vec<f64> = (0..self.b.len()).map(|i| ax[i] + s[i] - self.b[i]).collect();
+        let primal_res: Vec<f64> = (0..self.b.len())
+            .map(|i| ax[i] + s[i] - self.b[i])
+            .collect();
         let dual_res: Vec<f64> = (0..self.n_vars).map(|j| atz[j] + self.q[j]).collect();
         let primal: f64 = self.q.iter().zip(x).map(|(q, x)| q * x).sum();
         let dual: f64 = -self.b.iter().zip(z).map(|(b, z)| b * z).sum::<f64>();

@@ -1,0 +1,248 @@
+//! Output files: `trajectory.csv`, `profile.csv`, `summary.json` and the plots, written into a
+//! temporary folder beside the target and renamed into place only once all are complete.
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use anyhow::{anyhow, Context, Result};
+use ctopp::{LimitRatios, Problem, Solution, Trajectory};
+use serde::Serialize;
+
+use crate::plots;
+
+/// The machine-readable summary of a run (`summary.json`).
+#[derive(Debug, Serialize)]
+pub struct Summary {
+    /// Duration of the trajectory (s).
+    pub duration: f64,
+    /// Value of the objective of SPEC §2 at the solution.
+    pub objective: f64,
+    pub objective_terms: ctopp::ObjectiveTerms,
+    pub objective_weights: Weights,
+    pub status: String,
+    pub solver: String,
+    pub iterations: u32,
+    pub certificate: Option<ctopp::solve::Certificate>,
+    pub solve_time_ms: f64,
+    pub build_time_ms: f64,
+    pub grid_points: usize,
+    pub rate_hz: f64,
+    pub samples: usize,
+    pub joint_names: Vec<String>,
+    /// Per joint, max |τᵢ|/limit over the sampled trajectory.
+    pub max_torque_ratio: Vec<f64>,
+    pub max_velocity_ratio: Option<Vec<f64>>,
+    pub max_acceleration_ratio: Option<Vec<f64>>,
+    /// Per joint, the same ratio at the grid's midpoints (what the optimizer constrains).
+    pub max_torque_ratio_grid: Vec<f64>,
+    pub limits: LimitsUsed,
+}
+
+#[derive(Debug, Serialize)]
+pub struct Weights {
+    pub energy: f64,
+    pub torque_variation: f64,
+    pub torque_scale: Vec<f64>,
+}
+
+#[derive(Debug, Serialize)]
+pub struct LimitsUsed {
+    pub torque_min: Vec<f64>,
+    pub torque_max: Vec<f64>,
+    pub velocity: Option<Vec<f64>>,
+    pub acceleration: Option<Vec<f64>>,
+    /// Where each kind of limit came from: the problem file or the robot model.
+    pub sources: std::collections::BTreeMap<String, String>,
+}
+
+impl Summary {
+    /// Collects the summary of a solved and sampled problem.
+    pub fn new(
+        problem: &Problem,
+        solution: &Solution,
+        trajectory: &Trajectory,
+        rate_hz: f64,
+        limit_sources: &[(String, String)],
+    ) -> Self {
+        let ratios: LimitRatios = trajectory.limit_ratios(&problem.limits);
+        let l = &problem.limits;
+        Summary {
+            duration: solution.terms.duration,
+            objective: solution.terms.total,
+            objective_terms: solution.terms,
+            objective_weights: Weights {
+                energy: problem.objective.energy,
+                torque_variation: problem.objective.torque_variation,
+                torque_scale: problem.objective.scale(l),
+            },
+            status: solution.report.status.to_string(),
+            solver: solution.report.solver.to_string(),
+            iterations: solution.report.iterations,
+            certificate: solution.report.certificate,
+            solve_time_ms: solution.report.solve_time.as_secs_f64() * 1e3,
+            build_time_ms: solution.build_time.as_secs_f64() * 1e3,
+            grid_points: solution.profile.s.len(),
+            rate_hz,
+            samples: trajectory.len(),
+            joint_names: problem.robot.joints().into_iter().map(|j| j.name).collect(),
+            max_torque_ratio: ratios.torque,
+            max_velocity_ratio: ratios.velocity,
+            max_acceleration_ratio: ratios.acceleration,
+            max_torque_ratio_grid: grid_torque_ratios(problem, solution),
+            limits: LimitsUsed {
+                torque_min: l.torque_min.clone(),
+                torque_max: l.torque_max.clone(),
+                velocity: l.velocity.clone(),
+                acceleration: l.acceleration.clone(),
+                sources: limit_sources.iter().cloned().collect(),
+            },
+        }
+    }
+}
+
+fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
+    let n = problem.robot.dof();
+    let tau = ctopp::objective::midpoint_torques(&solution.profile, &solution.samples);
+    let l = &problem.limits;
+    (0..n)
+        .map(|i| {
+            tau.iter()
+                .skip(i)
+                .step_by(n)
+                .map(|t| ctopp::trajectory::torque_ratio(*t, l.torque_min[i], l.torque_max[i]))
+                .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// `t,s,sd,sdd,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun`, one row per sample.
+pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
+    let n = tr.dof;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = ["t", "s", "sd", "sdd"].map(String::from).to_vec();
+    for prefix in ["q", "qd", "qdd", "tau"] {
+        header.extend((1..=n).map(|i| format!("{prefix}{i}")));
+    }
+    w.write_record(&header)?;
+    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    for j in 0..tr.len() {
+        row.clear();
+        row.extend(
+            [tr.t[j], tr.s[j], tr.sd[j], tr.sdd[j]]
+                .iter()
+                .map(|v| v.to_string()),
+        );
+        for values in [&tr.q, &tr.qd, &tr.qdd, &tr.tau] {
+            row.extend(values[j * n..(j + 1) * n].iter().map(|v| v.to_string()));
+        }
+        w.write_record(&row)?;
+    }
+    w.into_inner()
+        .map_err(|e| anyhow!("writing trajectory.csv: {e}"))
+}
+
+/// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
+/// (empty on the last point).
+pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
+    let p = &solution.profile;
+    let times = p.times()?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(["k", "s", "t", "b", "sd", "a"])?;
+    for (k, t) in times.iter().enumerate() {
+        let a = p.a.get(k).map(|a| a.to_string()).unwrap_or_default();
+        w.write_record([
+            k.to_string(),
+            p.s[k].to_string(),
+            t.to_string(),
+            p.b[k].to_string(),
+            p.b[k].sqrt().to_string(),
+            a,
+        ])?;
+    }
+    w.into_inner()
+        .map_err(|e| anyhow!("writing profile.csv: {e}"))
+}
+
+/// Fails early, before any solving, if `dir` cannot be created or written.
+pub fn check_writable(dir: &Path) -> Result<()> {
+    let parent = staging_parent(dir);
+    let probe = tempfile::Builder::new()
+        .prefix(".ctopp-write-check-")
+        .tempfile_in(&parent)
+        .map_err(|e| unwritable(dir, &e))?;
+    drop(probe);
+    if dir.exists() && !dir.is_dir() {
+        return Err(anyhow!(
+            "the output path {} exists and is not a folder; choose another with --out",
+            dir.display()
+        ));
+    }
+    Ok(())
+}
+
+fn unwritable(dir: &Path, e: &dyn std::fmt::Display) -> anyhow::Error {
+    anyhow!(
+        "cannot write the output folder {}: {e}. Choose a writable location with --out DIR.",
+        dir.display()
+    )
+}
+
+/// The existing folder the staging area goes into (the target's nearest existing ancestor).
+fn staging_parent(dir: &Path) -> PathBuf {
+    let mut p = dir.parent().map(Path::to_path_buf).unwrap_or_default();
+    if p.as_os_str().is_empty() {
+        p = PathBuf::from(".");
+    }
+    while !p.exists() {
+        match p.parent() {
+            Some(up) if !up.as_os_str().is_empty() => p = up.to_path_buf(),
+            _ => return PathBuf::from("."),
+        }
+    }
+    p
+}
+
+/// Everything a run writes.
+pub struct Outputs<'a> {
+    pub problem: &'a Problem,
+    pub solution: &'a Solution,
+    pub trajectory: &'a Trajectory,
+    pub summary: &'a Summary,
+    pub plots: bool,
+}
+
+/// Writes all files into a staging folder, then renames each into `dir`. Returns the names.
+pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
+    let staging = tempfile::Builder::new()
+        .prefix(".ctopp-out-")
+        .tempdir_in(staging_parent(dir))
+        .map_err(|e| unwritable(dir, &e))?;
+    let stage = staging.path();
+    let mut names = Vec::new();
+    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
+        let mut f =
+            fs::File::create(stage.join(name)).with_context(|| format!("writing {name}"))?;
+        f.write_all(bytes)
+            .with_context(|| format!("writing {name}"))?;
+        names.push(name.to_string());
+        Ok(())
+    };
+    put("trajectory.csv", &trajectory_csv(out.trajectory)?)?;
+    put("profile.csv", &profile_csv(out.solution)?)?;
+    put(
+        "summary.json",
+        serde_json::to_string_pretty(out.summary)?.as_bytes(),
+    )?;
+    if out.plots {
+        match plots::write_all(stage, out.problem, out.solution, out.trajectory) {
+            Ok(plot_names) => names.extend(plot_names),
+            Err(e) => eprintln!("warning: plots skipped ({e}); the data files are complete"),
+        }
+    }
+    fs::create_dir_all(dir).map_err(|e| unwritable(dir, &e))?;
+    for name in &names {
+        fs::rename(stage.join(name), dir.join(name)).map_err(|e| unwritable(dir, &e))?;
+    }
+    Ok(names)
+}

@@ -1,0 +1,276 @@
+//! Plots of a solution, as SVG and PNG: joint motion, torques against their limits, tool pose,
+//! and the phase plane `ṡ(s)` with the velocity-limit curve (the thesis's figures).
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use ctopp::{Problem, Solution, Trajectory};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+const SIZE_PER_PANEL: (u32, u32) = (900, 260);
+
+/// How a series is drawn.
+#[derive(Clone, Copy, PartialEq)]
+enum Style {
+    /// A solid line in the n-th palette colour.
+    Line(usize),
+    /// A dashed red line (a limit).
+    Limit,
+}
+
+struct Series {
+    label: String,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    style: Style,
+}
+
+struct Panel {
+    title: String,
+    x_label: &'static str,
+    y_label: String,
+    series: Vec<Series>,
+}
+
+/// Writes every figure as `NAME.svg` and `NAME.png` into `dir`; returns the file names.
+pub fn write_all(
+    dir: &Path,
+    problem: &Problem,
+    solution: &Solution,
+    tr: &Trajectory,
+) -> Result<Vec<String>> {
+    let mut figures = vec![
+        ("joints", joint_panels(problem, tr)),
+        ("torques", torque_panels(problem, tr)),
+        ("phase", vec![phase_panel(solution, tr)]),
+    ];
+    if let Some(panels) = tool_panels(problem, tr) {
+        figures.push(("tool", panels));
+    }
+    let mut names = Vec::new();
+    for (name, panels) in figures {
+        let size = (SIZE_PER_PANEL.0, SIZE_PER_PANEL.1 * panels.len() as u32);
+        let svg = dir.join(format!("{name}.svg"));
+        draw(SVGBackend::new(&svg, size).into_drawing_area(), &panels)?;
+        let png = dir.join(format!("{name}.png"));
+        draw(BitMapBackend::new(&png, size).into_drawing_area(), &panels)?;
+        names.push(format!("{name}.svg"));
+        names.push(format!("{name}.png"));
+    }
+    Ok(names)
+}
+
+fn joint_names(problem: &Problem) -> Vec<String> {
+    problem.robot.joints().into_iter().map(|j| j.name).collect()
+}
+
+fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
+    let names = joint_names(problem);
+    let panel = |title: &str, unit: &str, values: &[f64]| Panel {
+        title: title.to_string(),
+        x_label: "time (s)",
+        y_label: unit.to_string(),
+        series: (0..tr.dof)
+            .map(|i| Series {
+                label: names[i].clone(),
+                x: tr.t.clone(),
+                y: tr.column(values, i),
+                style: Style::Line(i),
+            })
+            .collect(),
+    };
+    vec![
+        panel("joint positions q", "rad, m", &tr.q),
+        panel("joint velocities q̇", "rad/s, m/s", &tr.qd),
+        panel("joint accelerations q̈", "rad/s², m/s²", &tr.qdd),
+    ]
+}
+
+fn torque_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
+    let names = joint_names(problem);
+    let duration = tr.t.last().copied().unwrap_or(0.0);
+    let l = &problem.limits;
+    (0..tr.dof)
+        .map(|i| {
+            let limit = |v: f64, label: &str| Series {
+                label: label.to_string(),
+                x: vec![0.0, duration],
+                y: vec![v, v],
+                style: Style::Limit,
+            };
+            Panel {
+                title: format!("torque of {}", names[i]),
+                x_label: "time (s)",
+                y_label: "N·m or N".into(),
+                series: vec![
+                    Series {
+                        label: names[i].clone(),
+                        x: tr.t.clone(),
+                        y: tr.column(&tr.tau, i),
+                        style: Style::Line(i),
+                    },
+                    limit(l.torque_max[i], "limits"),
+                    limit(l.torque_min[i], ""),
+                ],
+            }
+        })
+        .collect()
+}
+
+fn phase_panel(solution: &Solution, tr: &Trajectory) -> Panel {
+    let p = &solution.profile;
+    let top = p.speeds().iter().copied().fold(0.0, f64::max).max(1e-9) * 1.5;
+    let mut series = vec![
+        Series {
+            label: "ṡ(s), sampled".into(),
+            x: tr.s.clone(),
+            y: tr.sd.clone(),
+            style: Style::Line(0),
+        },
+        Series {
+            label: "ṡ at grid points".into(),
+            x: p.s.clone(),
+            y: p.speeds(),
+            style: Style::Line(1),
+        },
+    ];
+    let bound = &solution.constraints.b_max;
+    if bound.iter().any(|b| b.is_finite()) {
+        series.push(Series {
+            label: "joint-velocity limit".into(),
+            x: p.s.clone(),
+            y: bound.iter().map(|b| b.sqrt().min(top)).collect(),
+            style: Style::Limit,
+        });
+    }
+    series.push(Series {
+        label: "max speed (torque/acceleration limits)".into(),
+        x: solution.samples.s_mid.clone(),
+        y: solution
+            .constraints
+            .max_speed_curve()
+            .iter()
+            .map(|b| b.sqrt().min(top))
+            .collect(),
+        style: Style::Line(5),
+    });
+    Panel {
+        title: "phase plane".into(),
+        x_label: "path parameter s",
+        y_label: "ṡ (1/s)".into(),
+        series,
+    }
+}
+
+fn tool_panels(problem: &Problem, tr: &Trajectory) -> Option<Vec<Panel>> {
+    let poses = tool_pose_series(problem, tr)?;
+    let axis = |i: usize, label: &str| Series {
+        label: label.to_string(),
+        x: tr.t.clone(),
+        y: poses.iter().map(|p| p[i]).collect(),
+        style: Style::Line(i),
+    };
+    Some(vec![
+        Panel {
+            title: "tool position".into(),
+            x_label: "time (s)",
+            y_label: "m".into(),
+            series: vec![axis(0, "x"), axis(1, "y"), axis(2, "z")],
+        },
+        Panel {
+            title: "tool yaw".into(),
+            x_label: "time (s)",
+            y_label: "rad".into(),
+            series: vec![axis(3, "yaw")],
+        },
+    ])
+}
+
+/// Tool pose `(x, y, z, yaw)` at every sample, for robots with tool kinematics.
+fn tool_pose_series(problem: &Problem, tr: &Trajectory) -> Option<Vec<[f64; 4]>> {
+    let kin = problem.robot.tool_kinematics()?;
+    if tr.dof != 4 {
+        return None;
+    }
+    Some(
+        (0..tr.len())
+            .map(|j| {
+                let q = ctopp::robot::ToolPose::from_column_slice(&tr.q[j * 4..j * 4 + 4]);
+                kin.forward_kinematics(&q).into()
+            })
+            .collect(),
+    )
+}
+
+fn range(panel: &Panel, pick: impl Fn(&Series) -> &Vec<f64>) -> (f64, f64) {
+    let (lo, hi) = panel
+        .series
+        .iter()
+        .flat_map(|s| pick(s).iter().copied())
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+            (lo.min(v), hi.max(v))
+        });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3 * (1.0 + lo.abs().max(hi.abs())));
+    (lo - pad, hi + pad)
+}
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, panels: &[Panel]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing a plot: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    for (area, panel) in root.split_evenly((panels.len(), 1)).iter().zip(panels) {
+        draw_panel(area, panel).map_err(err)?;
+    }
+    root.present().map_err(err)
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (x0, x1) = range(panel, |s| &s.x);
+    let (y0, y1) = range(panel, |s| &s.y);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, ("sans-serif", 18))
+        .margin(8)
+        .x_label_area_size(32)
+        .y_label_area_size(60)
+        .build_cartesian_2d(x0..x1, y0..y1)?;
+    chart
+        .configure_mesh()
+        .x_desc(panel.x_label)
+        .y_desc(panel.y_label.as_str())
+        .light_line_style(WHITE.mix(0.0))
+        .draw()?;
+    for s in &panel.series {
+        let points = s.x.iter().copied().zip(s.y.iter().copied());
+        let color = match s.style {
+            Style::Line(i) => Palette99::pick(i).to_rgba(),
+            Style::Limit => RED.to_rgba(),
+        };
+        let drawn = match s.style {
+            Style::Line(_) => chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?,
+            Style::Limit => {
+                chart.draw_series(DashedLineSeries::new(points, 8, 5, color.stroke_width(2)))?
+            }
+        };
+        if !s.label.is_empty() {
+            drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], color.stroke_width(2))
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+}

@@ -1,0 +1,450 @@
+//! The problem file (TOML): its schema, and its translation into a library [`Problem`].
+//!
+//! Unknown keys are refused with the nearest valid key suggested; library errors that name a
+//! field (`limits.velocity[2]`) are located at their line in the file.
+
+use std::path::Path;
+use std::sync::Arc;
+
+use anyhow::{anyhow, bail, Context, Result};
+use ctopp::{
+    Boundary, EllipticArc, Grid, IkPath, Limits, Line, Objective, Problem, Robot, Scara,
+    ScaraParams, SolverChoice, ToolPath,
+};
+use serde::Deserialize;
+
+/// The commented problem file equal to the demo (`ctopp example` prints it).
+pub const EXAMPLE: &str = include_str!("../../../examples/scara_ellipse.toml");
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ProblemFile {
+    robot: RobotSection,
+    path: PathSection,
+    #[serde(default)]
+    limits: LimitsSection,
+    #[serde(default)]
+    objective: ObjectiveSection,
+    #[serde(default)]
+    boundary: BoundarySection,
+    #[serde(default)]
+    grid: GridSection,
+    #[serde(default)]
+    solver: SolverSection,
+    #[serde(default)]
+    output: OutputSection,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotSection {
+    model: String,
+    lengths: Option<[f64; 2]>,
+    l0: Option<f64>,
+    masses: Option<[f64; 4]>,
+    inertias: Option<[f64; 4]>,
+    gravity: Option<f64>,
+    elbow: Option<f64>,
+    stroke: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PathSection {
+    kind: String,
+    center: Option<[f64; 3]>,
+    u: Option<[f64; 3]>,
+    v: Option<[f64; 3]>,
+    yaw: Option<f64>,
+    start_angle: Option<f64>,
+    end_angle: Option<f64>,
+    start: Option<[f64; 3]>,
+    end: Option<[f64; 3]>,
+    end_yaw: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LimitsSection {
+    torque: Option<Vec<f64>>,
+    torque_min: Option<Vec<f64>>,
+    torque_max: Option<Vec<f64>>,
+    velocity: Option<Vec<f64>>,
+    acceleration: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectiveSection {
+    #[serde(default)]
+    energy: f64,
+    #[serde(default)]
+    torque_variation: f64,
+    torque_scale: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BoundarySection {
+    #[serde(default)]
+    start_speed: f64,
+    #[serde(default)]
+    end_speed: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GridSection {
+    #[serde(default = "default_points")]
+    points: i64,
+}
+
+impl Default for GridSection {
+    fn default() -> Self {
+        GridSection {
+            points: default_points(),
+        }
+    }
+}
+
+fn default_points() -> i64 {
+    1001
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SolverSection {
+    #[serde(default)]
+    name: SolverName,
+}
+
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum SolverName {
+    #[default]
+    Auto,
+    Socp,
+    Reachability,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct OutputSection {
+    #[serde(default = "default_rate")]
+    rate_hz: f64,
+    #[serde(default = "default_true")]
+    plots: bool,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        OutputSection {
+            rate_hz: default_rate(),
+            plots: true,
+        }
+    }
+}
+
+fn default_rate() -> f64 {
+    1000.0
+}
+
+fn default_true() -> bool {
+    true
+}
+
+/// What the CLI needs besides the library problem.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    pub rate_hz: f64,
+    pub plots: bool,
+    pub solver: SolverChoice,
+    /// Where each limit came from (`"problem file"` or `"robot model"`), for the summary.
+    pub limit_sources: Vec<(String, String)>,
+}
+
+/// A parsed problem file: the library problem and the run options.
+pub struct LoadedProblem {
+    pub problem: Problem,
+    pub options: RunOptions,
+}
+
+/// Reads and parses a problem file.
+pub fn load(path: &Path) -> Result<LoadedProblem> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        anyhow!(
+            "cannot read the problem file {}: {e}. Check the path; `ctopp example > problem.toml` writes a starting point.",
+            path.display()
+        )
+    })?;
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    parse(&text, &base).with_context(|| format!("in problem file {}", path.display()))
+}
+
+/// Parses problem-file text; relative paths in it are taken from `base`.
+pub fn parse(text: &str, base: &Path) -> Result<LoadedProblem> {
+    let file: ProblemFile = toml::from_str(text).map_err(|e| describe_toml_error(&e, text))?;
+    build(file, base).map_err(|e| locate_library_error(e, text))
+}
+
+fn build(file: ProblemFile, _base: &Path) -> Result<LoadedProblem> {
+    let scara = Arc::new(build_scara(&file.robot)?);
+    let robot: Arc<dyn Robot> = scara.clone();
+    let tool = build_tool_path(&file.path)?;
+    let path = IkPath::new(robot.clone(), tool)?;
+    let (limits, limit_sources) = build_limits(&file.limits, scara.params(), robot.dof())?;
+    let points = usize::try_from(file.grid.points).map_err(|_| {
+        ctopp::Error::invalid(
+            "grid.points",
+            format!("must be a positive count, got {}", file.grid.points),
+        )
+    })?;
+    let problem = Problem {
+        robot,
+        path: Arc::new(path),
+        limits,
+        objective: Objective {
+            energy: file.objective.energy,
+            torque_variation: file.objective.torque_variation,
+            torque_scale: file.objective.torque_scale,
+        },
+        boundary: Boundary {
+            start_speed: file.boundary.start_speed,
+            end_speed: file.boundary.end_speed,
+        },
+        grid: Grid::uniform(points)?,
+    };
+    problem.validate()?;
+    Ok(LoadedProblem {
+        problem,
+        options: RunOptions {
+            rate_hz: file.output.rate_hz,
+            plots: file.output.plots,
+            solver: match file.solver.name {
+                SolverName::Auto => SolverChoice::Auto,
+                SolverName::Socp => SolverChoice::Socp,
+                SolverName::Reachability => SolverChoice::Reachability,
+            },
+            limit_sources,
+        },
+    })
+}
+
+fn build_scara(r: &RobotSection) -> Result<Scara> {
+    if r.model != "scara" {
+        bail!(ctopp::Error::invalid(
+            "robot.model",
+            format!(
+                "unknown built-in model \"{}\"; the built-in models are: \"scara\"",
+                r.model
+            )
+        ));
+    }
+    let mut p = ScaraParams::default();
+    if let Some(l) = r.lengths {
+        p.lengths = l;
+    }
+    if let Some(m) = r.masses {
+        p.masses = m;
+    }
+    p.inertias = r
+        .inertias
+        .unwrap_or_else(|| ScaraParams::default_inertias(p.lengths, p.masses));
+    p.l0 = r.l0.unwrap_or(p.l0);
+    p.gravity = r.gravity.unwrap_or(p.gravity);
+    p.elbow = r.elbow.unwrap_or(p.elbow);
+    if let Some([lo, hi]) = r.stroke {
+        p.stroke = (lo, hi);
+    }
+    Ok(Scara::new(p)?)
+}
+
+fn build_tool_path(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
+    let yaw = p.yaw.unwrap_or(0.0);
+    let need = |v: Option<[f64; 3]>, key: &str| {
+        v.ok_or_else(|| {
+            ctopp::Error::invalid(
+                format!("path.{key}"),
+                format!("is required for kind = \"{}\"", p.kind),
+            )
+        })
+    };
+    let allowed: &[&str] = match p.kind.as_str() {
+        "ellipse" => &["center", "u", "v", "yaw"],
+        "arc" => &["center", "u", "v", "yaw", "start_angle", "end_angle"],
+        "line" => &["start", "end", "yaw", "end_yaw"],
+        other => bail!(ctopp::Error::invalid(
+            "path.kind",
+            format!("unknown path kind \"{other}\"; use \"ellipse\", \"arc\" or \"line\"")
+        )),
+    };
+    refuse_keys_of_other_kinds(p, allowed)?;
+    Ok(match p.kind.as_str() {
+        "ellipse" => Arc::new(EllipticArc::ellipse(
+            need(p.center, "center")?,
+            need(p.u, "u")?,
+            need(p.v, "v")?,
+            yaw,
+        )?),
+        "arc" => Arc::new(EllipticArc::circle_arc(
+            need(p.center, "center")?,
+            need(p.u, "u")?,
+            need(p.v, "v")?,
+            p.start_angle.ok_or_else(|| {
+                ctopp::Error::invalid("path.start_angle", "is required for kind = \"arc\"")
+            })?,
+            p.end_angle.ok_or_else(|| {
+                ctopp::Error::invalid("path.end_angle", "is required for kind = \"arc\"")
+            })?,
+            yaw,
+        )?),
+        _ => Arc::new(Line::new(
+            need(p.start, "start")?,
+            need(p.end, "end")?,
+            yaw,
+            p.end_yaw.unwrap_or(yaw),
+        )?),
+    })
+}
+
+fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> Result<()> {
+    let present = [
+        ("center", p.center.is_some()),
+        ("u", p.u.is_some()),
+        ("v", p.v.is_some()),
+        ("start_angle", p.start_angle.is_some()),
+        ("end_angle", p.end_angle.is_some()),
+        ("start", p.start.is_some()),
+        ("end", p.end.is_some()),
+        ("end_yaw", p.end_yaw.is_some()),
+    ];
+    for (key, is_set) in present {
+        if is_set && !allowed.contains(&key) {
+            bail!(ctopp::Error::invalid(
+                format!("path.{key}"),
+                format!(
+                    "does not apply to kind = \"{}\" (its keys are: {})",
+                    p.kind,
+                    allowed.join(", ")
+                )
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn build_limits(
+    l: &LimitsSection,
+    params: &ScaraParams,
+    dof: usize,
+) -> Result<(Limits, Vec<(String, String)>)> {
+    let mut sources = Vec::new();
+    let mut limits = match (&l.torque, &l.torque_min, &l.torque_max) {
+        (Some(t), None, None) => {
+            ctopp::error::check_len("limits.torque", t, dof)?;
+            if let Some(i) = t.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                bail!(ctopp::Error::invalid(
+                    format!("limits.torque[{i}]"),
+                    format!(
+                        "a symmetric torque limit must be a finite number > 0, got {}",
+                        t[i]
+                    )
+                ));
+            }
+            sources.push(("torque".into(), "problem file".into()));
+            Limits::symmetric(t)
+        }
+        (None, Some(lo), Some(hi)) => {
+            sources.push(("torque".into(), "problem file".into()));
+            Limits {
+                torque_min: lo.clone(),
+                torque_max: hi.clone(),
+                velocity: None,
+                acceleration: None,
+            }
+        }
+        (None, None, None) => {
+            sources.push(("torque".into(), "robot model".into()));
+            Limits::symmetric(&params.effort)
+        }
+        _ => bail!(ctopp::Error::invalid(
+            "limits.torque",
+            "give either `torque` (symmetric) or both `torque_min` and `torque_max`, not a mix"
+        )),
+    };
+    limits.velocity = l.velocity.clone();
+    limits.acceleration = l.acceleration.clone();
+    if l.velocity.is_some() {
+        sources.push(("velocity".into(), "problem file".into()));
+    }
+    if l.acceleration.is_some() {
+        sources.push(("acceleration".into(), "problem file".into()));
+    }
+    Ok((limits, sources))
+}
+
+/// Rewrites a TOML/serde error: keeps its line and column and suggests the nearest key.
+fn describe_toml_error(e: &toml::de::Error, text: &str) -> anyhow::Error {
+    let message = e.message().to_string();
+    let location = e
+        .span()
+        .map(|span| {
+            let (line, col) = line_col(text, span.start);
+            format!(" at line {line}, column {col}")
+        })
+        .unwrap_or_default();
+    let hint = suggest_key(&message).unwrap_or_default();
+    anyhow!("problem file error{location}: {message}{hint}")
+}
+
+/// For serde's "unknown field `x`, expected one of `a`, `b`" finds the nearest expected key.
+fn suggest_key(message: &str) -> Option<String> {
+    let rest = message.strip_prefix("unknown field `")?;
+    let (unknown, expected) = rest.split_once('`')?;
+    let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
+    let best = candidates
+        .iter()
+        .map(|c| (strsim::damerau_levenshtein(unknown, c), *c))
+        .min()?;
+    (best.0 <= 3.max(unknown.len() / 2)).then(|| format!(" — did you mean `{}`?", best.1))
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    (line, col)
+}
+
+/// Adds the line of the key a library error names (`limits.velocity[2]` → `velocity` under
+/// `[limits]`).
+fn locate_library_error(e: anyhow::Error, text: &str) -> anyhow::Error {
+    let field = match e.downcast_ref::<ctopp::Error>() {
+        Some(ctopp::Error::InvalidInput { field, .. }) => field.clone(),
+        _ => return e,
+    };
+    match key_line(text, &field) {
+        Some(line) => e.context(format!("problem file line {line} (`{field}`)")),
+        None => e,
+    }
+}
+
+/// Line (1-based) where `table.key` is set, by a scan of table headers and `key =` lines.
+pub fn key_line(text: &str, field: &str) -> Option<usize> {
+    let field = field.split('[').next()?;
+    let (table, key) = field.split_once('.')?;
+    let mut current = String::new();
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            current = header.trim().to_string();
+        } else if current == table {
+            if let Some((k, _)) = line.split_once('=') {
+                if k.trim() == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}

@@ -1,0 +1,318 @@
+//! The `ctopp` binary end to end: the demo's files, the example file, and bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn ctopp(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ctopp"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn summary(dir: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Writes the example with `edit` applied, runs `solve` on it, and returns the run.
+fn solve_edited(edit: impl Fn(String) -> String) -> (tempfile::TempDir, Output) {
+    let dir = tempfile::tempdir().unwrap();
+    let example = ctopp(&["example"], dir.path());
+    let text = edit(String::from_utf8(example.stdout).unwrap());
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    );
+    (dir, out)
+}
+
+/// Line (1-based) of the example file that starts with `prefix`.
+fn example_line(prefix: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let text = String::from_utf8(ctopp(&["example"], dir.path()).stdout).unwrap();
+    let n = text.lines().position(|l| l.starts_with(prefix)).unwrap() + 1;
+    format!("line {n}")
+}
+
+/// A failing run must exit non-zero, say `needles`, and leave no output folder behind.
+fn assert_refused(edit: impl Fn(String) -> String, needles: &[&str]) {
+    let (dir, out) = solve_edited(edit);
+    let msg = stderr(&out);
+    assert!(
+        !out.status.success(),
+        "expected failure, got success; stderr: {msg}"
+    );
+    for n in needles {
+        assert!(msg.contains(n), "message lacks {n:?}:\n{msg}");
+    }
+    assert!(
+        !dir.path().join("out").exists(),
+        "nothing may be written on failure"
+    );
+    let leftovers: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with(".ctopp")
+        })
+        .collect();
+    assert!(leftovers.is_empty(), "staging left behind: {leftovers:?}");
+}
+
+#[test]
+fn demo_writes_every_file_with_the_documented_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ctopp(&["demo", "--out", "res"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("duration") && text.contains("optimal") && text.contains("res"),
+        "{text}"
+    );
+    let res = dir.path().join("res");
+    for f in [
+        "trajectory.csv",
+        "profile.csv",
+        "summary.json",
+        "joints.svg",
+        "joints.png",
+        "torques.svg",
+        "torques.png",
+        "phase.svg",
+        "phase.png",
+        "tool.svg",
+        "tool.png",
+    ] {
+        let meta = std::fs::metadata(res.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
+        assert!(meta.len() > 100, "{f} is empty");
+    }
+    let csv = std::fs::read_to_string(res.join("trajectory.csv")).unwrap();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "t,s,sd,sdd,q1,q2,q3,q4,qd1,qd2,qd3,qd4,qdd1,qdd2,qdd3,qdd4,tau1,tau2,tau3,tau4"
+    );
+    let rows: Vec<&str> = csv.lines().collect();
+    assert!(rows.len() > 1000, "1 kHz over ~1.1 s");
+    let s = summary(&res);
+    for key in [
+        "duration",
+        "objective",
+        "status",
+        "solver",
+        "iterations",
+        "solve_time_ms",
+        "build_time_ms",
+        "grid_points",
+        "max_torque_ratio",
+    ] {
+        assert!(!s[key].is_null(), "summary lacks {key}");
+    }
+    let duration = s["duration"].as_f64().unwrap();
+    assert!((duration - 1.0955).abs() / 1.0955 < 0.005, "{duration}");
+    assert_eq!(s["grid_points"], 1001);
+    assert_eq!(s["max_torque_ratio"].as_array().unwrap().len(), 4);
+    let profile = std::fs::read_to_string(res.join("profile.csv")).unwrap();
+    assert!(profile.starts_with("k,s,t,b,sd,a\n"));
+    assert_eq!(profile.lines().count(), 1002);
+}
+
+#[test]
+fn example_file_solves_to_the_demo() {
+    let dir = tempfile::tempdir().unwrap();
+    let demo = ctopp(&["demo", "--out", "d", "--no-plots"], dir.path());
+    assert!(demo.status.success());
+    let (edited, out) = solve_edited(|t| t);
+    assert!(out.status.success(), "{}", stderr(&out));
+    let (a, b) = (
+        summary(&dir.path().join("d")),
+        summary(&edited.path().join("out")),
+    );
+    assert_eq!(a["duration"], b["duration"]);
+    assert_eq!(a["objective"], b["objective"]);
+}
+
+#[test]
+fn solve_honours_the_file_settings() {
+    let (dir, out) = solve_edited(|t| {
+        t.replace("points = 1001", "points = 201")
+            .replace("energy = 0.0", "energy = 0.5")
+            .replace("rate_hz = 1000.0", "rate_hz = 250.0")
+    });
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&dir.path().join("out"));
+    assert_eq!(s["grid_points"], 201);
+    assert_eq!(s["rate_hz"], 250.0);
+    assert!(s["duration"].as_f64().unwrap() > 1.1);
+    assert_eq!(s["solver"], "socp");
+}
+
+#[test]
+fn missing_problem_file_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ctopp(&["solve", "nope.toml", "--out", "o"], dir.path());
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("nope.toml"), "{}", stderr(&out));
+    assert!(!dir.path().join("o").exists());
+}
+
+#[test]
+fn toml_syntax_error_gives_line_and_column() {
+    let line = example_line("yaw = 0.0");
+    assert_refused(
+        |t| t.replace("yaw = 0.0 ", "yaw = = 0.0 "),
+        &[line.as_str(), "column"],
+    );
+}
+
+#[test]
+fn unknown_key_suggests_the_nearest() {
+    assert_refused(
+        |t| t.replace("center =", "centre ="),
+        &["unknown field `centre`", "did you mean `center`"],
+    );
+    assert_refused(
+        |t| t.replace("[boundary]", "[boundry]"),
+        &["boundry", "did you mean `boundary`"],
+    );
+}
+
+#[test]
+fn wrong_vector_length_names_key_and_line() {
+    let line = example_line("torque =");
+    assert_refused(
+        |t| t.replace("torque = [8.0, 4.0, 1.0, 15.0]", "torque = [8.0, 4.0, 1.0]"),
+        &["limits.torque", "4 joints", line.as_str()],
+    );
+}
+
+#[test]
+fn bad_numbers_are_refused() {
+    assert_refused(
+        |t| {
+            t.replace(
+                "torque = [8.0, 4.0, 1.0, 15.0]",
+                "torque = [8.0, nan, 1.0, 15.0]",
+            )
+        },
+        &["limits.torque[1]", "finite"],
+    );
+    assert_refused(
+        |t| {
+            t.replace(
+                "torque = [8.0, 4.0, 1.0, 15.0]",
+                "torque = [8.0, 0.0, 1.0, 15.0]",
+            )
+        },
+        &["limits.torque[1]", "> 0"],
+    );
+    assert_refused(
+        |t| {
+            t.replace(
+                "# masses   = [2.0, 1.5, 0.3, 0.5]",
+                "masses = [2.0, -1.5, 0.3, 0.5]",
+            )
+        },
+        &["robot.masses[1]", "greater than zero"],
+    );
+    assert_refused(
+        |t| {
+            t.replace(
+                "# velocity = [5.0, 5.0, 10.0, 0.5]",
+                "velocity = [5.0, inf, 10.0, 0.5]",
+            )
+        },
+        &["limits.velocity[1]", "finite"],
+    );
+    assert_refused(
+        |t| t.replace("energy = 0.0", "energy = -1.0"),
+        &["objective.energy", "≥ 0"],
+    );
+    assert_refused(
+        |t| t.replace("start_speed = 0.0", "start_speed = -0.5"),
+        &["boundary.start_speed"],
+    );
+}
+
+#[test]
+fn grid_sizes_out_of_range_are_refused() {
+    assert_refused(
+        |t| t.replace("points = 1001", "points = 1"),
+        &["grid.points", "at least 2"],
+    );
+    assert_refused(
+        |t| t.replace("points = 1001", "points = 100000000000"),
+        &["grid.points", "more than"],
+    );
+    assert_refused(
+        |t| t.replace("points = 1001", "points = -5"),
+        &["grid.points"],
+    );
+}
+
+#[test]
+fn unreachable_path_names_s_and_point() {
+    assert_refused(
+        |t| t.replace("u = [0.35, 0.0, 0.0]", "u = [0.45, 0.0, 0.0]"),
+        &["unreachable", "s = 0.0", "reach"],
+    );
+}
+
+#[test]
+fn singular_path_is_refused() {
+    assert_refused(
+        |t| {
+            t.replace(
+                "kind = \"ellipse\"                # \"ellipse\", \"arc\" or \"line\"",
+                "kind = \"line\"\nstart = [0.0, 0.3, 0.2]\nend = [0.0, 0.5, 0.2]",
+            )
+            .replace("center = [0.0, 0.3, 0.2]", "")
+            .replace("u = [0.35, 0.0, 0.0]", "")
+            .replace("v = [0.0, 0.0, 0.1]", "")
+        },
+        &["singular", "s = 1.0"],
+    );
+}
+
+#[test]
+fn keys_of_another_path_kind_are_refused() {
+    assert_refused(
+        |t| t.replace("yaw = 0.0 ", "end_yaw = 1.0\nyaw = 0.0 "),
+        &["path.end_yaw", "does not apply"],
+    );
+}
+
+#[test]
+fn torque_below_gravity_is_infeasible() {
+    assert_refused(
+        |t| {
+            t.replace(
+                "torque = [8.0, 4.0, 1.0, 15.0]",
+                "torque = [8.0, 4.0, 1.0, 4.0]",
+            )
+        },
+        &["infeasible"],
+    );
+}
+
+#[test]
+fn unwritable_output_folder_is_refused_before_solving() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("afile"), "x").unwrap();
+    let out = ctopp(&["demo", "--out", "afile/sub"], dir.path());
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("afile/sub"), "{}", stderr(&out));
+    let out = ctopp(&["demo", "--out", "afile"], dir.path());
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("not a folder"), "{}", stderr(&out));
+}
