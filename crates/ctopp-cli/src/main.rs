@@ -1,10 +1,5 @@
 //! `ctopp`: time-optimal trajectories along a path, from the command line.
 
-mod bench;
-mod output;
-mod plots;
-mod problem_file;
-
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -12,7 +7,8 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use ctopp::{SolverSettings, Trajectory};
 
-use problem_file::{LoadedProblem, RunOptions};
+use ctopp_cli::problem_file::{self, LoadedProblem, RunOptions};
+use ctopp_cli::{bench, output};
 
 #[derive(Parser)]
 #[command(

@@ -1,0 +1,7 @@
+//! The command-line front end of ctopp as a library: the problem-file schema, the output
+//! writers and plots, and the `bench` report (the `ctopp` binary is a thin `main.rs`).
+
+pub mod bench;
+pub mod output;
+pub mod plots;
+pub mod problem_file;
