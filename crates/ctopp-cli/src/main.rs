@@ -31,6 +31,9 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
+        /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
+        #[arg(long)]
+        plain: bool,
     },
     /// Solve a problem file (TOML; `ctopp example` prints one).
     Solve {
@@ -42,6 +45,9 @@ enum Command {
         /// Skip the plots.
         #[arg(long)]
         no_plots: bool,
+        /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
+        #[arg(long)]
+        plain: bool,
     },
     /// Print a commented problem file equal to the demo.
     Example,
@@ -76,17 +82,24 @@ fn render_error(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Demo { out, no_plots } => {
+        Command::Demo {
+            out,
+            no_plots,
+            plain,
+        } => {
             let loaded = problem_file::parse(problem_file::EXAMPLE, Path::new("."))?;
-            solve_and_write(loaded, &out, no_plots, "the demo (seed SCARA, ellipse)")
+            let flags = Flags { no_plots, plain };
+            solve_and_write(loaded, &out, flags, "the demo (seed SCARA, ellipse)")
         }
         Command::Solve {
             problem,
             out,
             no_plots,
+            plain,
         } => {
             let loaded = problem_file::load(&problem)?;
-            solve_and_write(loaded, &out, no_plots, &problem.display().to_string())
+            let flags = Flags { no_plots, plain };
+            solve_and_write(loaded, &out, flags, &problem.display().to_string())
         }
         Command::Example => {
             print!("{}", problem_file::EXAMPLE);
@@ -96,22 +109,39 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-fn solve_and_write(loaded: LoadedProblem, out: &Path, no_plots: bool, what: &str) -> Result<()> {
+/// Command-line switches that override the problem file.
+struct Flags {
+    no_plots: bool,
+    plain: bool,
+}
+
+fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) -> Result<()> {
     let LoadedProblem { problem, options } = loaded;
     output::check_writable(out)?;
     let settings = SolverSettings {
         solver: options.solver,
         ..SolverSettings::default()
     };
-    let solution = ctopp::solve(&problem, &settings)?;
-    let trajectory = solution.trajectory(&problem, options.rate_hz)?;
-    let summary = output::Summary::new(
+    let guarantee = options.guarantee.clone().filter(|_| !flags.plain);
+    let (solution, trajectory, report) = match &guarantee {
+        Some(g) => {
+            let (s, t, r) = ctopp::solve_within_limits(&problem, &settings, g, options.rate_hz)?;
+            (s, t, Some(r))
+        }
+        None => {
+            let s = ctopp::solve(&problem, &settings)?;
+            let t = s.trajectory(&problem, options.rate_hz)?;
+            (s, t, None)
+        }
+    };
+    let mut summary = output::Summary::new(
         &problem,
         &solution,
         &trajectory,
         options.rate_hz,
         &options.limit_sources,
     );
+    summary.guarantee = report.as_ref().map(output::GuaranteeSummary::from);
     let files = output::write_all(
         out,
         &output::Outputs {
@@ -119,7 +149,7 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, no_plots: bool, what: &str
             solution: &solution,
             trajectory: &trajectory,
             summary: &summary,
-            plots: options.plots && !no_plots,
+            plots: options.plots && !flags.no_plots,
         },
     )?;
     print_summary(what, &summary, &trajectory, &options, out, &files);
@@ -169,6 +199,21 @@ fn print_summary(
     }
     if let Some(a) = &s.max_acceleration_ratio {
         println!("  max |q̈|/limit {}", ratios(a));
+    }
+    match &s.guarantee {
+        Some(g) if g.satisfied => println!(
+            "  limits        hold on the samples within {} % ({} re-solves, {:.1} ms in all vs {:.1} ms plain)",
+            g.tolerance * 100.0,
+            g.rounds,
+            g.total_time_ms,
+            g.plain_time_ms
+        ),
+        Some(g) => println!(
+            "  warning       limits NOT held within {} % after {} re-solves: see max_violation in summary.json",
+            g.tolerance * 100.0,
+            g.rounds
+        ),
+        None => println!("  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between"),
     }
     println!("  wrote         {}/ {}", out.display(), files.join(" "));
 }

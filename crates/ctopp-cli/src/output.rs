@@ -37,6 +37,35 @@ pub struct Summary {
     /// Per joint, the same ratio at the grid's midpoints (what the optimizer constrains).
     pub max_torque_ratio_grid: Vec<f64>,
     pub limits: LimitsUsed,
+    /// The guaranteed-limits mode's report; absent for the plain grid solution.
+    pub guarantee: Option<GuaranteeSummary>,
+}
+
+/// What the guaranteed-limits mode did, for `summary.json`.
+#[derive(Debug, Serialize)]
+pub struct GuaranteeSummary {
+    pub satisfied: bool,
+    pub tolerance: f64,
+    pub rounds: usize,
+    pub grid_points: usize,
+    /// Per joint, max `value/limit − 1` over the samples and both sides of every grid point.
+    pub max_violation: LimitRatios,
+    pub plain_time_ms: f64,
+    pub total_time_ms: f64,
+}
+
+impl From<&ctopp::GuaranteeReport> for GuaranteeSummary {
+    fn from(r: &ctopp::GuaranteeReport) -> Self {
+        GuaranteeSummary {
+            satisfied: r.satisfied,
+            tolerance: r.tolerance,
+            rounds: r.rounds,
+            grid_points: r.grid_points,
+            max_violation: r.max_violation.clone(),
+            plain_time_ms: r.plain_time.as_secs_f64() * 1e3,
+            total_time_ms: r.total_time.as_secs_f64() * 1e3,
+        }
+    }
 }
 
 #[derive(Debug, Serialize)]
@@ -97,6 +126,7 @@ impl Summary {
                 acceleration: l.acceleration.clone(),
                 sources: limit_sources.iter().cloned().collect(),
             },
+            guarantee: None,
         }
     }
 }

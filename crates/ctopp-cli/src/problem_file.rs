@@ -32,6 +32,8 @@ struct ProblemFile {
     #[serde(default)]
     solver: SolverSection,
     #[serde(default)]
+    guarantee: GuaranteeSection,
+    #[serde(default)]
     output: OutputSection,
 }
 
@@ -111,6 +113,35 @@ fn default_points() -> i64 {
     1001
 }
 
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GuaranteeSection {
+    #[serde(default = "default_true")]
+    enabled: bool,
+    #[serde(default = "default_tolerance")]
+    tolerance: f64,
+    #[serde(default = "default_rounds")]
+    max_rounds: usize,
+}
+
+impl Default for GuaranteeSection {
+    fn default() -> Self {
+        GuaranteeSection {
+            enabled: true,
+            tolerance: default_tolerance(),
+            max_rounds: default_rounds(),
+        }
+    }
+}
+
+fn default_tolerance() -> f64 {
+    1e-3
+}
+
+fn default_rounds() -> usize {
+    6
+}
+
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct SolverSection {
@@ -159,6 +190,8 @@ pub struct RunOptions {
     pub rate_hz: f64,
     pub plots: bool,
     pub solver: SolverChoice,
+    /// Limits held on the sampled trajectory (the default), or `None` for the plain grid solution.
+    pub guarantee: Option<ctopp::LimitGuarantee>,
     /// Where each limit came from (`"problem file"` or `"robot model"`), for the summary.
     pub limit_sources: Vec<(String, String)>,
 }
@@ -225,9 +258,26 @@ fn build(file: ProblemFile, _base: &Path) -> Result<LoadedProblem> {
                 SolverName::Socp => SolverChoice::Socp,
                 SolverName::Reachability => SolverChoice::Reachability,
             },
+            guarantee: guarantee_settings(&file.guarantee)?,
             limit_sources,
         },
     })
+}
+
+fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarantee>> {
+    if !(g.tolerance.is_finite() && g.tolerance > 0.0 && g.tolerance < 0.5) {
+        bail!(ctopp::Error::invalid(
+            "guarantee.tolerance",
+            format!(
+                "is the allowed relative excess over a limit, in (0, 0.5); got {}",
+                g.tolerance
+            )
+        ));
+    }
+    Ok(g.enabled.then_some(ctopp::LimitGuarantee {
+        tolerance: g.tolerance,
+        max_rounds: g.max_rounds,
+    }))
 }
 
 fn build_scara(r: &RobotSection) -> Result<Scara> {

@@ -12,6 +12,7 @@
 
 pub mod constraints;
 pub mod error;
+pub mod guarantee;
 pub mod objective;
 pub mod path;
 pub mod problem;
@@ -26,6 +27,7 @@ use std::time::{Duration, Instant};
 
 pub use constraints::{Constraints, Row};
 pub use error::{Error, InfeasibleAt, LimitKind, Result};
+pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
 pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use problem::{Boundary, Grid, Limits, Objective, Problem};
@@ -55,6 +57,17 @@ pub fn solve(problem: &Problem, settings: &SolverSettings) -> Result<Solution> {
         PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
     let constraints = Constraints::build(&samples, &problem.limits, &problem.boundary)?;
     let build_time = started.elapsed();
+    solve_rows(problem, samples, constraints, settings, build_time)
+}
+
+/// The solver stage alone, on given samples and rows (used again when rows are tightened).
+pub(crate) fn solve_rows(
+    problem: &Problem,
+    samples: PathSamples,
+    constraints: Constraints,
+    settings: &SolverSettings,
+    build_time: Duration,
+) -> Result<Solution> {
     let (mut profile, report) = solve::solve_profile(
         &samples,
         &constraints,

@@ -19,6 +19,8 @@ pub struct PathSamples {
     pub dq: Vec<f64>,
     /// `q` at the grid points.
     pub q: Vec<f64>,
+    /// `q''` at the grid points.
+    pub ddq: Vec<f64>,
     /// Midpoints `s_{k+½}`, k = 0 … N−1.
     pub s_mid: Vec<f64>,
     /// `q'` and `q''` at the midpoints.
@@ -41,6 +43,7 @@ impl PathSamples {
             dof: n,
             q: vec![0.0; np * n],
             dq: vec![0.0; np * n],
+            ddq: vec![0.0; np * n],
             mid_dq: vec![0.0; nm * n],
             mid_ddq: vec![0.0; nm * n],
             m: vec![0.0; nm * n],
@@ -50,10 +53,14 @@ impl PathSamples {
             s_mid,
         };
         let mut q = vec![0.0; n];
-        let mut ddq = vec![0.0; n];
         for k in 0..np {
             let r = k * n..(k + 1) * n;
-            path.eval(out.s[k], &mut out.q[r.clone()], &mut out.dq[r], &mut ddq)?;
+            path.eval(
+                out.s[k],
+                &mut out.q[r.clone()],
+                &mut out.dq[r.clone()],
+                &mut out.ddq[r],
+            )?;
         }
         for k in 0..nm {
             let r = k * n..(k + 1) * n;
