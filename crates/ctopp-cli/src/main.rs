@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use ctopp::simulate::{simulate, Controller, SimulationReport, SimulationSettings};
 use ctopp::{SolverSettings, Trajectory};
 
 use ctopp_cli::problem_file::{self, LoadedProblem, RunOptions};
@@ -49,6 +50,27 @@ enum Command {
         #[arg(long)]
         plain: bool,
     },
+    /// Solve, then simulate the robot driven by the computed torques (open loop and with a
+    /// computed-torque PD controller) and report how far it leaves the path.
+    Verify {
+        /// The problem file (default: the demo).
+        problem: Option<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "ctopp-out")]
+        out: PathBuf,
+        /// Skip the plots.
+        #[arg(long)]
+        no_plots: bool,
+        /// The plain grid solution (see `solve --plain`).
+        #[arg(long)]
+        plain: bool,
+        /// RK4 integration step (s); steps also end on every grid time.
+        #[arg(long, default_value_t = 1e-4)]
+        step: f64,
+        /// Natural frequency of the tracking controller's error dynamics (rad/s).
+        #[arg(long, default_value_t = 30.0)]
+        omega: f64,
+    },
     /// Print a commented problem file equal to the demo.
     Example,
     /// Time path evaluation, problem build and the solvers on the demo problem.
@@ -88,7 +110,11 @@ fn run(cli: Cli) -> Result<()> {
             plain,
         } => {
             let loaded = problem_file::parse(problem_file::EXAMPLE, Path::new("."))?;
-            let flags = Flags { no_plots, plain };
+            let flags = Flags {
+                no_plots,
+                plain,
+                verify: None,
+            };
             solve_and_write(loaded, &out, flags, "the demo (seed SCARA, ellipse)")
         }
         Command::Solve {
@@ -98,8 +124,37 @@ fn run(cli: Cli) -> Result<()> {
             plain,
         } => {
             let loaded = problem_file::load(&problem)?;
-            let flags = Flags { no_plots, plain };
+            let flags = Flags {
+                no_plots,
+                plain,
+                verify: None,
+            };
             solve_and_write(loaded, &out, flags, &problem.display().to_string())
+        }
+        Command::Verify {
+            problem,
+            out,
+            no_plots,
+            plain,
+            step,
+            omega,
+        } => {
+            let (loaded, what) = match &problem {
+                Some(p) => (problem_file::load(p)?, p.display().to_string()),
+                None => (
+                    problem_file::parse(problem_file::EXAMPLE, Path::new("."))?,
+                    "the demo (seed SCARA, ellipse)".to_string(),
+                ),
+            };
+            if !(step.is_finite() && step > 0.0) || !(omega.is_finite() && omega > 0.0) {
+                anyhow::bail!("--step and --omega must be positive numbers (got {step}, {omega})");
+            }
+            let flags = Flags {
+                no_plots,
+                plain,
+                verify: Some((step, omega)),
+            };
+            solve_and_write(loaded, &out, flags, &what)
         }
         Command::Example => {
             print!("{}", problem_file::EXAMPLE);
@@ -113,6 +168,8 @@ fn run(cli: Cli) -> Result<()> {
 struct Flags {
     no_plots: bool,
     plain: bool,
+    /// Simulate after solving: RK4 step and controller frequency.
+    verify: Option<(f64, f64)>,
 }
 
 fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) -> Result<()> {
@@ -142,6 +199,14 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         &options.limit_sources,
     );
     summary.guarantee = report.as_ref().map(output::GuaranteeSummary::from);
+    let simulations = match flags.verify {
+        Some((step, omega)) => simulate_both(&problem, &solution, step, omega)?,
+        None => Vec::new(),
+    };
+    summary.simulation = simulations
+        .iter()
+        .map(output::SimulationSummary::from)
+        .collect();
     let files = output::write_all(
         out,
         &output::Outputs {
@@ -150,10 +215,30 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
             trajectory: &trajectory,
             summary: &summary,
             plots: options.plots && !flags.no_plots,
+            simulations: &simulations,
         },
     )?;
     print_summary(what, &summary, &trajectory, &options, out, &files);
     Ok(())
+}
+
+fn simulate_both(
+    problem: &ctopp::Problem,
+    solution: &ctopp::Solution,
+    step: f64,
+    omega: f64,
+) -> Result<Vec<SimulationReport>> {
+    [Controller::OpenLoop, Controller::computed_torque(omega)]
+        .into_iter()
+        .map(|controller| {
+            let settings = SimulationSettings {
+                step,
+                record_every: 1e-3,
+                controller,
+            };
+            Ok(simulate(problem, &solution.profile, &settings)?)
+        })
+        .collect()
 }
 
 fn print_summary(
@@ -214,6 +299,16 @@ fn print_summary(
             g.rounds
         ),
         None => println!("  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between"),
+    }
+    for sim in &s.simulation {
+        let tool = sim
+            .max_tool_error
+            .map(|e| format!(", tool {e:.2e} m"))
+            .unwrap_or_default();
+        println!(
+            "  simulation    {:<15} max deviation {:.2e} rad/m{tool}; at the end {:.2e} (position), {:.2e} (velocity)",
+            sim.controller, sim.max_joint_error, sim.end_position_error, sim.end_velocity_error
+        );
     }
     println!("  wrote         {}/ {}", out.display(), files.join(" "));
 }

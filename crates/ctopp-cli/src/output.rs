@@ -6,6 +6,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context, Result};
+use ctopp::simulate::{Controller, SimulationReport};
 use ctopp::{LimitRatios, Problem, Solution, Trajectory};
 use serde::Serialize;
 
@@ -39,6 +40,80 @@ pub struct Summary {
     pub limits: LimitsUsed,
     /// The guaranteed-limits mode's report; absent for the plain grid solution.
     pub guarantee: Option<GuaranteeSummary>,
+    /// Simulation checks (`ctopp verify`): open loop, then closed loop.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub simulation: Vec<SimulationSummary>,
+}
+
+/// Tracking figures of one simulation, for `summary.json` and the terminal.
+#[derive(Debug, Serialize)]
+pub struct SimulationSummary {
+    /// `"open loop"` or `"computed torque"`.
+    pub controller: String,
+    pub kp: Option<f64>,
+    pub kd: Option<f64>,
+    pub step: f64,
+    pub max_joint_error: f64,
+    pub max_tool_error: Option<f64>,
+    pub end_position_error: f64,
+    pub end_velocity_error: f64,
+}
+
+impl From<&SimulationReport> for SimulationSummary {
+    fn from(r: &SimulationReport) -> Self {
+        let (controller, kp, kd) = match r.controller {
+            Controller::OpenLoop => ("open loop", None, None),
+            Controller::ComputedTorque { kp, kd } => ("computed torque", Some(kp), Some(kd)),
+        };
+        SimulationSummary {
+            controller: controller.into(),
+            kp,
+            kd,
+            step: r.step,
+            max_joint_error: r.max_joint_error,
+            max_tool_error: r.max_tool_error,
+            end_position_error: r.end_position_error,
+            end_velocity_error: r.end_velocity_error,
+        }
+    }
+}
+
+/// `t,joint_error_open_loop,joint_error_closed_loop[,tool_error_...]` at the record times.
+pub fn tracking_csv(sims: &[SimulationReport]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let names = ["open_loop", "closed_loop"];
+    let tool = sims.iter().all(|s| s.tool_error.is_some());
+    let mut header = vec!["t".to_string()];
+    header.extend(
+        names
+            .iter()
+            .take(sims.len())
+            .map(|n| format!("joint_error_{n}")),
+    );
+    if tool {
+        header.extend(
+            names
+                .iter()
+                .take(sims.len())
+                .map(|n| format!("tool_error_{n}")),
+        );
+    }
+    w.write_record(&header)?;
+    let rows = sims.iter().map(|s| s.t.len()).min().unwrap_or(0);
+    for j in 0..rows {
+        let mut row = vec![sims[0].t[j].to_string()];
+        row.extend(sims.iter().map(|s| s.joint_error[j].to_string()));
+        if tool {
+            row.extend(
+                sims.iter()
+                    .filter_map(|s| s.tool_error.as_ref())
+                    .map(|e| e[j].to_string()),
+            );
+        }
+        w.write_record(&row)?;
+    }
+    w.into_inner()
+        .map_err(|e| anyhow!("writing tracking.csv: {e}"))
 }
 
 /// What the guaranteed-limits mode did, for `summary.json`.
@@ -127,6 +202,7 @@ impl Summary {
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,
+            simulation: Vec::new(),
         }
     }
 }
@@ -240,6 +316,8 @@ pub struct Outputs<'a> {
     pub trajectory: &'a Trajectory,
     pub summary: &'a Summary,
     pub plots: bool,
+    /// Simulation checks to write (`tracking.csv`, `tracking.svg/png`); empty for none.
+    pub simulations: &'a [SimulationReport],
 }
 
 /// Writes all files into a staging folder, then renames each into `dir`. Returns the names.
@@ -264,8 +342,17 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
         "summary.json",
         serde_json::to_string_pretty(out.summary)?.as_bytes(),
     )?;
+    if !out.simulations.is_empty() {
+        put("tracking.csv", &tracking_csv(out.simulations)?)?;
+    }
     if out.plots {
-        match plots::write_all(stage, out.problem, out.solution, out.trajectory) {
+        match plots::write_all(
+            stage,
+            out.problem,
+            out.solution,
+            out.trajectory,
+            out.simulations,
+        ) {
             Ok(plot_names) => names.extend(plot_names),
             Err(e) => eprintln!("warning: plots skipped ({e}); the data files are complete"),
         }

@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use anyhow::{anyhow, Result};
+use ctopp::simulate::{Controller, SimulationReport};
 use ctopp::{Problem, Solution, Trajectory};
+use plotters::coord::ranged1d::Ranged;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -31,6 +33,8 @@ struct Panel {
     x_label: &'static str,
     y_label: String,
     series: Vec<Series>,
+    /// Logarithmic y axis (for errors spanning decades).
+    log_y: bool,
 }
 
 /// Writes every figure as `NAME.svg` and `NAME.png` into `dir`; returns the file names.
@@ -39,6 +43,7 @@ pub fn write_all(
     problem: &Problem,
     solution: &Solution,
     tr: &Trajectory,
+    simulations: &[SimulationReport],
 ) -> Result<Vec<String>> {
     let mut figures = vec![
         ("joints", joint_panels(problem, tr)),
@@ -47,6 +52,9 @@ pub fn write_all(
     ];
     if let Some(panels) = tool_panels(problem, tr) {
         figures.push(("tool", panels));
+    }
+    if !simulations.is_empty() {
+        figures.push(("tracking", tracking_panels(simulations)));
     }
     let mut names = Vec::new();
     for (name, panels) in figures {
@@ -79,6 +87,7 @@ fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
                 style: Style::Line(i),
             })
             .collect(),
+        log_y: false,
     };
     vec![
         panel("joint positions q", "rad, m", &tr.q),
@@ -113,6 +122,7 @@ fn torque_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
                     limit(l.torque_max[i], "limits"),
                     limit(l.torque_min[i], ""),
                 ],
+                log_y: false,
             }
         })
         .collect()
@@ -160,6 +170,7 @@ fn phase_panel(solution: &Solution, tr: &Trajectory) -> Panel {
         x_label: "path parameter s",
         y_label: "ṡ (1/s)".into(),
         series,
+        log_y: false,
     }
 }
 
@@ -177,14 +188,62 @@ fn tool_panels(problem: &Problem, tr: &Trajectory) -> Option<Vec<Panel>> {
             x_label: "time (s)",
             y_label: "m".into(),
             series: vec![axis(0, "x"), axis(1, "y"), axis(2, "z")],
+            log_y: false,
         },
         Panel {
             title: "tool yaw".into(),
             x_label: "time (s)",
             y_label: "rad".into(),
             series: vec![axis(3, "yaw")],
+            log_y: false,
         },
     ])
+}
+
+fn tracking_panels(sims: &[SimulationReport]) -> Vec<Panel> {
+    let label = |s: &SimulationReport| match s.controller {
+        Controller::OpenLoop => "open loop".to_string(),
+        Controller::ComputedTorque { kp, kd } => format!("computed torque (kp {kp}, kd {kd})"),
+    };
+    // errors can be exactly zero at t = 0: floor them for the log axis
+    let floor = |v: &[f64]| v.iter().map(|e| e.max(1e-16)).collect::<Vec<_>>();
+    let mut panels = vec![Panel {
+        title: "simulated tracking error ‖q − q_d‖".into(),
+        x_label: "time (s)",
+        y_label: "rad, m".into(),
+        series: sims
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Series {
+                label: label(s),
+                x: s.t.clone(),
+                y: floor(&s.joint_error),
+                style: Style::Line(i),
+            })
+            .collect(),
+        log_y: true,
+    }];
+    if sims.iter().all(|s| s.tool_error.is_some()) {
+        panels.push(Panel {
+            title: "simulated tool position error".into(),
+            x_label: "time (s)",
+            y_label: "m".into(),
+            series: sims
+                .iter()
+                .enumerate()
+                .filter_map(|(i, s)| {
+                    Some(Series {
+                        label: label(s),
+                        x: s.t.clone(),
+                        y: floor(s.tool_error.as_ref()?),
+                        style: Style::Line(i),
+                    })
+                })
+                .collect(),
+            log_y: true,
+        });
+    }
+    panels
 }
 
 /// Tool pose `(x, y, z, yaw)` at every sample, for robots with tool kinematics.
@@ -237,18 +296,57 @@ fn draw_panel<DB: DrawingBackend>(
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (x0, x1) = range(panel, |s| &s.x);
     let (y0, y1) = range(panel, |s| &s.y);
-    let mut chart = ChartBuilder::on(area)
+    let mut builder = ChartBuilder::on(area);
+    builder
         .caption(&panel.title, ("sans-serif", 18))
         .margin(8)
         .x_label_area_size(32)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)?;
-    chart
-        .configure_mesh()
-        .x_desc(panel.x_label)
-        .y_desc(panel.y_label.as_str())
-        .light_line_style(WHITE.mix(0.0))
-        .draw()?;
+        .y_label_area_size(60);
+    if panel.log_y {
+        let (lo, hi) = positive_range(panel);
+        let mut chart = builder.build_cartesian_2d(x0..x1, (lo..hi).log_scale())?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label)
+            .y_desc(panel.y_label.as_str())
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
+        draw_series(&mut chart, panel)
+    } else {
+        let mut chart = builder.build_cartesian_2d(x0..x1, y0..y1)?;
+        chart
+            .configure_mesh()
+            .x_desc(panel.x_label)
+            .y_desc(panel.y_label.as_str())
+            .draw()?;
+        draw_series(&mut chart, panel)
+    }
+}
+
+fn positive_range(panel: &Panel) -> (f64, f64) {
+    let values = panel
+        .series
+        .iter()
+        .flat_map(|s| s.y.iter().copied())
+        .filter(|v| *v > 0.0);
+    let (lo, hi) = values.fold((f64::INFINITY, 0.0f64), |(lo, hi), v| {
+        (lo.min(v), hi.max(v))
+    });
+    if lo.is_finite() {
+        (lo / 2.0, (hi * 2.0).max(lo))
+    } else {
+        (1e-16, 1.0)
+    }
+}
+
+fn draw_series<'a, DB: DrawingBackend + 'a, X, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    panel: &Panel,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    X: Ranged<ValueType = f64>,
+    Y: Ranged<ValueType = f64>,
+{
     for s in &panel.series {
         let points = s.x.iter().copied().zip(s.y.iter().copied());
         let color = match s.style {

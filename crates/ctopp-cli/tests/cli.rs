@@ -316,3 +316,53 @@ fn unwritable_output_folder_is_refused_before_solving() {
     assert!(!out.status.success());
     assert!(stderr(&out).contains("not a folder"), "{}", stderr(&out));
 }
+
+#[test]
+fn verify_reports_tracking_figures_and_writes_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = ctopp(&["verify", "--out", "v"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("open loop") && text.contains("computed torque"),
+        "{text}"
+    );
+    let s = summary(&dir.path().join("v"));
+    let sims = s["simulation"].as_array().unwrap();
+    assert_eq!(sims.len(), 2);
+    for sim in sims {
+        assert!(sim["max_tool_error"].as_f64().unwrap() < 1e-9, "{sim}");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("v/tracking.csv")).unwrap();
+    assert!(csv.starts_with("t,joint_error_open_loop,joint_error_closed_loop,tool_error_open_loop,tool_error_closed_loop\n"));
+    assert!(dir.path().join("v/tracking.png").exists());
+}
+
+#[test]
+fn guaranteed_mode_is_the_default_and_plain_turns_it_off() {
+    let dir = tempfile::tempdir().unwrap();
+    assert!(ctopp(&["demo", "--out", "g", "--no-plots"], dir.path())
+        .status
+        .success());
+    assert!(
+        ctopp(&["demo", "--out", "p", "--no-plots", "--plain"], dir.path())
+            .status
+            .success()
+    );
+    let (g, p) = (
+        summary(&dir.path().join("g")),
+        summary(&dir.path().join("p")),
+    );
+    assert_eq!(g["guarantee"]["satisfied"], true);
+    assert!(p["guarantee"].is_null());
+    let worst = |s: &Value| {
+        s["max_torque_ratio"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(0.0, f64::max)
+    };
+    assert!(worst(&g) <= 1.001, "guaranteed {}", worst(&g));
+    assert!(worst(&p) > 1.001, "plain {}", worst(&p));
+}

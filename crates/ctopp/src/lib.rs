@@ -19,6 +19,7 @@ pub mod problem;
 pub mod profile;
 pub mod robot;
 pub mod samples;
+pub mod simulate;
 pub mod solve;
 pub mod trajectory;
 

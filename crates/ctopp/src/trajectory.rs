@@ -21,13 +21,76 @@ pub struct Trajectory {
     pub tau: Vec<f64>,
 }
 
-/// Path state `(s, ṡ, s̈)` at time `t` within interval k (SPEC §2: exact for linear `b`).
-fn state_in_interval(profile: &Profile, times: &[f64], k: usize, t: f64) -> (f64, f64, f64) {
-    let tau = (t - times[k]).max(0.0);
-    let (v0, a) = (profile.b[k].sqrt(), profile.a[k]);
-    let s = profile.s[k] + v0 * tau + 0.5 * a * tau * tau;
-    let sd = (v0 + a * tau).max(0.0);
-    (s.clamp(profile.s[k], profile.s[k + 1]), sd, a)
+/// The exact timing of a profile: `(s, ṡ, s̈)` at any time (SPEC §2: within interval k,
+/// `s(t) = s_k + √b_k τ + ½ a_k τ²`, exact for `b` linear in `s`).
+#[derive(Debug, Clone)]
+pub struct Timing<'a> {
+    profile: &'a Profile,
+    times: Vec<f64>,
+}
+
+impl<'a> Timing<'a> {
+    /// Times the grid points of `profile`.
+    pub fn new(profile: &'a Profile) -> Result<Self> {
+        Ok(Timing {
+            times: profile.times()?,
+            profile,
+        })
+    }
+
+    /// Total duration `T`.
+    pub fn duration(&self) -> f64 {
+        self.times[self.times.len() - 1]
+    }
+
+    /// The interval that contains time `t` (the last one for `t ≥ T`).
+    pub fn interval_at(&self, t: f64) -> usize {
+        let n = self.profile.a.len();
+        self.times.partition_point(|&tk| tk <= t).clamp(1, n) - 1
+    }
+
+    /// `(s, ṡ, s̈)` at time `t` (clamped to `[0, T]`).
+    pub fn state(&self, t: f64) -> (f64, f64, f64) {
+        self.state_in(self.interval_at(t), t)
+    }
+
+    /// Time `t_k` of grid point k.
+    pub fn time_of(&self, k: usize) -> f64 {
+        self.times[k]
+    }
+
+    /// Number of intervals.
+    pub fn intervals(&self) -> usize {
+        self.profile.a.len()
+    }
+
+    /// `(s, ṡ, s̈)` at time `t` on interval k's motion (its `s̈` even at its end points).
+    pub fn state_in(&self, k: usize, t: f64) -> (f64, f64, f64) {
+        let p = self.profile;
+        let tau = (t.min(self.duration()) - self.times[k]).max(0.0);
+        let (v0, a) = (p.b[k].sqrt(), p.a[k]);
+        let s = p.s[k] + v0 * tau + 0.5 * a * tau * tau;
+        let sd = (v0 + a * tau).max(0.0);
+        (s.clamp(p.s[k], p.s[k + 1]), sd, a)
+    }
+}
+
+/// Joint position, velocity and acceleration along `path` for the path state `(s, ṡ, s̈)`.
+pub fn joint_state(
+    path: &dyn JointPath,
+    (s, sd, sdd): (f64, f64, f64),
+    q: &mut [f64],
+    qd: &mut [f64],
+    qdd: &mut [f64],
+) -> Result<()> {
+    let n = q.len();
+    let (mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n]);
+    path.eval(s, q, &mut dq, &mut ddq)?;
+    for i in 0..n {
+        qd[i] = dq[i] * sd;
+        qdd[i] = dq[i] * sdd + ddq[i] * sd * sd;
+    }
+    Ok(())
 }
 
 impl Trajectory {
@@ -45,8 +108,8 @@ impl Trajectory {
                 format!("must be a positive number of samples per second, got {rate_hz}"),
             ));
         }
-        let times = profile.times()?;
-        let duration = times[times.len() - 1];
+        let timing = Timing::new(profile)?;
+        let duration = timing.duration();
         let count = (duration * rate_hz).floor() as usize;
         if count > 50_000_000 {
             return Err(Error::invalid(
@@ -61,39 +124,38 @@ impl Trajectory {
             sample_times.push(duration);
         }
         let n = robot.dof();
+        let m = sample_times.len();
         let mut out = Trajectory {
             dof: n,
-            t: Vec::with_capacity(sample_times.len()),
-            s: Vec::with_capacity(sample_times.len()),
-            sd: Vec::with_capacity(sample_times.len()),
-            sdd: Vec::with_capacity(sample_times.len()),
-            q: Vec::with_capacity(sample_times.len() * n),
-            qd: Vec::with_capacity(sample_times.len() * n),
-            qdd: Vec::with_capacity(sample_times.len() * n),
-            tau: Vec::with_capacity(sample_times.len() * n),
+            t: Vec::with_capacity(m),
+            s: Vec::with_capacity(m),
+            sd: Vec::with_capacity(m),
+            sdd: Vec::with_capacity(m),
+            q: vec![0.0; m * n],
+            qd: vec![0.0; m * n],
+            qdd: vec![0.0; m * n],
+            tau: vec![0.0; m * n],
         };
-        let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-        let mut k = 0;
-        for &t in &sample_times {
-            while k + 1 < profile.a.len() && times[k + 1] <= t {
-                k += 1;
-            }
-            let (s, sd, sdd) = state_in_interval(profile, &times, k, t);
-            path.eval(s, &mut q, &mut dq, &mut ddq)?;
-            for i in 0..n {
-                qd[i] = dq[i] * sd;
-                qdd[i] = dq[i] * sdd + ddq[i] * sd * sd;
-            }
-            robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        for (j, &t) in sample_times.iter().enumerate() {
+            let state = timing.state(t);
+            let r = j * n..(j + 1) * n;
+            joint_state(
+                path,
+                state,
+                &mut out.q[r.clone()],
+                &mut out.qd[r.clone()],
+                &mut out.qdd[r.clone()],
+            )?;
+            robot.inverse_dynamics(
+                &out.q[r.clone()],
+                &out.qd[r.clone()],
+                &out.qdd[r.clone()],
+                &mut out.tau[r],
+            );
             out.t.push(t);
-            out.s.push(s);
-            out.sd.push(sd);
-            out.sdd.push(sdd);
-            out.q.extend_from_slice(&q);
-            out.qd.extend_from_slice(&qd);
-            out.qdd.extend_from_slice(&qdd);
-            out.tau.extend_from_slice(&tau);
+            out.s.push(state.0);
+            out.sd.push(state.1);
+            out.sdd.push(state.2);
         }
         Ok(out)
     }
