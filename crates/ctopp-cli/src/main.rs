@@ -146,7 +146,7 @@ fn run(cli: Cli) -> Result<()> {
                     "the demo (seed SCARA, ellipse)".to_string(),
                 ),
             };
-            if !(step.is_finite() && step > 0.0) || !(omega.is_finite() && omega > 0.0) {
+            if !(step.is_finite() && step > 0.0 && omega.is_finite() && omega > 0.0) {
                 anyhow::bail!("--step and --omega must be positive numbers (got {step}, {omega})");
             }
             let flags = Flags {
