@@ -276,7 +276,7 @@ pub fn check_writable(dir: &Path) -> Result<()> {
     let probe = tempfile::Builder::new()
         .prefix(".ctopp-write-check-")
         .tempfile_in(&parent)
-        .map_err(|e| unwritable(dir, &e))?;
+        .map_err(|e| unwritable(dir, &e.kind()))?;
     drop(probe);
     if dir.exists() && !dir.is_dir() {
         return Err(anyhow!(
@@ -325,7 +325,7 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
     let staging = tempfile::Builder::new()
         .prefix(".ctopp-out-")
         .tempdir_in(staging_parent(dir))
-        .map_err(|e| unwritable(dir, &e))?;
+        .map_err(|e| unwritable(dir, &e.kind()))?;
     let stage = staging.path();
     let mut names = Vec::new();
     let mut put = |name: &str, bytes: &[u8]| -> Result<()> {

@@ -45,7 +45,7 @@ pub enum Error {
     InvalidInput { field: String, why: String },
 
     /// The tool pose at `s` cannot be reached by the robot.
-    #[error("the path point at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}) is unreachable: {why}", x = point[0], y = point[1], z = point[2], yaw = point[3])]
+    #[error("the path point at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}) is unreachable: {why}; move or shrink the path to stay inside the robot's workspace", x = point[0], y = point[1], z = point[2], yaw = point[3])]
     Unreachable {
         s: f64,
         point: [f64; 4],
