@@ -10,6 +10,7 @@
 //! assert!(solution.terms.duration > 1.0 && solution.terms.duration < 1.2);
 //! ```
 
+pub mod bench;
 pub mod constraints;
 pub mod error;
 pub mod guarantee;

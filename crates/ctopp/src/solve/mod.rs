@@ -1,12 +1,13 @@
 //! Solvers behind one interface: each turns constraint rows (and, for the SOCP, the
 //! objective's torque data) into a [`Profile`] with a [`SolverReport`].
 
+pub mod reach;
 pub mod socp;
 
 use std::time::Duration;
 
 use crate::constraints::Constraints;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::problem::{Limits, Objective};
 use crate::profile::Profile;
 use crate::samples::PathSamples;
@@ -83,7 +84,8 @@ pub struct Certificate {
 /// What the solver did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SolverReport {
-    /// `"socp"` (Clarabel) or `"reachability"`.
+    /// `"socp"` (Clarabel) or `"reachability"`. For reachability the certificate's "dual"
+    /// objective is a lower bound on the optimal duration and `dual_residual` is 0.
     pub solver: &'static str,
     pub status: SolveStatus,
     pub iterations: u32,
@@ -92,7 +94,15 @@ pub struct SolverReport {
     pub solve_time: Duration,
 }
 
+/// Under `Auto`, the reachability result is kept when its certified relative gap (duration over
+/// a lower bound on the optimum, see [`reach`]) is at most this; otherwise the SOCP runs.
+pub const AUTO_MAX_GAP: f64 = 1e-3;
+
 /// Runs the chosen solver on the discretized problem.
+///
+/// `Auto` runs reachability for time-only objectives and falls back to the SOCP when the
+/// reachability gap certificate exceeds [`AUTO_MAX_GAP`]; infeasibility reported by the SOCP
+/// is located by the reachability backward pass.
 pub fn solve_profile(
     samples: &PathSamples,
     constraints: &Constraints,
@@ -100,5 +110,48 @@ pub fn solve_profile(
     limits: &Limits,
     settings: &SolverSettings,
 ) -> Result<(Profile, SolverReport)> {
+    match settings.solver {
+        SolverChoice::Socp => solve_socp(samples, constraints, objective, limits, settings),
+        SolverChoice::Reachability if !objective.is_time_only() => Err(Error::invalid(
+            "solver",
+            "the reachability solver minimises time only; use solver \"socp\" (or \"auto\") for energy or torque-variation weights",
+        )),
+        SolverChoice::Reachability => reach::solve(constraints),
+        SolverChoice::Auto if !objective.is_time_only() => {
+            solve_socp(samples, constraints, objective, limits, settings)
+        }
+        SolverChoice::Auto => {
+            let (profile, report) = reach::solve(constraints)?;
+            let gap = report.certificate.map_or(f64::INFINITY, |c| c.relative_gap);
+            if gap <= AUTO_MAX_GAP {
+                Ok((profile, report))
+            } else {
+                solve_socp(samples, constraints, objective, limits, settings)
+            }
+        }
+    }
+}
+
+/// The SOCP, with infeasibility located by the reachability backward pass.
+fn solve_socp(
+    samples: &PathSamples,
+    constraints: &Constraints,
+    objective: &Objective,
+    limits: &Limits,
+    settings: &SolverSettings,
+) -> Result<(Profile, SolverReport)> {
     socp::solve(samples, constraints, objective, limits, settings)
+        .map_err(|e| locate_infeasibility(e, constraints))
+}
+
+/// Turns [`Error::InfeasibleUnlocated`] into a located [`Error::Infeasible`] where the
+/// reachability backward pass finds the empty controllable set; other errors pass through.
+pub fn locate_infeasibility(error: Error, constraints: &Constraints) -> Error {
+    match error {
+        Error::InfeasibleUnlocated { .. } => match reach::locate_infeasibility(constraints) {
+            Some(at) => Error::Infeasible(at),
+            None => error,
+        },
+        other => other,
+    }
 }
