@@ -18,6 +18,9 @@ use crate::solve::{reach, socp, SolverChoice, SolverSettings};
 /// Above this many grid points the SOCP stages are skipped (they take seconds each).
 pub const SOCP_MAX_POINTS: usize = 20_001;
 
+/// The SOCP stages run at most this many times per size.
+pub const SOCP_MAX_REPEATS: usize = 5;
+
 /// Energy weight γ₁ of the time + energy stage.
 pub const ENERGY_WEIGHT: f64 = 0.1;
 
@@ -147,7 +150,7 @@ fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
             ..Objective::default()
         };
         for (slot, objective) in [(3, Objective::time_only()), (4, energy)] {
-            let (t, (p, _)) = timed(repeats, || {
+            let (t, (p, _)) = timed(repeats.min(SOCP_MAX_REPEATS), || {
                 socp::solve(&samples, &cons, &objective, &problem.limits, &settings)
             })?;
             median_s[slot] = Some(t);
