@@ -68,6 +68,10 @@ pub enum Error {
     #[error("the problem is infeasible ({solver} reported {status}); no timing of this path satisfies all limits — relax the limits or the boundary speeds")]
     InfeasibleUnlocated { solver: String, status: String },
 
+    /// A URDF file (or an element of it, named in `at`) that cannot be used as given.
+    #[error("URDF {at}: {why}")]
+    Urdf { at: String, why: String },
+
     /// The numerical solver failed without a certificate either way.
     #[error("the {solver} solver stopped without a certified solution: {status} after {iterations} iterations")]
     SolverFailed {

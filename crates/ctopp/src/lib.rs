@@ -34,6 +34,7 @@ pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use problem::{Boundary, Grid, Limits, Objective, Problem};
 pub use profile::Profile;
 pub use robot::{Robot, Scara, ScaraParams};
+pub use robot::{UrdfOptions, UrdfRobot};
 pub use samples::PathSamples;
 pub use solve::{SolveStatus, SolverChoice, SolverReport, SolverSettings};
 pub use trajectory::{LimitRatios, Trajectory};

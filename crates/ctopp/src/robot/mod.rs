@@ -4,9 +4,12 @@
 //! (the path coefficients `m`, `c`, `g` of SPEC §1, the mass matrix for simulation) follows
 //! from it, with default implementations a model may override with closed forms.
 
+pub mod rnea;
 mod scara;
+mod urdf;
 
 pub use scara::{Scara, ScaraParams};
+pub use urdf::{UrdfOptions, UrdfRobot};
 
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 

@@ -1,0 +1,452 @@
+//! URDF loading and RNEA: against Pinocchio fixtures, against the analytic SCARA, and the
+//! loader's errors.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use ctopp::robot::PathCoefficients;
+use ctopp::{
+    demo_problem, solve, Error, Grid, Problem, Robot, Scara, SolverSettings, UrdfOptions, UrdfRobot,
+};
+use serde_json::Value;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn load(name: &str, tip: &str) -> UrdfRobot {
+    let options = UrdfOptions {
+        base_link: Some("world".into()),
+        tip_link: Some(tip.into()),
+        ..UrdfOptions::default()
+    };
+    UrdfRobot::from_file(repo().join(format!("examples/urdf/{name}.urdf")), &options).unwrap()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn rows(v: &Value) -> Vec<Vec<f64>> {
+    v.as_array().unwrap().iter().map(floats).collect()
+}
+
+/// Largest differences (τ, tip position, tip rotation, Jacobian) over all fixture states.
+fn compare_with_pinocchio(name: &str) -> [f64; 4] {
+    let text = std::fs::read_to_string(
+        repo().join(format!("crates/ctopp/tests/fixtures/pinocchio_{name}.json")),
+    )
+    .unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let robot = load(name, fx["tip_link"].as_str().unwrap());
+    let names: Vec<String> = robot.joints().into_iter().map(|j| j.name).collect();
+    let expected: Vec<String> = fx["joint_names"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(names, expected);
+    let mut err = [0.0f64; 4];
+    for st in fx["states"].as_array().unwrap() {
+        let (q, qd, qdd) = (floats(&st["q"]), floats(&st["qd"]), floats(&st["qdd"]));
+        let mut tau = vec![0.0; q.len()];
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        for (a, b) in tau.iter().zip(floats(&st["tau"])) {
+            err[0] = err[0].max((a - b).abs());
+        }
+        let pose = robot.forward_kinematics(&q);
+        for (i, b) in floats(&st["tip_translation"]).iter().enumerate() {
+            err[1] = err[1].max((pose.translation.vector[i] - b).abs());
+        }
+        let r = pose.rotation.to_rotation_matrix();
+        for (i, row) in rows(&st["tip_rotation_rows"]).iter().enumerate() {
+            for (j, b) in row.iter().enumerate() {
+                err[2] = err[2].max((r[(i, j)] - b).abs());
+            }
+        }
+        let jac = robot.jacobian(&q);
+        for (i, row) in rows(&st["jacobian_rows"]).iter().enumerate() {
+            for (j, b) in row.iter().enumerate() {
+                err[3] = err[3].max((jac[(i, j)] - b).abs());
+            }
+        }
+    }
+    println!(
+        "{name}: max |Δτ| {:.2e}, |Δp| {:.2e}, |ΔR| {:.2e}, |ΔJ| {:.2e}",
+        err[0], err[1], err[2], err[3]
+    );
+    err
+}
+
+#[test]
+fn ur5_matches_pinocchio() {
+    let e = compare_with_pinocchio("ur5");
+    assert!(
+        e[0] < 1e-9 && e[1] < 1e-12 && e[2] < 1e-12 && e[3] < 1e-12,
+        "{e:?}"
+    );
+}
+
+#[test]
+fn panda_matches_pinocchio() {
+    let e = compare_with_pinocchio("panda");
+    assert!(
+        e[0] < 1e-9 && e[1] < 1e-12 && e[2] < 1e-12 && e[3] < 1e-12,
+        "{e:?}"
+    );
+}
+
+/// A small deterministic generator of states in `[-r, r]`.
+struct Lcg(u64);
+impl Lcg {
+    fn next(&mut self, r: f64) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * r
+    }
+    fn vec(&mut self, n: usize, r: f64) -> Vec<f64> {
+        (0..n).map(|_| self.next(r)).collect()
+    }
+}
+
+fn scara_urdf() -> UrdfRobot {
+    UrdfRobot::from_file(
+        repo().join("examples/urdf/scara.urdf"),
+        &UrdfOptions::default(),
+    )
+    .unwrap()
+}
+
+#[test]
+fn scara_urdf_matches_analytic_dynamics() {
+    let (urdf, scara) = (scara_urdf(), Scara::seed());
+    assert_eq!(urdf.tip_link(), "tool0");
+    assert_eq!(urdf.base_link(), "world");
+    let mut rng = Lcg(7);
+    let mut worst = 0.0f64;
+    for _ in 0..200 {
+        let (q, qd, qdd) = (rng.vec(4, 3.0), rng.vec(4, 5.0), rng.vec(4, 20.0));
+        let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
+        urdf.inverse_dynamics(&q, &qd, &qdd, &mut a);
+        scara.inverse_dynamics(&q, &qd, &qdd, &mut b);
+        for i in 0..4 {
+            worst = worst.max((a[i] - b[i]).abs());
+        }
+    }
+    println!("scara URDF vs analytic: max |Δτ| = {worst:.2e}");
+    assert!(worst < 1e-10, "{worst}");
+    let infos = urdf.joints();
+    assert_eq!(infos[3].position, Some((-0.1, 0.2)));
+    assert_eq!(infos[0].position, None);
+    let efforts: Vec<f64> = infos.iter().map(|j| j.effort.unwrap()).collect();
+    assert_eq!(efforts, vec![8.0, 4.0, 1.0, 15.0]);
+}
+
+#[test]
+fn scara_urdf_tool_frame_matches_scara_kinematics() {
+    let (urdf, scara) = (scara_urdf(), Scara::seed());
+    let kin = scara.tool_kinematics().unwrap();
+    let mut rng = Lcg(11);
+    for _ in 0..20 {
+        let q = rng.vec(4, 2.0);
+        let pose = kin.forward_kinematics(&nalgebra::Vector4::from_column_slice(&q));
+        let tip = urdf.forward_kinematics(&q);
+        for i in 0..3 {
+            assert!((tip.translation.vector[i] - pose[i]).abs() < 1e-12);
+        }
+        let yaw = tip.rotation.euler_angles().2;
+        let d = (yaw - pose[3]).rem_euclid(std::f64::consts::TAU);
+        assert!(d.min(std::f64::consts::TAU - d) < 1e-12);
+    }
+}
+
+#[test]
+fn scara_urdf_gives_the_demo_duration() {
+    let demo = demo_problem(1001).unwrap();
+    let urdf: Arc<dyn Robot> = Arc::new(scara_urdf());
+    let problem = Problem {
+        robot: urdf,
+        ..demo.clone()
+    };
+    let settings = SolverSettings::default();
+    let (a, b) = (
+        solve(&demo, &settings).unwrap(),
+        solve(&problem, &settings).unwrap(),
+    );
+    let (ta, tb) = (a.terms.duration, b.terms.duration);
+    println!("demo T: analytic {ta:.9} s, URDF {tb:.9} s");
+    assert!((ta - tb).abs() < 1e-7 * ta, "{ta} vs {tb}");
+    assert!((tb - 1.0955256).abs() < 1e-6);
+}
+
+#[test]
+fn path_coefficients_override_matches_three_inverse_dynamics_calls() {
+    let robot = load("panda", "panda_hand_tcp");
+    let mut rng = Lcg(3);
+    for _ in 0..20 {
+        let (q, dq, ddq) = (rng.vec(7, 1.5), rng.vec(7, 2.0), rng.vec(7, 5.0));
+        let (mut m, mut c, mut g) = (vec![0.0; 7], vec![0.0; 7], vec![0.0; 7]);
+        robot.path_coefficients(
+            &q,
+            &dq,
+            &ddq,
+            &mut PathCoefficients {
+                m: &mut m,
+                c: &mut c,
+                g: &mut g,
+            },
+        );
+        let z = vec![0.0; 7];
+        let (mut g0, mut m0, mut c0) = (vec![0.0; 7], vec![0.0; 7], vec![0.0; 7]);
+        robot.inverse_dynamics(&q, &z, &z, &mut g0);
+        robot.inverse_dynamics(&q, &z, &dq, &mut m0);
+        robot.inverse_dynamics(&q, &dq, &ddq, &mut c0);
+        for i in 0..7 {
+            assert!((g[i] - g0[i]).abs() < 1e-10);
+            assert!((m[i] - (m0[i] - g0[i])).abs() < 1e-10);
+            assert!((c[i] - (c0[i] - g0[i])).abs() < 1e-10);
+        }
+    }
+}
+
+#[test]
+fn jacobian_matches_finite_differences_of_the_tip_position() {
+    let robot = load("ur5", "tool0");
+    let mut rng = Lcg(5);
+    let q = rng.vec(6, 2.0);
+    let jac = robot.jacobian(&q);
+    let h = 1e-6;
+    for j in 0..6 {
+        let (mut qp, mut qm) = (q.clone(), q.clone());
+        qp[j] += h;
+        qm[j] -= h;
+        let d = (robot.forward_kinematics(&qp).translation.vector
+            - robot.forward_kinematics(&qm).translation.vector)
+            / (2.0 * h);
+        for i in 0..3 {
+            assert!((jac[(i, j)] - d[i]).abs() < 1e-8, "J[{i},{j}]");
+        }
+    }
+}
+
+#[test]
+fn gravity_is_configurable() {
+    let options = UrdfOptions {
+        gravity: [0.0, 0.0, -1.62],
+        ..UrdfOptions::default()
+    };
+    let urdf = UrdfRobot::from_file(repo().join("examples/urdf/scara.urdf"), &options).unwrap();
+    let mut tau = vec![0.0; 4];
+    urdf.inverse_dynamics(&[0.1, 0.2, 0.3, 0.0], &[0.0; 4], &[0.0; 4], &mut tau);
+    assert!((tau[3] - 0.5 * 1.62).abs() < 1e-12, "{tau:?}");
+}
+
+// ---- the loader on small hand-made files ----
+
+const LINK_OK: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+
+/// A two-joint arm `world → a → b` with `extra` joint attributes/elements on joint `j2`.
+fn two_joint(j2_type: &str, j2_extra: &str, b_inertial: &str) -> String {
+    format!(
+        r#"<robot name="t">
+  <link name="world"/>
+  <link name="a">{LINK_OK}</link>
+  <link name="b">{b_inertial}</link>
+  <joint name="j1" type="revolute"><parent link="world"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/></joint>
+  <joint name="j2" type="{j2_type}"><parent link="a"/><child link="b"/><origin xyz="0 0.5 0"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="5" velocity="3"/>{j2_extra}</joint>
+  <transmission name="tr"><type>x</type><joint name="j1"/></transmission>
+</robot>"#
+    )
+}
+
+fn load_str(text: &str) -> ctopp::Result<UrdfRobot> {
+    UrdfRobot::from_urdf_str(text, &UrdfOptions::default())
+}
+
+fn urdf_error(text: &str) -> String {
+    match load_str(text) {
+        Err(e @ Error::Urdf { .. }) => e.to_string(),
+        Err(e) => panic!("not a URDF error: {e}"),
+        Ok(_) => panic!("loaded"),
+    }
+}
+
+#[test]
+fn a_valid_small_file_loads_with_its_limits() {
+    let robot = load_str(&two_joint("prismatic", "", LINK_OK)).unwrap();
+    assert_eq!(robot.dof(), 2);
+    let j = robot.joints();
+    assert_eq!(
+        (j[1].effort, j[1].velocity, j[1].position),
+        (Some(5.0), Some(3.0), Some((-1.0, 1.0)))
+    );
+    assert!(robot.coulomb_friction().is_none());
+}
+
+#[test]
+fn floating_and_planar_joints_are_refused_by_name() {
+    for t in ["floating", "planar"] {
+        let msg = urdf_error(&two_joint(t, "", LINK_OK));
+        assert!(msg.contains("joint `j2`") && msg.contains(t), "{msg}");
+    }
+}
+
+#[test]
+fn mimic_joints_are_refused_by_name() {
+    let msg = urdf_error(&two_joint("revolute", r#"<mimic joint="j1"/>"#, LINK_OK));
+    assert!(msg.contains("joint `j2`") && msg.contains("mimic"), "{msg}");
+}
+
+#[test]
+fn a_moving_body_without_mass_is_refused_by_name() {
+    let msg = urdf_error(&two_joint("revolute", "", ""));
+    assert!(
+        msg.contains("link `b`") && msg.contains("joint `j2`") && msg.contains("inertial"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn a_massless_link_fixed_to_a_massive_one_is_fine() {
+    let text = two_joint("revolute", "", LINK_OK).replace(
+        "</robot>",
+        r#"<link name="c"/><joint name="jc" type="fixed"><parent link="b"/><child link="c"/><origin xyz="0 0 0.2"/></joint></robot>"#,
+    );
+    let robot = load_str(&text).unwrap();
+    assert_eq!(robot.tip_link(), "c");
+    assert!((robot.forward_kinematics(&[0.0, 0.0]).translation.vector[2] - 0.2).abs() < 1e-15);
+}
+
+#[test]
+fn negative_mass_is_refused_by_name() {
+    let bad = LINK_OK.replace(r#"value="1""#, r#"value="-1""#);
+    let msg = urdf_error(&two_joint("revolute", "", &bad));
+    assert!(msg.contains("link `b`") && msg.contains("mass -1"), "{msg}");
+}
+
+#[test]
+fn non_positive_definite_inertia_is_refused_by_name() {
+    let bad = LINK_OK.replace(r#"iyy="0.1""#, r#"iyy="-0.1""#);
+    let msg = urdf_error(&two_joint("revolute", "", &bad));
+    assert!(
+        msg.contains("link `b`") && msg.contains("positive definite"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn no_chain_between_the_named_links_is_refused() {
+    let options = UrdfOptions {
+        base_link: Some("b".into()),
+        tip_link: Some("a".into()),
+        ..UrdfOptions::default()
+    };
+    let e = UrdfRobot::from_urdf_str(&two_joint("revolute", "", LINK_OK), &options).unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("tip_link `a`") && msg.contains("base_link `b`"),
+        "{msg}"
+    );
+    let options = UrdfOptions {
+        tip_link: Some("nowhere".into()),
+        ..UrdfOptions::default()
+    };
+    let msg = UrdfRobot::from_urdf_str(&two_joint("revolute", "", LINK_OK), &options)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("`nowhere`"), "{msg}");
+}
+
+#[test]
+fn several_leaves_need_a_tip_link() {
+    let text = two_joint("revolute", "", LINK_OK).replace(
+        "</robot>",
+        r#"<link name="c"/><joint name="jc" type="fixed"><parent link="a"/><child link="c"/></joint></robot>"#,
+    );
+    let msg = urdf_error(&text);
+    assert!(
+        msg.contains("tip_link") && msg.contains("`b`") && msg.contains("`c`"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn viscous_damping_is_refused_unless_ignored() {
+    let text = two_joint(
+        "revolute",
+        r#"<dynamics damping="0.3" friction="0.5"/>"#,
+        LINK_OK,
+    );
+    let msg = urdf_error(&text);
+    assert!(
+        msg.contains("joint `j2`") && msg.contains("damping"),
+        "{msg}"
+    );
+    let options = UrdfOptions {
+        ignore_damping: true,
+        ..UrdfOptions::default()
+    };
+    let robot = UrdfRobot::from_urdf_str(&text, &options).unwrap();
+    assert_eq!(robot.coulomb_friction(), Some(&[0.0, 0.5][..]));
+}
+
+#[test]
+fn coulomb_friction_enters_with_the_sign_of_the_velocity() {
+    let text = two_joint("revolute", r#"<dynamics friction="0.5"/>"#, LINK_OK);
+    let robot = load_str(&text).unwrap();
+    let q = [0.3, -0.2];
+    let (mut up, mut down, mut rest) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    robot.inverse_dynamics(&q, &[0.0, 1e-3], &[0.0; 2], &mut up);
+    robot.inverse_dynamics(&q, &[0.0, -1e-3], &[0.0; 2], &mut down);
+    robot.inverse_dynamics(&q, &[0.0; 2], &[0.0; 2], &mut rest);
+    assert!((up[1] - rest[1] - 0.5).abs() < 1e-5 && (down[1] - rest[1] + 0.5).abs() < 1e-5);
+    let (mut m, mut c, mut g) = ([0.0; 2], [0.0; 2], [0.0; 2]);
+    robot.path_coefficients(
+        &q,
+        &[0.0, -1.0],
+        &[0.0; 2],
+        &mut PathCoefficients {
+            m: &mut m,
+            c: &mut c,
+            g: &mut g,
+        },
+    );
+    assert!((g[1] - (rest[1] - 0.5)).abs() < 1e-12);
+}
+
+#[test]
+fn malformed_xml_and_missing_files_are_urdf_errors() {
+    assert!(matches!(
+        load_str("<robot name='x'><link"),
+        Err(Error::Urdf { .. })
+    ));
+    let e = UrdfRobot::from_file("/nonexistent/arm.urdf", &UrdfOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("/nonexistent/arm.urdf"));
+}
+
+#[test]
+fn the_same_joint_path_gives_the_same_samples() {
+    // The SCARA's IK path evaluated once, used with both models: identical path coefficients.
+    let demo = demo_problem(11).unwrap();
+    let urdf = scara_urdf();
+    let grid = Grid::uniform(11).unwrap();
+    let a = ctopp::PathSamples::evaluate(demo.robot.as_ref(), demo.path.as_ref(), &grid).unwrap();
+    let b = ctopp::PathSamples::evaluate(&urdf, demo.path.as_ref(), &grid).unwrap();
+    for (x, y) in
+        a.m.iter()
+            .chain(&a.c)
+            .chain(&a.g)
+            .zip(b.m.iter().chain(&b.c).chain(&b.g))
+    {
+        assert!((x - y).abs() < 1e-10);
+    }
+}
