@@ -4,9 +4,11 @@
 //! becomes a joint path through the robot's inverse kinematics ([`IkPath`]).
 
 mod ik;
+mod spline;
 mod tool;
 
 pub use ik::IkPath;
+pub use spline::{chord_knots, JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
 pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
 
 use crate::error::Result;

@@ -153,11 +153,18 @@ impl Chain {
     /// `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)` (no friction) into `tau`.
     pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
         let p = self.placements(q);
-        self.pass(&p, Some(qd), qdd, true, tau);
+        let mut sweep = Sweep::<true>::new(qd, qdd, -self.gravity);
+        for (i, joint) in self.joints.iter().enumerate() {
+            sweep.forward(i, joint, &p);
+        }
+        for (i, joint) in self.joints.iter().enumerate().rev() {
+            tau[i] = sweep.backward(i, joint, &p);
+        }
     }
 
-    /// The three path coefficients `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q)`, sharing
-    /// one evaluation of the body placements.
+    /// The three path coefficients `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q)`: one
+    /// evaluation of the body placements, three sweeps interleaved in one loop (they are
+    /// independent, so the CPU overlaps them), the two at rest without velocity terms.
     pub fn path_coefficients(
         &self,
         q: &[f64],
@@ -169,60 +176,19 @@ impl Chain {
     ) {
         let p = self.placements(q);
         let zero = [0.0; MAX_DOF];
-        self.pass(&p, None, &zero[..self.dof()], true, g);
-        self.pass(&p, None, dq, false, m);
-        self.pass(&p, Some(dq), ddq, false, c);
-    }
-
-    /// One Newton–Euler sweep; `qd = None` means zero velocity, `gravity` whether it acts.
-    fn pass(
-        &self,
-        p: &Placements,
-        qd: Option<&[f64]>,
-        qdd: &[f64],
-        gravity: bool,
-        tau: &mut [f64],
-    ) {
-        let mut wrench: Wrenches = [(Vector3::zeros(), Vector3::zeros()); MAX_DOF];
-        let (mut w, mut v) = (Vector3::zeros(), Vector3::zeros());
-        let mut dw = Vector3::zeros();
-        let mut dv = if gravity {
-            -self.gravity
-        } else {
-            Vector3::zeros()
-        };
+        let zero = &zero[..self.dof()];
+        let mut sg = Sweep::<false>::new(zero, zero, -self.gravity);
+        let mut sm = Sweep::<false>::new(zero, dq, Vector3::zeros());
+        let mut sc = Sweep::<true>::new(dq, ddq, Vector3::zeros());
         for (i, joint) in self.joints.iter().enumerate() {
-            let (e, r) = (p.rot[i].transpose(), p.pos[i]);
-            let s = joint.axis.into_inner();
-            let rate = qd.map_or(0.0, |qd| qd[i]);
-            (v, dv) = (e * (v + w.cross(&r)), e * (dv + dw.cross(&r)));
-            (w, dw) = (e * w, e * dw);
-            let ds = s * rate;
-            match joint.kind {
-                JointKind::Revolute => {
-                    w += ds;
-                    dw += s * qdd[i] + w.cross(&ds);
-                    dv += v.cross(&ds);
-                }
-                JointKind::Prismatic => {
-                    v += ds;
-                    dv += s * qdd[i] + w.cross(&ds);
-                }
-            }
-            wrench[i] = joint.body_wrench(&w, &v, &dw, &dv);
+            sg.forward(i, joint, &p);
+            sm.forward(i, joint, &p);
+            sc.forward(i, joint, &p);
         }
-        for i in (0..self.dof()).rev() {
-            let (n, f) = wrench[i];
-            let joint = &self.joints[i];
-            tau[i] = match joint.kind {
-                JointKind::Revolute => joint.axis.dot(&n),
-                JointKind::Prismatic => joint.axis.dot(&f),
-            };
-            if i > 0 {
-                let (rf, r) = (p.rot[i] * f, p.pos[i]);
-                wrench[i - 1].0 += p.rot[i] * n + r.cross(&rf);
-                wrench[i - 1].1 += rf;
-            }
+        for (i, joint) in self.joints.iter().enumerate().rev() {
+            g[i] = sg.backward(i, joint, &p);
+            m[i] = sm.backward(i, joint, &p);
+            c[i] = sc.backward(i, joint, &p);
         }
     }
 
@@ -264,7 +230,7 @@ impl Chain {
 
 impl ChainJoint {
     /// `I a + v ×* I v` for the body with twist `(w, v)` and acceleration `(dw, dv)`.
-    fn body_wrench(
+    fn body_wrench<const MOVING: bool>(
         &self,
         w: &Vector3<f64>,
         v: &Vector3<f64>,
@@ -274,9 +240,83 @@ impl ChainJoint {
         let (m, h, io) = (self.body.mass, self.h, &self.i_origin);
         let n_a = io * dw + h.cross(dv);
         let f_a = dv * m - h.cross(dw);
+        if !MOVING {
+            return (n_a, f_a);
+        }
         let n_v = io * w + h.cross(v);
         let f_v = v * m - h.cross(w);
         (n_a + w.cross(&n_v) + v.cross(&f_v), f_a + w.cross(&f_v))
+    }
+}
+
+/// One Newton–Euler sweep: the current body's twist `(w, v)` and acceleration `(dw, dv)`, and
+/// the body wrenches. `MOVING = false` means zero velocity (`qd` unused, no velocity terms).
+struct Sweep<'a, const MOVING: bool> {
+    qd: &'a [f64],
+    qdd: &'a [f64],
+    w: Vector3<f64>,
+    v: Vector3<f64>,
+    dw: Vector3<f64>,
+    dv: Vector3<f64>,
+    wrench: Wrenches,
+}
+
+impl<'a, const MOVING: bool> Sweep<'a, MOVING> {
+    /// A sweep from a base at rest with linear acceleration `base_accel` (−g for gravity).
+    fn new(qd: &'a [f64], qdd: &'a [f64], base_accel: Vector3<f64>) -> Self {
+        let z = Vector3::zeros();
+        Sweep {
+            qd,
+            qdd,
+            w: z,
+            v: z,
+            dw: z,
+            dv: base_accel,
+            wrench: [(z, z); MAX_DOF],
+        }
+    }
+
+    /// Outward step to body `i`: its twist, acceleration and `I a + v ×* I v`.
+    fn forward(&mut self, i: usize, joint: &ChainJoint, p: &Placements) {
+        let (rot, r) = (&p.rot[i], p.pos[i]);
+        let s = joint.axis.into_inner();
+        self.dv = rot.tr_mul(&(self.dv + self.dw.cross(&r)));
+        self.dw = rot.tr_mul(&self.dw);
+        if MOVING {
+            self.v = rot.tr_mul(&(self.v + self.w.cross(&r)));
+            self.w = rot.tr_mul(&self.w);
+            let ds = s * self.qd[i];
+            match joint.kind {
+                JointKind::Revolute => {
+                    self.w += ds;
+                    self.dw += self.w.cross(&ds);
+                    self.dv += self.v.cross(&ds);
+                }
+                JointKind::Prismatic => {
+                    self.v += ds;
+                    self.dv += self.w.cross(&ds);
+                }
+            }
+        }
+        match joint.kind {
+            JointKind::Revolute => self.dw += s * self.qdd[i],
+            JointKind::Prismatic => self.dv += s * self.qdd[i],
+        }
+        self.wrench[i] = joint.body_wrench::<MOVING>(&self.w, &self.v, &self.dw, &self.dv);
+    }
+
+    /// Inward step from body `i`: its joint torque; its wrench passed on to the parent.
+    fn backward(&mut self, i: usize, joint: &ChainJoint, p: &Placements) -> f64 {
+        let (n, f) = self.wrench[i];
+        if i > 0 {
+            let (rf, r) = (p.rot[i] * f, p.pos[i]);
+            self.wrench[i - 1].0 += p.rot[i] * n + r.cross(&rf);
+            self.wrench[i - 1].1 += rf;
+        }
+        match joint.kind {
+            JointKind::Revolute => joint.axis.dot(&n),
+            JointKind::Prismatic => joint.axis.dot(&f),
+        }
     }
 }
 
