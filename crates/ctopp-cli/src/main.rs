@@ -207,6 +207,10 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         .iter()
         .map(output::SimulationSummary::from)
         .collect();
+    summary.warnings = options.warnings.clone();
+    for w in &summary.warnings {
+        eprintln!("ctopp: warning: {w}");
+    }
     let files = output::write_all(
         out,
         &output::Outputs {

@@ -43,6 +43,8 @@ pub struct Summary {
     /// Simulation checks (`ctopp verify`): open loop, then closed loop.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub simulation: Vec<SimulationSummary>,
+    /// Warnings about the problem (e.g. the path leaving joint position limits).
+    pub warnings: Vec<String>,
 }
 
 /// Tracking figures of one simulation, for `summary.json` and the terminal.
@@ -203,6 +205,7 @@ impl Summary {
             },
             guarantee: None,
             simulation: Vec::new(),
+            warnings: Vec::new(),
         }
     }
 }

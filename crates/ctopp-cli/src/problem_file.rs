@@ -7,9 +7,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
+use ctopp::robot::JointInfo;
 use ctopp::{
-    Boundary, EllipticArc, Grid, IkPath, Limits, Line, Objective, Problem, Robot, Scara,
-    ScaraParams, SolverChoice, ToolPath,
+    Boundary, EllipticArc, Grid, IkPath, JointPath, JointSplinePath, LimitPolicy, Limits, Line,
+    Objective, Problem, Robot, Scara, ScaraParams, SolverChoice, SplineEnds, ToolPath, UrdfOptions,
+    UrdfRobot,
 };
 use serde::Deserialize;
 
@@ -40,14 +42,27 @@ struct ProblemFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RobotSection {
-    model: String,
+    model: Option<String>,
     lengths: Option<[f64; 2]>,
     l0: Option<f64>,
     masses: Option<[f64; 4]>,
     inertias: Option<[f64; 4]>,
-    gravity: Option<f64>,
+    gravity: Option<Gravity>,
     elbow: Option<f64>,
     stroke: Option<[f64; 2]>,
+    /// A URDF file, relative to the problem file.
+    urdf: Option<String>,
+    base_link: Option<String>,
+    tip_link: Option<String>,
+    ignore_damping: Option<bool>,
+}
+
+/// `gravity`: a magnitude along −z (built-in SCARA) or a vector in the base frame (URDF).
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(untagged)]
+enum Gravity {
+    Magnitude(f64),
+    Vector([f64; 3]),
 }
 
 #[derive(Debug, Deserialize)]
@@ -63,6 +78,11 @@ struct PathSection {
     start: Option<[f64; 3]>,
     end: Option<[f64; 3]>,
     end_yaw: Option<f64>,
+    waypoints: Option<Vec<Vec<f64>>>,
+    knots: Option<Vec<f64>>,
+    ends: Option<String>,
+    file: Option<String>,
+    position_limits: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -192,8 +212,10 @@ pub struct RunOptions {
     pub solver: SolverChoice,
     /// Limits held on the sampled trajectory (the default), or `None` for the plain grid solution.
     pub guarantee: Option<ctopp::LimitGuarantee>,
-    /// Where each limit came from (`"problem file"` or `"robot model"`), for the summary.
+    /// Where each limit came from (`"problem file"`, `"robot model"`, `"URDF effort"`…).
     pub limit_sources: Vec<(String, String)>,
+    /// Things the user should know that do not stop the run (a path leaving position limits).
+    pub warnings: Vec<String>,
 }
 
 /// A parsed problem file: the library problem and the run options.
@@ -220,12 +242,21 @@ pub fn parse(text: &str, base: &Path) -> Result<LoadedProblem> {
     build(file, base).map_err(|e| locate_library_error(e, text))
 }
 
-fn build(file: ProblemFile, _base: &Path) -> Result<LoadedProblem> {
-    let scara = Arc::new(build_scara(&file.robot)?);
-    let robot: Arc<dyn Robot> = scara.clone();
-    let tool = build_tool_path(&file.path)?;
-    let path = IkPath::new(robot.clone(), tool)?;
-    let (limits, limit_sources) = build_limits(&file.limits, scara.params(), robot.dof())?;
+fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
+    let (robot, model_label) = build_robot(&file.robot, base)?;
+    let mut warnings = Vec::new();
+    let path: Arc<dyn JointPath> = if file.path.kind == "waypoints" {
+        Arc::new(build_spline(
+            &file.path,
+            robot.as_ref(),
+            base,
+            &mut warnings,
+        )?)
+    } else {
+        Arc::new(IkPath::new(robot.clone(), build_tool_path(&file.path)?)?)
+    };
+    let (limits, limit_sources) =
+        build_limits(&file.limits, &robot.joints(), model_label, robot.dof())?;
     let points = usize::try_from(file.grid.points).map_err(|_| {
         ctopp::Error::invalid(
             "grid.points",
@@ -234,7 +265,7 @@ fn build(file: ProblemFile, _base: &Path) -> Result<LoadedProblem> {
     })?;
     let problem = Problem {
         robot,
-        path: Arc::new(path),
+        path,
         limits,
         objective: Objective {
             energy: file.objective.energy,
@@ -260,8 +291,117 @@ fn build(file: ProblemFile, _base: &Path) -> Result<LoadedProblem> {
             },
             guarantee: guarantee_settings(&file.guarantee)?,
             limit_sources,
+            warnings,
         },
     })
+}
+
+/// The built-in SCARA or a URDF robot, with the label its model limits get in the summary.
+fn build_robot(r: &RobotSection, base: &Path) -> Result<(Arc<dyn Robot>, &'static str)> {
+    match (&r.model, &r.urdf) {
+        (Some(_), Some(_)) => bail!(ctopp::Error::invalid(
+            "robot.urdf",
+            "give either `model` (a built-in robot) or `urdf` (a URDF file), not both"
+        )),
+        (None, None) => bail!(ctopp::Error::invalid(
+            "robot.model",
+            "is required: `model = \"scara\"`, or `urdf = \"arm.urdf\"` for a URDF robot"
+        )),
+        (Some(_), None) => Ok((Arc::new(build_scara(r)?), "robot model")),
+        (None, Some(file)) => Ok((Arc::new(build_urdf(r, file, base)?), "URDF")),
+    }
+}
+
+fn build_urdf(r: &RobotSection, file: &str, base: &Path) -> Result<UrdfRobot> {
+    let scara_keys = [
+        ("lengths", r.lengths.is_some()),
+        ("l0", r.l0.is_some()),
+        ("masses", r.masses.is_some()),
+        ("inertias", r.inertias.is_some()),
+        ("elbow", r.elbow.is_some()),
+        ("stroke", r.stroke.is_some()),
+    ];
+    if let Some((key, _)) = scara_keys.iter().find(|(_, set)| *set) {
+        bail!(ctopp::Error::invalid(
+            format!("robot.{key}"),
+            "belongs to the built-in SCARA; a URDF robot takes urdf, base_link, tip_link, gravity, ignore_damping"
+        ));
+    }
+    let gravity = match r.gravity {
+        None => [0.0, 0.0, -9.81],
+        Some(Gravity::Vector(g)) => g,
+        Some(Gravity::Magnitude(g)) => bail!(ctopp::Error::invalid(
+            "robot.gravity",
+            format!("for a URDF robot is a vector in the base frame, e.g. [0, 0, -{g}]")
+        )),
+    };
+    let options = UrdfOptions {
+        base_link: r.base_link.clone(),
+        tip_link: r.tip_link.clone(),
+        gravity,
+        ignore_damping: r.ignore_damping.unwrap_or(false),
+    };
+    Ok(UrdfRobot::from_file(base.join(file), &options)?)
+}
+
+/// A joint-space spline through `waypoints`, or through the samples of a CSV `file`.
+fn build_spline(
+    p: &PathSection,
+    robot: &dyn Robot,
+    base: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<JointSplinePath> {
+    refuse_keys_of_other_kinds(
+        p,
+        &["waypoints", "knots", "ends", "file", "position_limits"],
+    )?;
+    let ends = SplineEnds::parse(p.ends.as_deref().unwrap_or("natural"))?;
+    let policy = match p.position_limits.as_deref().unwrap_or("error") {
+        "error" => LimitPolicy::Error,
+        "warn" => LimitPolicy::Warn,
+        other => bail!(ctopp::Error::invalid(
+            "path.position_limits",
+            format!("must be \"error\" or \"warn\", got \"{other}\"")
+        )),
+    };
+    let spline = match (&p.waypoints, &p.file) {
+        (Some(w), None) => JointSplinePath::through(w, p.knots.as_deref(), ends)?,
+        (None, Some(file)) => {
+            if p.knots.is_some() {
+                bail!(ctopp::Error::invalid(
+                    "path.knots",
+                    "does not apply to a path file: its first column is s"
+                ));
+            }
+            let path = base.join(file);
+            let text = std::fs::read_to_string(&path)
+                .map_err(|e| anyhow!("cannot read the path file {}: {e}", path.display()))?;
+            JointSplinePath::from_csv_str(&text, ends)
+                .with_context(|| format!("in path file {}", path.display()))?
+        }
+        _ => bail!(ctopp::Error::invalid(
+            "path.waypoints",
+            "kind = \"waypoints\" needs either `waypoints = [[...], ...]` or `file = \"path.csv\"`"
+        )),
+    };
+    if spline.dof() != robot.dof() {
+        bail!(ctopp::Error::invalid(
+            "path.waypoints",
+            format!(
+                "have {} joint values each but the robot has {} joints",
+                spline.dof(),
+                robot.dof()
+            )
+        ));
+    }
+    let joints = robot.joints();
+    for v in spline.check_waypoints(&joints, policy)? {
+        warnings.push(format!("waypoint at s = {:.6}: {v}", v.s));
+    }
+    for v in spline.position_violations(&joints) {
+        warnings.push(format!("the path leaves the position limits: {v}"));
+    }
+    Ok(spline)
 }
 
 fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarantee>> {
@@ -281,14 +421,27 @@ fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarant
 }
 
 fn build_scara(r: &RobotSection) -> Result<Scara> {
-    if r.model != "scara" {
+    let model = r.model.as_deref().unwrap_or_default();
+    if model != "scara" {
         bail!(ctopp::Error::invalid(
             "robot.model",
             format!(
-                "unknown built-in model \"{}\"; the built-in models are: \"scara\"",
-                r.model
+                "unknown built-in model \"{model}\"; the built-in models are: \"scara\" (or give `urdf = \"arm.urdf\"`)"
             )
         ));
+    }
+    for (key, set) in [
+        ("urdf", r.urdf.is_some()),
+        ("base_link", r.base_link.is_some()),
+        ("tip_link", r.tip_link.is_some()),
+        ("ignore_damping", r.ignore_damping.is_some()),
+    ] {
+        if set {
+            bail!(ctopp::Error::invalid(
+                format!("robot.{key}"),
+                "applies to URDF robots only"
+            ));
+        }
     }
     let mut p = ScaraParams::default();
     if let Some(l) = r.lengths {
@@ -301,7 +454,14 @@ fn build_scara(r: &RobotSection) -> Result<Scara> {
         .inertias
         .unwrap_or_else(|| ScaraParams::default_inertias(p.lengths, p.masses));
     p.l0 = r.l0.unwrap_or(p.l0);
-    p.gravity = r.gravity.unwrap_or(p.gravity);
+    p.gravity = match r.gravity {
+        None => p.gravity,
+        Some(Gravity::Magnitude(g)) => g,
+        Some(Gravity::Vector(_)) => bail!(ctopp::Error::invalid(
+            "robot.gravity",
+            "for the built-in SCARA is a magnitude along −z (m/s²), e.g. 9.81"
+        )),
+    };
     p.elbow = r.elbow.unwrap_or(p.elbow);
     if let Some([lo, hi]) = r.stroke {
         p.stroke = (lo, hi);
@@ -325,7 +485,7 @@ fn build_tool_path(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
         "line" => &["start", "end", "yaw", "end_yaw"],
         other => bail!(ctopp::Error::invalid(
             "path.kind",
-            format!("unknown path kind \"{other}\"; use \"ellipse\", \"arc\" or \"line\"")
+            format!("unknown path kind \"{other}\"; use \"ellipse\", \"arc\", \"line\" or \"waypoints\"")
         )),
     };
     refuse_keys_of_other_kinds(p, allowed)?;
@@ -367,6 +527,12 @@ fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> Result<()> {
         ("start", p.start.is_some()),
         ("end", p.end.is_some()),
         ("end_yaw", p.end_yaw.is_some()),
+        ("yaw", p.yaw.is_some()),
+        ("waypoints", p.waypoints.is_some()),
+        ("knots", p.knots.is_some()),
+        ("ends", p.ends.is_some()),
+        ("file", p.file.is_some()),
+        ("position_limits", p.position_limits.is_some()),
     ];
     for (key, is_set) in present {
         if is_set && !allowed.contains(&key) {
@@ -385,7 +551,8 @@ fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> Result<()> {
 
 fn build_limits(
     l: &LimitsSection,
-    params: &ScaraParams,
+    joints: &[JointInfo],
+    model: &str,
     dof: usize,
 ) -> Result<(Limits, Vec<(String, String)>)> {
     let mut sources = Vec::new();
@@ -414,8 +581,8 @@ fn build_limits(
             }
         }
         (None, None, None) => {
-            sources.push(("torque".into(), "robot model".into()));
-            Limits::symmetric(&params.effort)
+            sources.push(("torque".into(), model_source(model, "effort")));
+            Limits::symmetric(&model_efforts(joints)?)
         }
         _ => bail!(ctopp::Error::invalid(
             "limits.torque",
@@ -426,11 +593,45 @@ fn build_limits(
     limits.acceleration = l.acceleration.clone();
     if l.velocity.is_some() {
         sources.push(("velocity".into(), "problem file".into()));
+    } else if let Some(v) = joints
+        .iter()
+        .map(|j| j.velocity)
+        .collect::<Option<Vec<f64>>>()
+    {
+        sources.push(("velocity".into(), model_source(model, "velocity")));
+        limits.velocity = Some(v);
     }
     if l.acceleration.is_some() {
         sources.push(("acceleration".into(), "problem file".into()));
     }
     Ok((limits, sources))
+}
+
+/// `"robot model"` for a built-in model, `"URDF effort"` / `"URDF velocity"` for a URDF.
+fn model_source(model: &str, what: &str) -> String {
+    if model == "URDF" {
+        format!("URDF {what}")
+    } else {
+        model.to_string()
+    }
+}
+
+/// The model's effort limit of every joint; an error naming the first joint without one.
+fn model_efforts(joints: &[JointInfo]) -> Result<Vec<f64>> {
+    joints
+        .iter()
+        .map(|j| {
+            j.effort.ok_or_else(|| {
+                anyhow!(ctopp::Error::invalid(
+                    "limits.torque",
+                    format!(
+                        "is required: the robot model gives no effort limit for joint `{}`",
+                        j.name
+                    )
+                ))
+            })
+        })
+        .collect()
 }
 
 /// Rewrites a TOML/serde error: keeps its line and column and suggests the nearest key.

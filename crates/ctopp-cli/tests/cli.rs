@@ -366,3 +366,123 @@ fn guaranteed_mode_is_the_default_and_plain_turns_it_off() {
     assert!(worst(&g) <= 1.001, "guaranteed {}", worst(&g));
     assert!(worst(&p) > 1.001, "plain {}", worst(&p));
 }
+
+// ---- URDF robots and joint-space paths ----
+
+fn repo_examples() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+/// Runs `ctopp solve` on a file of `examples/` and returns its summary.
+fn solve_example(name: &str, extra: &[&str]) -> Value {
+    let dir = tempfile::tempdir().unwrap();
+    let file = repo_examples().join(name);
+    let out = dir.path().join("out");
+    let mut args = vec![
+        "solve",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ];
+    args.extend_from_slice(extra);
+    let run = ctopp(&args, dir.path());
+    assert!(run.status.success(), "{}", stderr(&run));
+    summary(&out)
+}
+
+#[test]
+fn scara_urdf_example_solves_like_the_demo() {
+    let s = solve_example("scara_urdf.toml", &["--plain"]);
+    let t = s["duration"].as_f64().unwrap();
+    // The demo's plain 1001-point duration; the path here is a spline of 401 IK samples.
+    assert!((t - 1.0955256).abs() < 1e-4 * 1.0955256, "{t}");
+    assert_eq!(
+        s["joint_names"],
+        serde_json::json!(["joint1", "joint2", "joint3", "joint4"])
+    );
+    assert_eq!(s["limits"]["sources"]["torque"], "URDF effort");
+    assert_eq!(s["limits"]["sources"]["velocity"], "URDF velocity");
+    assert_eq!(
+        s["limits"]["torque_max"],
+        serde_json::json!([8.0, 4.0, 1.0, 15.0])
+    );
+}
+
+#[test]
+fn panda_waypoints_example_solves_end_to_end() {
+    let s = solve_example("panda_waypoints.toml", &[]);
+    assert_eq!(s["joint_names"][6], "panda_joint7");
+    assert_eq!(s["limits"]["velocity"][0], 2.175);
+    assert!(s["guarantee"]["satisfied"].as_bool().unwrap());
+    let t = s["duration"].as_f64().unwrap();
+    assert!(t > 1.0 && t < 3.0, "{t}");
+}
+
+/// Writes `problem` (with `urdf` pointing at the repo's example URDFs) and solves it.
+fn solve_text(problem: &str) -> Output {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = repo_examples().join("urdf");
+    let text = problem.replace("URDF_DIR", urdf.to_str().unwrap());
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    )
+}
+
+#[test]
+fn urdf_problem_errors_are_clear() {
+    let robot = "[robot]\nurdf = \"URDF_DIR/panda.urdf\"\ntip_link = \"panda_hand_tcp\"\n";
+    let wp7 = "[[0,-0.7,0,-2.3,0,1.5,0.7],[0.5,-0.3,0.2,-1.9,0.3,1.9,1.2]]";
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (
+            format!("{robot}[path]\nkind = \"ellipse\"\ncenter=[0,0.3,0.2]\nu=[0.3,0,0]\nv=[0,0,0.1]\n"),
+            vec!["tool kinematics", "joint-space path"],
+        ),
+        (
+            format!("{robot}model = \"scara\"\n[path]\nkind = \"waypoints\"\nwaypoints = {wp7}\n"),
+            vec!["robot.urdf", "not both"],
+        ),
+        (
+            format!("{robot}[path]\nkind = \"waypoints\"\nwaypoints = [[0,0,0],[1,1,1]]\n"),
+            vec!["path.waypoints", "7 joints"],
+        ),
+        (
+            format!("{robot}[path]\nkind = \"waypoints\"\nwaypoints = [[0,-0.7,0,-2.3,0,1.5,0.7],[0.5,-0.3,0.2,0.5,0.3,1.9,1.2]]\n"),
+            vec!["path.waypoints[1][3]", "panda_joint4", "position limits"],
+        ),
+        (
+            "[robot]\nurdf = \"URDF_DIR/ur5.urdf\"\n[path]\nkind = \"waypoints\"\nwaypoints = [[0]]\n".to_string(),
+            vec!["tip_link", "`tool0`", "`ee_link`"],
+        ),
+        (
+            format!("{robot}gravity = 9.81\n[path]\nkind = \"waypoints\"\nwaypoints = {wp7}\n"),
+            vec!["robot.gravity", "vector"],
+        ),
+        (
+            format!("{robot}[path]\nkind = \"waypoints\"\nfile = \"missing.csv\"\n"),
+            vec!["path file", "missing.csv"],
+        ),
+    ];
+    for (text, needles) in cases {
+        let out = solve_text(&text);
+        let msg = stderr(&out);
+        assert!(!out.status.success(), "expected failure for:\n{text}");
+        for n in needles {
+            assert!(msg.contains(n), "message lacks {n:?}:\n{msg}");
+        }
+    }
+}
+
+#[test]
+fn waypoints_outside_limits_can_be_a_warning() {
+    let text = "[robot]\nurdf = \"URDF_DIR/panda.urdf\"\ntip_link = \"panda_hand_tcp\"\n[path]\nkind = \"waypoints\"\nposition_limits = \"warn\"\nwaypoints = [[0,-0.7,0,-2.3,0,1.5,0.7],[0.5,-0.3,0.2,0.05,0.3,1.9,1.2]]\n[grid]\npoints = 101\n";
+    let out = solve_text(text);
+    let msg = stderr(&out);
+    assert!(out.status.success(), "{msg}");
+    assert!(
+        msg.contains("warning") && msg.contains("panda_joint4"),
+        "{msg}"
+    );
+}

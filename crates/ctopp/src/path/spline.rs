@@ -5,6 +5,9 @@ use super::JointPath;
 use crate::error::{check_finite, Error, Result};
 use crate::robot::JointInfo;
 
+/// Excess over a position limit below which a value counts as on the limit (rounding).
+pub const POSITION_TOLERANCE: f64 = 1e-9;
+
 /// End conditions of the spline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SplineEnds {
@@ -223,7 +226,7 @@ impl JointSplinePath {
                     continue;
                 };
                 let v = self.values[k * self.dof + j];
-                if v < lo || v > hi {
+                if v < lo - POSITION_TOLERANCE || v > hi + POSITION_TOLERANCE {
                     let bound = if v < lo { lo } else { hi };
                     if policy == LimitPolicy::Error {
                         return Err(Error::invalid(
@@ -265,10 +268,10 @@ impl JointSplinePath {
                         bound,
                     });
                 };
-                if v_max > hi {
+                if v_max > hi + POSITION_TOLERANCE {
                     report(s_max, v_max, hi);
                 }
-                if v_min < lo {
+                if v_min < lo - POSITION_TOLERANCE {
                     report(s_min, v_min, lo);
                 }
             }
