@@ -6,7 +6,8 @@ use std::sync::Arc;
 
 use ctopp::robot::PathCoefficients;
 use ctopp::{
-    demo_problem, solve, Error, Grid, Problem, Robot, Scara, SolverSettings, UrdfOptions, UrdfRobot,
+    demo_problem, solve, Error, Grid, Limits, Problem, Robot, Scara, SolverSettings, UrdfOptions,
+    UrdfRobot,
 };
 use serde_json::Value;
 
@@ -449,4 +450,46 @@ fn the_same_joint_path_gives_the_same_samples() {
     {
         assert!((x - y).abs() < 1e-10);
     }
+}
+
+#[test]
+fn panda_spline_duration_matches_toppra_with_pinocchio() {
+    let text =
+        std::fs::read_to_string(repo().join("crates/ctopp/tests/fixtures/toppra_panda.json"))
+            .unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    let options = UrdfOptions {
+        base_link: Some(fx["base_link"].as_str().unwrap().into()),
+        tip_link: Some(fx["tip_link"].as_str().unwrap().into()),
+        ..UrdfOptions::default()
+    };
+    let robot = UrdfRobot::from_file(repo().join(fx["urdf"].as_str().unwrap()), &options).unwrap();
+    let waypoints = rows(&fx["waypoints"]);
+    let ends = ctopp::SplineEnds::parse(fx["ends"].as_str().unwrap()).unwrap();
+    let path = ctopp::JointSplinePath::through(&waypoints, None, ends).unwrap();
+    for (a, b) in path.knots().iter().zip(floats(&fx["knots"])) {
+        assert!((a - b).abs() < 1e-14, "chord-length knots differ");
+    }
+    let effort: Vec<f64> = robot.joints().iter().map(|j| j.effort.unwrap()).collect();
+    let velocity: Vec<f64> = robot.joints().iter().map(|j| j.velocity.unwrap()).collect();
+    assert_eq!(effort, floats(&fx["torque_limits"]));
+    assert_eq!(velocity, floats(&fx["velocity_limits"]));
+    let problem = Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits: Limits::symmetric(&effort).with_velocity(&velocity),
+        objective: ctopp::Objective::time_only(),
+        boundary: ctopp::Boundary::default(),
+        grid: Grid::uniform(1001).unwrap(),
+    };
+    let t = solve(&problem, &SolverSettings::default())
+        .unwrap()
+        .terms
+        .duration;
+    let peer = fx["cases"][0]["duration_toppra"].as_f64().unwrap();
+    println!(
+        "panda spline: ctopp {t:.7} s, toppra {peer:.7} s, {:+.4} %",
+        (t / peer - 1.0) * 100.0
+    );
+    assert!((t - peer).abs() < 0.005 * peer, "{t} vs {peer}");
 }
