@@ -176,7 +176,11 @@ fn scara_urdf_gives_the_demo_duration() {
         robot: urdf,
         ..demo.clone()
     };
-    let settings = SolverSettings::default();
+    // the SOCP: the exact optimum of the discretized problem, as the cvxpy fixture has it
+    let settings = SolverSettings {
+        solver: ctopp::SolverChoice::Socp,
+        ..SolverSettings::default()
+    };
     let (a, b) = (
         solve(&demo, &settings).unwrap(),
         solve(&problem, &settings).unwrap(),

@@ -54,7 +54,9 @@ impl Default for SolverSettings {
 pub enum SolveStatus {
     /// Solved to the requested tolerance: a certified global optimum.
     Optimal,
-    /// Solved to a reduced accuracy (the solver's "almost solved").
+    /// Feasible, and within the certificate's gap of the optimum, but not to the requested
+    /// tolerance: the SOCP's reduced-accuracy stop, or a reachability profile whose certified
+    /// lower bound is not tight (the certificate says by how much at most).
     AlmostOptimal,
 }
 
@@ -62,7 +64,7 @@ impl std::fmt::Display for SolveStatus {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             SolveStatus::Optimal => "optimal",
-            SolveStatus::AlmostOptimal => "almost optimal (reduced accuracy)",
+            SolveStatus::AlmostOptimal => "near-optimal (feasible, within the certified gap)",
         })
     }
 }
