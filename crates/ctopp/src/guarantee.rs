@@ -83,35 +83,66 @@ pub fn solve_within_limits(
 ) -> Result<(Solution, Trajectory, GuaranteeReport)> {
     let started = Instant::now();
     let mut solution = solve(problem, settings)?;
-    let plain_time = started.elapsed();
-    let mut trajectory = solution.trajectory(problem, rate_hz)?;
+    let plain_solve = started.elapsed();
     let base = solution.constraints.clone();
     let mut backoff = Backoff::new(base.intervals(), problem.robot.dof());
+    let within = |r: &LimitRatios| max_ratio(r) <= 1.0 + guarantee.tolerance;
     let mut rounds = 0;
-    let (satisfied, ratios) = loop {
-        let ratios = measure(problem, &solution, &trajectory, &mut backoff);
-        let worst = max_ratio(&ratios);
-        if worst <= 1.0 + guarantee.tolerance || rounds == guarantee.max_rounds {
-            break (worst <= 1.0 + guarantee.tolerance, ratios);
+    let mut stuck = false;
+    // The grid phase: both sides of every grid point, where `s̈` jumps and the excess peaks;
+    // the geometry is already known there, so a check costs inverse dynamics only.
+    while rounds < guarantee.max_rounds {
+        let mut ratios = empty_ratios(&problem.limits);
+        check_grid_points(problem, &solution, &mut backoff, &mut ratios);
+        if within(&ratios) {
+            break;
         }
-        let tightened = tighten(&base, &backoff, &problem.limits, guarantee.tolerance);
-        let next = solve_rows(
+        match resolve(
             problem,
-            solution.samples.clone(),
-            tightened,
             settings,
-            solution.build_time,
-        );
-        match next {
-            Ok(s) => solution = s,
-            // Tightening made it infeasible: keep the last solution and say it is not certain.
-            Err(_) => break (false, ratios),
+            &solution,
+            &base,
+            &backoff,
+            guarantee.tolerance,
+        ) {
+            Some(next) => solution = next,
+            None => {
+                stuck = true;
+                break;
+            }
+        }
+        rounds += 1;
+    }
+    // The sample phase: the trajectory at the output rate, checked as the controller sees it.
+    let sampling_started = Instant::now();
+    let mut trajectory = solution.trajectory(problem, rate_hz)?;
+    let sampling = sampling_started.elapsed();
+    let ratios = loop {
+        let mut ratios = trajectory.limit_ratios(&problem.limits);
+        check_samples(problem, &solution, &trajectory, &mut backoff);
+        check_grid_points(problem, &solution, &mut backoff, &mut ratios);
+        if within(&ratios) || stuck || rounds >= guarantee.max_rounds {
+            break ratios;
+        }
+        match resolve(
+            problem,
+            settings,
+            &solution,
+            &base,
+            &backoff,
+            guarantee.tolerance,
+        ) {
+            Some(next) => solution = next,
+            None => {
+                stuck = true;
+                continue;
+            }
         }
         trajectory = solution.trajectory(problem, rate_hz)?;
         rounds += 1;
     };
     let report = GuaranteeReport {
-        satisfied,
+        satisfied: within(&ratios),
         tolerance: guarantee.tolerance,
         rounds,
         grid_points: solution.profile.s.len(),
@@ -122,10 +153,40 @@ pub fn solve_within_limits(
                 .acceleration
                 .map(|v| v.iter().map(|r| r - 1.0).collect()),
         },
-        plain_time,
+        plain_time: plain_solve + sampling,
         total_time: started.elapsed(),
     };
     Ok((solution, trajectory, report))
+}
+
+/// Re-solves with the back-off applied to the base rows; `None` if that is infeasible (then
+/// the last solution stands, reported as not within the tolerance).
+fn resolve(
+    problem: &Problem,
+    settings: &SolverSettings,
+    last: &Solution,
+    base: &Constraints,
+    backoff: &Backoff,
+    tolerance: f64,
+) -> Option<Solution> {
+    let tightened = tighten(base, backoff, &problem.limits, tolerance);
+    solve_rows(
+        problem,
+        last.samples.clone(),
+        tightened,
+        settings,
+        last.build_time,
+    )
+    .ok()
+}
+
+fn empty_ratios(l: &Limits) -> LimitRatios {
+    let n = l.torque_max.len();
+    LimitRatios {
+        torque: vec![0.0; n],
+        velocity: l.velocity.as_ref().map(|_| vec![0.0; n]),
+        acceleration: l.acceleration.as_ref().map(|_| vec![0.0; n]),
+    }
 }
 
 fn max_ratio(r: &LimitRatios) -> f64 {
@@ -135,19 +196,12 @@ fn max_ratio(r: &LimitRatios) -> f64 {
     all.into_iter().fold(0.0, f64::max)
 }
 
-/// Exact torque, velocity and acceleration at both sides of each grid point and at each
-/// sample; violations add to `backoff`. Returns the limit ratios over all checked points.
-fn measure(
-    problem: &Problem,
-    sol: &Solution,
-    tr: &Trajectory,
-    backoff: &mut Backoff,
-) -> LimitRatios {
+/// Violations at the output samples add to `backoff`.
+fn check_samples(problem: &Problem, sol: &Solution, tr: &Trajectory, backoff: &mut Backoff) {
     let n = problem.robot.dof();
-    let (p, samples, limits) = (&sol.profile, &sol.samples, &problem.limits);
+    let p = &sol.profile;
     let intervals = p.a.len();
     let mid = Midpoints::of(sol);
-    let mut ratios = tr.limit_ratios(limits);
     for j in 0..tr.len() {
         let k = p.s.partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
         let at = j * n..(j + 1) * n;
@@ -157,8 +211,22 @@ fn measure(
             qdd: &tr.qdd[at.clone()],
             tau: &tr.tau[at],
         };
-        record(backoff, limits, &mid, k, &point);
+        record(backoff, &problem.limits, &mid, k, &point);
     }
+}
+
+/// Exact torque, velocity and acceleration on both sides of each grid point (the end of
+/// interval k−1 and the start of interval k); violations add to `backoff`, ratios to `ratios`.
+fn check_grid_points(
+    problem: &Problem,
+    sol: &Solution,
+    backoff: &mut Backoff,
+    ratios: &mut LimitRatios,
+) {
+    let n = problem.robot.dof();
+    let (p, samples, limits) = (&sol.profile, &sol.samples, &problem.limits);
+    let intervals = p.a.len();
+    let mid = Midpoints::of(sol);
     let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     for k in 0..=intervals {
         let (q, dq, ddq) = (
@@ -167,7 +235,6 @@ fn measure(
             samples.at(&samples.ddq, k),
         );
         let b = p.b[k];
-        // s̈ jumps at a grid point: check the end of interval k−1 and the start of interval k.
         for side in [k.checked_sub(1), (k < intervals).then_some(k)]
             .into_iter()
             .flatten()
@@ -185,10 +252,9 @@ fn measure(
                 tau: &tau,
             };
             record(backoff, limits, &mid, side, &point);
-            update_ratios(&mut ratios, limits, &point);
+            update_ratios(ratios, limits, &point);
         }
     }
-    ratios
 }
 
 /// Torque and acceleration at the interval midpoints, where the rows hold them.
