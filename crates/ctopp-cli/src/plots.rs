@@ -56,17 +56,65 @@ pub fn write_all(
     if !simulations.is_empty() {
         figures.push(("tracking", tracking_panels(simulations)));
     }
+    let raster = Rasterizer::new();
     let mut names = Vec::new();
     for (name, panels) in figures {
         let size = (SIZE_PER_PANEL.0, SIZE_PER_PANEL.1 * panels.len() as u32);
-        let svg = dir.join(format!("{name}.svg"));
-        draw(SVGBackend::new(&svg, size).into_drawing_area(), &panels)?;
-        let png = dir.join(format!("{name}.png"));
-        draw(BitMapBackend::new(&png, size).into_drawing_area(), &panels)?;
+        let mut svg = String::new();
+        draw(
+            SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+            &panels,
+        )?;
+        std::fs::write(dir.join(format!("{name}.svg")), &svg)?;
+        std::fs::write(dir.join(format!("{name}.png")), raster.png(&svg, size)?)?;
         names.push(format!("{name}.svg"));
         names.push(format!("{name}.png"));
     }
     Ok(names)
+}
+
+/// PNGs are the SVGs rasterized by resvg (plotters' own bitmap text drops glyph parts left of
+/// the pen, such as the hook of `j` and combining dots).
+struct Rasterizer {
+    options: resvg::usvg::Options<'static>,
+}
+
+impl Rasterizer {
+    fn new() -> Self {
+        let mut options = resvg::usvg::Options::default();
+        let fonts = options.fontdb_mut();
+        fonts.load_system_fonts();
+        let family = fonts
+            .faces()
+            .find_map(|f| f.families.first().map(|(name, _)| name.clone()))
+            .unwrap_or_else(|| "DejaVu Sans".into());
+        if fonts
+            .faces()
+            .any(|f| f.families.iter().any(|(n, _)| n == "DejaVu Sans"))
+        {
+            fonts.set_sans_serif_family("DejaVu Sans");
+        } else {
+            fonts.set_sans_serif_family(family.clone());
+        }
+        options.font_family = family;
+        Rasterizer { options }
+    }
+
+    fn png(&self, svg: &str, (w, h): (u32, u32)) -> Result<Vec<u8>> {
+        let tree = resvg::usvg::Tree::from_str(svg, &self.options)
+            .map_err(|e| anyhow!("rasterizing a plot: {e}"))?;
+        let mut pixmap = resvg::tiny_skia::Pixmap::new(w, h)
+            .ok_or_else(|| anyhow!("rasterizing a plot: empty size {w}×{h}"))?;
+        pixmap.fill(resvg::tiny_skia::Color::WHITE);
+        resvg::render(
+            &tree,
+            resvg::tiny_skia::Transform::default(),
+            &mut pixmap.as_mut(),
+        );
+        pixmap
+            .encode_png()
+            .map_err(|e| anyhow!("encoding a plot as PNG: {e}"))
+    }
 }
 
 fn joint_names(problem: &Problem) -> Vec<String> {
