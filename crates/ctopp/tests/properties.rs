@@ -166,4 +166,24 @@ proptest! {
             "{} !< {}", wide.terms.duration, tight.terms.duration
         );
     }
+
+    /// Both solvers solve the same discretized problem: the SOCP's optimum lies between the
+    /// reachability profile's duration and its certified lower bound.
+    #[test]
+    fn reachability_and_socp_agree(case in cases()) {
+        let p = problem(&case, 1.0, 201);
+        let socp = solve(&p, &settings(SolverChoice::Socp));
+        let reach = solve(&p, &settings(SolverChoice::Reachability));
+        let (socp, reach) = match (socp, reach) {
+            (Ok(a), Ok(b)) => (a, b),
+            // both refuse, or neither: a start speed too fast to brake is the one refusal here
+            (Err(_), Err(_)) if case.start_speed > 0.0 => return Ok(()),
+            (a, b) => return Err(TestCaseError::fail(format!("one solver failed: socp {:?} / reach {:?}", a.err(), b.err()))),
+        };
+        let (ts, tr) = (socp.terms.duration, reach.terms.duration);
+        let lower = reach.report.certificate.map(|c| c.dual_objective).unwrap_or(tr);
+        prop_assert!(tr >= ts * (1.0 - 1e-6), "reachability {} below the SOCP optimum {}", tr, ts);
+        prop_assert!(ts >= lower * (1.0 - 1e-6), "SOCP {} below the certified bound {}", ts, lower);
+        prop_assert!((tr - ts) / ts < 2e-3, "gap {}", (tr - ts) / ts);
+    }
 }
