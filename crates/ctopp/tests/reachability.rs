@@ -328,7 +328,8 @@ fn unreachable_end_speed_is_located() {
     };
     println!("{}", Error::Infeasible(at.clone()));
     assert!(at.s > 0.5, "found at s = {}", at.s);
-    assert!(at.joint.is_some());
+    assert_eq!(at.limit, ctopp::LimitKind::Boundary);
+    assert!(at.detail.contains("boundary.end_speed"), "{}", at.detail);
 }
 
 #[test]

@@ -17,6 +17,9 @@ struct Culprit {
 
 /// `K_k` is empty although `K_{k+1} = next` is not: name the limit that binds at interval k.
 pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> InfeasibleAt {
+    if k + 1 == cons.intervals() && cons.b_end > 0.0 {
+        return end_speed(cons, k);
+    }
     let mut scratch = Scratch::new(cons);
     scratch.load(cons, k, EPS_BACKWARD);
     scratch.push_continuation(next);
@@ -62,6 +65,19 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
                 cons.s[k + 1]
             ),
         },
+    }
+}
+
+/// The last interval cannot end at the requested end speed.
+fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
+    InfeasibleAt {
+        s: cons.s[k],
+        joint: None,
+        limit: LimitKind::Boundary,
+        detail: format!(
+            "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower boundary.end_speed (0 stops at the end)",
+            cons.b_end.sqrt()
+        ),
     }
 }
 
