@@ -22,48 +22,51 @@ struct Cli {
     command: Command,
 }
 
+/// Where and how a solving command writes.
+#[derive(clap::Args)]
+struct OutputArgs {
+    /// Output folder.
+    #[arg(long, default_value = "ctopp-out")]
+    out: PathBuf,
+    /// Skip the plots.
+    #[arg(long)]
+    no_plots: bool,
+    /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
+    #[arg(long)]
+    plain: bool,
+}
+
+impl OutputArgs {
+    fn flags(&self, verify: Option<(f64, f64)>) -> Flags {
+        Flags {
+            no_plots: self.no_plots,
+            plain: self.plain,
+            verify,
+        }
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Solve the built-in example: the seed SCARA following its ellipse (SPEC §3).
     Demo {
-        /// Output folder.
-        #[arg(long, default_value = "ctopp-out")]
-        out: PathBuf,
-        /// Skip the plots.
-        #[arg(long)]
-        no_plots: bool,
-        /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
-        #[arg(long)]
-        plain: bool,
+        #[command(flatten)]
+        output: OutputArgs,
     },
     /// Solve a problem file (TOML; `ctopp example` prints one).
     Solve {
         /// The problem file.
         problem: PathBuf,
-        /// Output folder.
-        #[arg(long, default_value = "ctopp-out")]
-        out: PathBuf,
-        /// Skip the plots.
-        #[arg(long)]
-        no_plots: bool,
-        /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
-        #[arg(long)]
-        plain: bool,
+        #[command(flatten)]
+        output: OutputArgs,
     },
     /// Solve, then simulate the robot driven by the computed torques (open loop and with a
     /// computed-torque PD controller) and report how far it leaves the path.
     Verify {
         /// The problem file (default: the demo).
         problem: Option<PathBuf>,
-        /// Output folder.
-        #[arg(long, default_value = "ctopp-out")]
-        out: PathBuf,
-        /// Skip the plots.
-        #[arg(long)]
-        no_plots: bool,
-        /// The plain grid solution (see `solve --plain`).
-        #[arg(long)]
-        plain: bool,
+        #[command(flatten)]
+        output: OutputArgs,
         /// RK4 integration step (s); steps also end on every grid time.
         #[arg(long, default_value_t = 1e-4)]
         step: f64,
@@ -104,38 +107,19 @@ fn render_error(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Demo {
-            out,
-            no_plots,
-            plain,
-        } => {
+        Command::Demo { output } => {
             let loaded = problem_file::parse(problem_file::EXAMPLE, Path::new("."))?;
-            let flags = Flags {
-                no_plots,
-                plain,
-                verify: None,
-            };
-            solve_and_write(loaded, &out, flags, "the demo (seed SCARA, ellipse)")
+            let what = "the demo (seed SCARA, ellipse)";
+            solve_and_write(loaded, &output.out, output.flags(None), what)
         }
-        Command::Solve {
-            problem,
-            out,
-            no_plots,
-            plain,
-        } => {
+        Command::Solve { problem, output } => {
             let loaded = problem_file::load(&problem)?;
-            let flags = Flags {
-                no_plots,
-                plain,
-                verify: None,
-            };
-            solve_and_write(loaded, &out, flags, &problem.display().to_string())
+            let what = problem.display().to_string();
+            solve_and_write(loaded, &output.out, output.flags(None), &what)
         }
         Command::Verify {
             problem,
-            out,
-            no_plots,
-            plain,
+            output,
             step,
             omega,
         } => {
@@ -149,12 +133,8 @@ fn run(cli: Cli) -> Result<()> {
             if !(step.is_finite() && step > 0.0 && omega.is_finite() && omega > 0.0) {
                 anyhow::bail!("--step and --omega must be positive numbers (got {step}, {omega})");
             }
-            let flags = Flags {
-                no_plots,
-                plain,
-                verify: Some((step, omega)),
-            };
-            solve_and_write(loaded, &out, flags, &what)
+            let flags = output.flags(Some((step, omega)));
+            solve_and_write(loaded, &output.out, flags, &what)
         }
         Command::Example => {
             print!("{}", problem_file::EXAMPLE);

@@ -3,30 +3,35 @@
 
 use std::path::Path;
 
-#[test]
-fn kept_fuzz_inputs_never_panic() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/problem_file");
+/// Runs `check` on every UTF-8 input kept for `target`; returns how many files there were.
+fn replay(target: &str, check: impl Fn(&str)) -> usize {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../fuzz/regressions")
+        .join(target);
+    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     let mut count = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
+    for entry in entries {
         let bytes = std::fs::read(entry.unwrap().path()).unwrap();
         if let Ok(text) = std::str::from_utf8(&bytes) {
-            let _ = ctopp_cli::problem_file::parse(text, Path::new("."));
+            check(text);
         }
         count += 1;
     }
-    assert!(count > 0, "no inputs in {}", dir.display());
+    count
 }
 
 #[test]
-fn kept_urdf_fuzz_inputs_never_panic() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/regressions/urdf");
-    let mut count = 0;
-    for entry in std::fs::read_dir(&dir).unwrap() {
-        let bytes = std::fs::read(entry.unwrap().path()).unwrap();
-        if let Ok(text) = std::str::from_utf8(&bytes) {
-            let _ = ctopp::UrdfRobot::from_urdf_str(text, &ctopp::UrdfOptions::default());
-        }
-        count += 1;
-    }
-    assert!(count > 0, "no inputs in {}", dir.display());
+fn kept_problem_file_inputs_never_panic() {
+    let count = replay("problem_file", |text| {
+        let _ = ctopp_cli::problem_file::parse(text, Path::new("."));
+    });
+    assert!(count > 0, "no kept inputs");
+}
+
+#[test]
+fn kept_urdf_inputs_never_panic() {
+    let count = replay("urdf", |text| {
+        let _ = ctopp::UrdfRobot::from_urdf_str(text, &ctopp::UrdfOptions::default());
+    });
+    assert!(count > 0, "no kept inputs");
 }

@@ -84,8 +84,13 @@ pub fn solve_within_limits(
     let started = Instant::now();
     let mut solution = solve(problem, settings)?;
     let plain_solve = started.elapsed();
-    let base = solution.constraints.clone();
-    let mut backoff = Backoff::new(base.intervals(), problem.robot.dof());
+    let ctx = Context {
+        problem,
+        settings,
+        base: solution.constraints.clone(),
+        tolerance: guarantee.tolerance,
+    };
+    let mut backoff = Backoff::new(ctx.base.intervals(), problem.robot.dof());
     let within = |r: &LimitRatios| max_ratio(r) <= 1.0 + guarantee.tolerance;
     let mut rounds = 0;
     let mut stuck = false;
@@ -97,14 +102,7 @@ pub fn solve_within_limits(
         if within(&ratios) {
             break;
         }
-        match resolve(
-            problem,
-            settings,
-            &solution,
-            &base,
-            &backoff,
-            guarantee.tolerance,
-        ) {
+        match resolve(&ctx, &solution, &backoff) {
             Some(next) => solution = next,
             None => {
                 stuck = true;
@@ -124,14 +122,7 @@ pub fn solve_within_limits(
         if within(&ratios) || stuck || rounds >= guarantee.max_rounds {
             break ratios;
         }
-        match resolve(
-            problem,
-            settings,
-            &solution,
-            &base,
-            &backoff,
-            guarantee.tolerance,
-        ) {
+        match resolve(&ctx, &solution, &backoff) {
             Some(next) => solution = next,
             None => {
                 stuck = true;
@@ -159,22 +150,24 @@ pub fn solve_within_limits(
     Ok((solution, trajectory, report))
 }
 
+/// What every re-solve needs: the problem, the settings and the untightened rows.
+struct Context<'a> {
+    problem: &'a Problem,
+    settings: &'a SolverSettings,
+    base: Constraints,
+    tolerance: f64,
+}
+
 /// Re-solves with the back-off applied to the base rows; `None` if that is infeasible (then
 /// the last solution stands, reported as not within the tolerance).
-fn resolve(
-    problem: &Problem,
-    settings: &SolverSettings,
-    last: &Solution,
-    base: &Constraints,
-    backoff: &Backoff,
-    tolerance: f64,
-) -> Option<Solution> {
-    let tightened = tighten(base, backoff, &problem.limits, tolerance);
+fn resolve(ctx: &Context<'_>, last: &Solution, backoff: &Backoff) -> Option<Solution> {
+    let tightened = tighten(&ctx.base, backoff, &ctx.problem.limits, ctx.tolerance);
+    let samples = last.samples.clone();
     solve_rows(
-        problem,
-        last.samples.clone(),
+        ctx.problem,
+        samples,
         tightened,
-        settings,
+        ctx.settings,
         last.build_time,
     )
     .ok()
