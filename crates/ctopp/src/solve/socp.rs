@@ -1,9 +1,16 @@
-//! The SOCP of SPEC §2 for Clarabel.
+//! The SOCP of SPEC §2 for Clarabel, in scaled variables with `a` eliminated.
 //!
-//! Variables: `b_k` (k = 0…N), `a_k` (k < N), `c_k ≤ √b_k` (as `c_k² ≤ b_k`, interior k),
-//! `d_k ≥ 1/(c_k + c_{k+1})`, and for the objective's extra terms `w_k` (energy of interval k)
-//! and `u_ik ≥ |τ̃_ik − τ̃_i,k−1|`. Time is `Σ 2 Δs_k d_k`; the boundary `c_0, c_N` are the
-//! constants `√b_0, √b_N`, which keeps every cone strictly feasible.
+//! `a_k = (b_{k+1} − b_k)/(2Δs_k)` is substituted into every row, and the boundary values
+//! `b_0 = ṡ₀²`, `b_N = ṡ_T²` are constants, so there is no equality row. Each interior
+//! `b_k = σ_k β_k` with a reference speed² `σ_k` (the reachability solver's time-optimal
+//! profile, floored), so that `β_k ≈ 1` whatever the size of the motion. Variables:
+//! - `β_k`, `γ_k` (k = 1…N−1) with `γ_k² ≤ β_k`, i.e. `c_k = √σ_k γ_k ≤ √b_k`;
+//! - `ν_k` (k < N): interval k's cost (time, plus γ₁ × energy) in units of `2Δs_k/ē_k`,
+//!   `ē_k = √σ_k + √σ_{k+1}`: with `ε_k = (c_k + c_{k+1})/ē_k` the one cone
+//!   `ν_k ε_k ≥ 1 + γ₁ ‖τ̃_k‖²` states both `Δt_k ≥ 2Δs_k/(c_k + c_{k+1})` and the energy term;
+//! - `u_ik ≥ |τ̃_ik − τ̃_i,k−1|` (k ≥ 1) for the torque-variation term.
+//!
+//! The objective `Σ (2Δs_k/ē_k) ν_k + γ₂ Σ u_ik` is the original one, unscaled.
 
 use std::time::Instant;
 
@@ -19,6 +26,9 @@ use crate::problem::{Limits, Objective};
 use crate::profile::Profile;
 use crate::samples::PathSamples;
 
+/// Interior reference speeds² are at least this fraction of the largest one.
+const SCALE_FLOOR: f64 = 1e-4;
+
 /// A conic program `min qᵀx  s.t.  A x + s = b, s ∈ K` in triplet form.
 #[derive(Debug, Default)]
 pub struct ConicProgram {
@@ -29,6 +39,12 @@ pub struct ConicProgram {
     rows_v: Vec<f64>,
     pub b: Vec<f64>,
     pub cones: Vec<SupportedConeT<f64>>,
+    /// `b_k = speed_scale[k] · x[k − 1]` for interior k; the ends are `b_start`, `b_end`.
+    pub speed_scale: Vec<f64>,
+    b_start: f64,
+    b_end: f64,
+    /// Whether Clarabel should equilibrate (the torque-variation rows are not pre-scaled).
+    equilibrate: bool,
 }
 
 impl ConicProgram {
@@ -67,6 +83,16 @@ impl ConicProgram {
         )
     }
 
+    /// `b_k` at every grid point, from a solution `x`.
+    pub fn speeds(&self, x: &[f64]) -> Vec<f64> {
+        let n = self.speed_scale.len() - 1;
+        let mut b = Vec::with_capacity(n + 1);
+        b.push(self.b_start);
+        b.extend((1..n).map(|k| self.speed_scale[k] * x[k - 1]));
+        b.push(self.b_end);
+        b
+    }
+
     /// Residuals and objectives of a primal-dual pair, computed here, not by the solver.
     pub fn certificate(&self, x: &[f64], s: &[f64], z: &[f64]) -> Certificate {
         let mut ax = vec![0.0; self.b.len()];
@@ -96,41 +122,85 @@ impl ConicProgram {
 struct Layout {
     n: usize,
     dof: usize,
-    energy: bool,
     variation: bool,
 }
 
 impl Layout {
-    fn b(&self, k: usize) -> usize {
-        k
+    /// Interior points k = 1 … N−1.
+    fn interior(&self) -> usize {
+        self.n.saturating_sub(1)
     }
-    fn a(&self, k: usize) -> usize {
-        self.n + 1 + k
+    fn beta(&self, k: usize) -> usize {
+        k - 1
     }
-    /// `c_k` exists for interior points only (k = 1 … N−1).
-    fn c(&self, k: usize) -> usize {
-        2 * self.n + 1 + (k - 1)
+    fn gamma(&self, k: usize) -> usize {
+        self.interior() + k - 1
     }
-    fn d(&self, k: usize) -> usize {
-        3 * self.n + k
-    }
-    fn w(&self, k: usize) -> usize {
-        4 * self.n + k
+    fn nu(&self, k: usize) -> usize {
+        2 * self.interior() + k
     }
     fn u(&self, k: usize, i: usize) -> usize {
-        let base = 4 * self.n + if self.energy { self.n } else { 0 };
-        base + (k - 1) * self.dof + i
+        2 * self.interior() + self.n + (k - 1) * self.dof + i
     }
     fn n_vars(&self) -> usize {
-        let mut v = 4 * self.n;
-        if self.energy {
-            v += self.n;
-        }
+        let mut v = 2 * self.interior() + self.n;
         if self.variation && self.n > 1 {
             v += (self.n - 1) * self.dof;
         }
         v
     }
+}
+
+/// An affine expression `Σ coef·x + constant` with at most a few terms.
+#[derive(Clone, Copy, Default)]
+struct Affine {
+    terms: [(usize, f64); 3],
+    len: usize,
+    constant: f64,
+}
+
+impl Affine {
+    fn add(&mut self, j: usize, v: f64) {
+        if let Some(t) = self.terms[..self.len].iter_mut().find(|t| t.0 == j) {
+            t.1 += v;
+        } else {
+            self.terms[self.len] = (j, v);
+            self.len += 1;
+        }
+    }
+    fn terms(&self) -> &[(usize, f64)] {
+        &self.terms[..self.len]
+    }
+    fn scaled(mut self, f: f64) -> Self {
+        for t in &mut self.terms[..self.len] {
+            t.1 *= f;
+        }
+        self.constant *= f;
+        self
+    }
+}
+
+/// Reference speeds² `σ_k`: the reachability profile, floored, or 1 where it fails.
+fn speed_scale(cons: &Constraints) -> Vec<f64> {
+    let n = cons.intervals();
+    let mut sigma = match super::reach::solve(cons) {
+        Ok((profile, _)) => profile.b,
+        Err(_) => vec![1.0; n + 1],
+    };
+    let top = sigma[1..n].iter().fold(0.0f64, |m, v| m.max(*v));
+    let floor = if top > 0.0 && top.is_finite() {
+        SCALE_FLOOR * top
+    } else {
+        1.0
+    };
+    for v in &mut sigma[1..n] {
+        if !(v.is_finite() && *v >= floor) {
+            *v = floor;
+        }
+    }
+    sigma[0] = cons.b_start;
+    sigma[n] = cons.b_end;
+    sigma
 }
 
 /// Builds the SOCP of SPEC §2 for the given samples, constraints and objective.
@@ -145,20 +215,33 @@ pub fn build(
     let lay = Layout {
         n,
         dof,
-        energy: objective.energy > 0.0,
         variation: objective.torque_variation > 0.0,
     };
+    let energy = objective.energy > 0.0;
     let scale = objective.scale(limits);
+    let sigma = speed_scale(cons);
+    let root: Vec<f64> = sigma.iter().map(|v| v.sqrt()).collect();
     let mut p = ConicProgram {
         n_vars: lay.n_vars(),
         q: vec![0.0; lay.n_vars()],
+        b_start: cons.b_start,
+        b_end: cons.b_end,
+        equilibrate: lay.variation,
         ..Default::default()
     };
-    for k in 0..n {
-        p.q[lay.d(k)] = 2.0 * cons.ds[k];
-        if lay.energy {
-            p.q[lay.w(k)] = objective.energy;
-        }
+    // ē_k, the reference of c_k + c_{k+1} (positive: interior σ are, and N ≥ 2 or it is 0/0).
+    let e_ref: Vec<f64> = (0..n)
+        .map(|k| {
+            let e = root[k] + root[k + 1];
+            if e > 0.0 {
+                e
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    for (k, (ds, e)) in cons.ds.iter().zip(&e_ref).enumerate() {
+        p.q[lay.nu(k)] = 2.0 * ds / e;
     }
     if lay.variation {
         for k in 1..n {
@@ -167,86 +250,79 @@ pub fn build(
             }
         }
     }
-    // `√b_k` as an affine expression: a variable inside, a constant at the ends.
-    let root = |k: usize| -> (Option<usize>, f64) {
-        if k == 0 {
-            (None, cons.b_start.sqrt())
-        } else if k == n {
-            (None, cons.b_end.sqrt())
+    // `coef · b_k` as an affine expression: a scaled variable inside, a constant at the ends.
+    let b_term = |e: &mut Affine, k: usize, coef: f64| {
+        if k == 0 || k == n {
+            e.constant += coef * sigma[k];
         } else {
-            (Some(lay.c(k)), 0.0)
+            e.add(lay.beta(k), coef * sigma[k]);
         }
     };
-    // e_k = c_k + c_{k+1}: terms with sign `sign`, and its constant part.
-    let e_terms = |k: usize, sign: f64, terms: &mut Vec<(usize, f64)>| -> f64 {
-        let mut constant = 0.0;
+    // `alpha a_k + beta b̂_k + constant` with `a_k = (b_{k+1} − b_k)/(2Δs_k)`.
+    let row_expr = |k: usize, alpha: f64, beta: f64, constant: f64| -> Affine {
+        let mut e = Affine {
+            constant,
+            ..Default::default()
+        };
+        let h = alpha / (2.0 * cons.ds[k]);
+        b_term(&mut e, k, 0.5 * beta - h);
+        b_term(&mut e, k + 1, 0.5 * beta + h);
+        e
+    };
+    // Scaled midpoint torque τ̃_ik = (m a + c b̂ + g)/τ̄.
+    let torque = |k: usize, i: usize| -> Affine {
+        let j = k * dof + i;
+        row_expr(k, samples.m[j], samples.c[j], samples.g[j]).scaled(1.0 / scale[i])
+    };
+    // ε_k = (c_k + c_{k+1})/ē_k.
+    let eps = |k: usize, sign: f64| -> Affine {
+        let mut e = Affine::default();
         for kk in [k, k + 1] {
-            match root(kk) {
-                (Some(j), _) => terms.push((j, sign)),
-                (None, v) => constant += sign * v,
+            let f = sign * root[kk] / e_ref[k];
+            if kk == 0 || kk == n {
+                e.constant += f;
+            } else {
+                e.add(lay.gamma(kk), f);
             }
         }
-        constant
+        e
     };
-    // Scaled midpoint torque τ̃_ik = (m a + c b̂ + g)/τ̄ as (terms, constant).
-    let torque = |k: usize, i: usize, factor: f64| -> ([(usize, f64); 3], f64) {
-        let j = k * dof + i;
-        let f = factor / scale[i];
-        (
-            [
-                (lay.a(k), f * samples.m[j]),
-                (lay.b(k), f * 0.5 * samples.c[j]),
-                (lay.b(k + 1), f * 0.5 * samples.c[j]),
-            ],
-            f * samples.g[j],
-        )
-    };
-
-    // Zero cone: b_{k+1} − b_k − 2 Δs_k a_k = 0 and the boundary speeds.
-    let start = p.b.len();
-    for k in 0..n {
-        p.push(
-            &[
-                (lay.b(k + 1), 1.0),
-                (lay.b(k), -1.0),
-                (lay.a(k), -2.0 * cons.ds[k]),
-            ],
-            0.0,
-        );
-    }
-    p.push(&[(lay.b(0), 1.0)], -cons.b_start);
-    p.push(&[(lay.b(n), 1.0)], -cons.b_end);
-    p.push_cone(SupportedConeT::ZeroConeT(0), start);
 
     // Nonnegative cone: the rows, the velocity bounds, the variation bounds.
     let start = p.b.len();
     for k in 0..n {
         for row in cons.interval_rows(k) {
-            let t = [
-                (lay.a(k), row.alpha),
-                (lay.b(k), 0.5 * row.beta),
-                (lay.b(k + 1), 0.5 * row.beta),
-            ];
+            let e = row_expr(k, row.alpha, row.beta, 0.0);
+            let norm = e.terms().iter().fold(0.0f64, |m, t| m.max(t.1.abs()));
+            let e = if norm > 0.0 { e.scaled(1.0 / norm) } else { e };
+            let f = if norm > 0.0 { 1.0 / norm } else { 1.0 };
+            let t: Vec<(usize, f64)> = e.terms().to_vec();
             if row.hi.is_finite() {
-                p.push(&t.map(|(j, v)| (j, -v)), row.hi);
+                let neg: Vec<(usize, f64)> = t.iter().map(|&(j, v)| (j, -v)).collect();
+                p.push(&neg, f * row.hi - e.constant);
             }
             if row.lo.is_finite() {
-                p.push(&t, -row.lo);
+                p.push(&t, e.constant - f * row.lo);
             }
         }
     }
-    for k in 0..=n {
-        if cons.b_max[k].is_finite() && k != 0 && k != n {
-            p.push(&[(lay.b(k), -1.0)], cons.b_max[k]);
+    for (k, (b_max, sigma)) in cons.b_max.iter().zip(&sigma).enumerate().take(n).skip(1) {
+        if b_max.is_finite() {
+            p.push(&[(lay.beta(k), -1.0)], b_max / sigma);
         }
     }
     if lay.variation {
         for k in 1..n {
             for i in 0..dof {
-                let (now, c_now) = torque(k, i, 1.0);
-                let (before, c_before) = torque(k - 1, i, -1.0);
-                let diff: Vec<(usize, f64)> = now.iter().chain(&before).copied().collect();
-                let c = c_now + c_before;
+                let (now, before) = (torque(k, i), torque(k - 1, i));
+                let mut diff: Vec<(usize, f64)> = now.terms().to_vec();
+                for &(j, v) in before.terms() {
+                    match diff.iter_mut().find(|t| t.0 == j) {
+                        Some(t) => t.1 -= v,
+                        None => diff.push((j, -v)),
+                    }
+                }
+                let c = now.constant - before.constant;
                 let mut plus = vec![(lay.u(k, i), 1.0)];
                 plus.extend(diff.iter().map(|&(j, v)| (j, -v)));
                 p.push(&plus, -c);
@@ -258,44 +334,35 @@ pub fn build(
     }
     p.push_cone(SupportedConeT::NonnegativeConeT(0), start);
 
-    // Second-order cones: c_k² ≤ b_k as ‖(b_k − 1, 2c_k)‖ ≤ b_k + 1.
+    // Second-order cones: γ_k² ≤ β_k as ‖(β_k − 1, 2γ_k)‖ ≤ β_k + 1.
     for k in 1..n {
         let start = p.b.len();
-        p.push(&[(lay.b(k), 1.0)], 1.0);
-        p.push(&[(lay.b(k), 1.0)], -1.0);
-        p.push(&[(lay.c(k), 2.0)], 0.0);
+        p.push(&[(lay.beta(k), 1.0)], 1.0);
+        p.push(&[(lay.beta(k), 1.0)], -1.0);
+        p.push(&[(lay.gamma(k), 2.0)], 0.0);
         p.push_cone(SupportedConeT::SecondOrderConeT(3), start);
     }
-    // d_k e_k ≥ 1 as ‖(d − e, 2)‖ ≤ d + e.
+    // ν_k ε_k ≥ 1 + γ₁‖τ̃_k‖² as ‖(ν − ε, 2, 2√γ₁ τ̃)‖ ≤ ν + ε.
     for k in 0..n {
         let start = p.b.len();
-        let mut t = vec![(lay.d(k), 1.0)];
-        let c = e_terms(k, 1.0, &mut t);
-        p.push(&t, c);
-        let mut t = vec![(lay.d(k), 1.0)];
-        let c = e_terms(k, -1.0, &mut t);
-        p.push(&t, c);
-        p.push(&[], 2.0);
-        p.push_cone(SupportedConeT::SecondOrderConeT(3), start);
-    }
-    // w_k e_k ≥ 2 Δs_k ‖τ̃_k‖² as ‖(w − e, 2√(2Δs) τ̃)‖ ≤ w + e.
-    if lay.energy {
-        for k in 0..n {
-            let start = p.b.len();
-            let mut t = vec![(lay.w(k), 1.0)];
-            let c = e_terms(k, 1.0, &mut t);
-            p.push(&t, c);
-            let mut t = vec![(lay.w(k), 1.0)];
-            let c = e_terms(k, -1.0, &mut t);
-            p.push(&t, c);
-            let factor = 2.0 * (2.0 * cons.ds[k]).sqrt();
-            for i in 0..dof {
-                let (terms, c) = torque(k, i, factor);
-                p.push(&terms, c);
-            }
-            p.push_cone(SupportedConeT::SecondOrderConeT(dof + 2), start);
+        for sign in [1.0, -1.0] {
+            let e = eps(k, sign);
+            let mut t = vec![(lay.nu(k), 1.0)];
+            t.extend_from_slice(e.terms());
+            p.push(&t, e.constant);
         }
+        p.push(&[], 2.0);
+        if energy {
+            let f = 2.0 * objective.energy.sqrt();
+            for i in 0..dof {
+                let e = torque(k, i).scaled(f);
+                p.push(e.terms(), e.constant);
+            }
+        }
+        let dim = p.b.len() - start;
+        p.push_cone(SupportedConeT::SecondOrderConeT(dim), start);
     }
+    p.speed_scale = sigma;
     p
 }
 
@@ -317,15 +384,20 @@ pub fn solve_program(
     cons: &Constraints,
     settings: &SolverSettings,
 ) -> Result<(Profile, SolverReport)> {
-    let n = cons.intervals();
     let a = program.matrix();
     let p = CscMatrix::zeros((program.n_vars, program.n_vars));
-    let clarabel_settings = DefaultSettingsBuilder::default()
+    let mut builder = DefaultSettingsBuilder::default();
+    builder
         .verbose(settings.verbose)
         .max_iter(settings.max_iterations)
         .tol_gap_abs(settings.tolerance)
         .tol_gap_rel(settings.tolerance)
-        .tol_feas(settings.tolerance)
+        .tol_feas(settings.tolerance);
+    // The variables and rows are already O(1) (see the module doc); Clarabel's own Ruiz
+    // equilibration on top of that costs iterations (25 → 17 on the demo with energy). The
+    // torque-variation rows are left to it.
+    builder.equilibrate_enable(program.equilibrate);
+    let clarabel_settings = builder
         .build()
         .map_err(|e| Error::invalid("solver settings", e.to_string()))?;
     let started = Instant::now();
@@ -363,7 +435,7 @@ pub fn solve_program(
         }
     };
     let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
-    let profile = Profile::from_b(cons.s.clone(), sol.x[..=n].to_vec());
+    let profile = Profile::from_b(cons.s.clone(), program.speeds(&sol.x));
     Ok((
         profile,
         SolverReport {
