@@ -1,0 +1,413 @@
+//! ctopp against the Rust crate `copp` (0.2, TOPP2-RA and COPP2-SOCP) on the SPEC demo problem
+//! (seed SCARA, ellipse, torque limits only), timed in one process on the same machine.
+//!
+//!     cargo run --release -q -p ctopp --example copp_compare -- \
+//!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--json out.json]
+//!
+//! Both libraries get the same data: copp's path evaluator hands back ctopp's own samples of
+//! `q, q', q''` at the grid points (exact lookups, no re-evaluation), its inverse dynamics is
+//! ctopp's SCARA model, and the torque limits are the same. The discretizations differ
+//! (SPEC §2 imposes torque at the interval midpoints with `b̂ = (b_k + b_{k+1})/2`; copp imposes
+//! it at every grid point `s_k` with `ṡ²(s_k)` and the accelerations of *both* adjacent
+//! intervals), so each profile is also checked against the other scheme's rows.
+//!
+//! Timed (medians): the solver call alone, on rows built beforehand — ctopp
+//! `reach::solve` / `socp::solve` (the SOCP figure includes assembling the conic program),
+//! copp `topp2_ra` / `copp2_socp` (same: problem assembly + Clarabel). The row setup of each
+//! library (ctopp `Constraints::build` from `m, c, g`; copp `Robot::with_q_from_path_2nd` +
+//! `with_axial_torque`, four inverse-dynamics calls per point) is timed apart. Every duration
+//! is recomputed from the returned profile with one formula, `Profile::from_b(s, b).duration()`
+//! (`T = Σ 2Δs/(√b_k + √b_{k+1})`), and the energy term with `ctopp::objective::evaluate`.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use copp::diag::{PathError, RobotDynamicsError};
+use copp::path::{Path, PathEvaluator2nd};
+use copp::robot::{Robot as CoppRobot, RobotBasic, RobotTorque};
+use copp::solver::copp2_socp::{
+    copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
+};
+use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
+use ctopp::solve::{reach, socp};
+use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
+
+/// Energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
+const ENERGY_WEIGHT: f64 = 0.1;
+
+/// ctopp's robot model as copp's inverse dynamics.
+struct Dynamics(Arc<dyn ctopp::Robot>);
+
+impl RobotBasic for Dynamics {
+    fn dim(&self) -> usize {
+        self.0.dof()
+    }
+}
+
+impl RobotTorque for Dynamics {
+    fn inverse_dynamics(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        tau: &mut [f64],
+    ) -> Result<(), RobotDynamicsError> {
+        self.0.inverse_dynamics(q, dq, ddq, tau);
+        Ok(())
+    }
+}
+
+/// ctopp's samples of `q, q', q''` at the grid points, served to copp by exact lookup of `s`.
+struct Samples {
+    dof: usize,
+    s: Vec<f64>,
+    q: Vec<f64>,
+    dq: Vec<f64>,
+    ddq: Vec<f64>,
+}
+
+impl PathEvaluator2nd for Samples {
+    fn dim(&self) -> usize {
+        self.dof
+    }
+
+    fn evaluate_up_to_2nd(
+        &self,
+        s: &[f64],
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
+        let n = self.dof;
+        for (j, &sj) in s.iter().enumerate() {
+            let k = self.s.binary_search_by(|x| x.total_cmp(&sj)).map_err(|_| {
+                PathError::EvaluatorError {
+                    message: format!("s = {sj} is not a grid point"),
+                }
+            })?;
+            let (src, dst) = (k * n..(k + 1) * n, j * n..(j + 1) * n);
+            q[dst.clone()].copy_from_slice(&self.q[src.clone()]);
+            dq[dst.clone()].copy_from_slice(&self.dq[src.clone()]);
+            ddq[dst].copy_from_slice(&self.ddq[src]);
+        }
+        Ok(())
+    }
+}
+
+type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+/// Median wall time (s) of `repeats` calls and the last call's value.
+fn timed<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, T)> {
+    let mut times = Vec::with_capacity(repeats);
+    let mut last = None;
+    for _ in 0..repeats.max(1) {
+        let started = Instant::now();
+        let value = f()?;
+        times.push(started.elapsed().as_secs_f64());
+        last = Some(value);
+    }
+    times.sort_by(f64::total_cmp);
+    let n = times.len();
+    let median = if n % 2 == 1 {
+        times[n / 2]
+    } else {
+        0.5 * (times[n / 2 - 1] + times[n / 2])
+    };
+    Ok((median, last.expect("at least one run")))
+}
+
+/// One solver's figures at one size.
+#[derive(serde::Serialize)]
+struct Run {
+    library: &'static str,
+    solver: &'static str,
+    objective: &'static str,
+    median_solve_s: f64,
+    /// `T` recomputed from the profile (SPEC formula).
+    duration: f64,
+    /// Energy `Σ Δt_k Σ τ²/τ̄²` (SPEC midpoint torques) and `T + γ₁ E`.
+    energy: f64,
+    objective_value: f64,
+    /// Peak `τ_i/τ_max,i` (or `τ_i/τ_min,i`) over the SPEC scheme's points: the midpoints, with
+    /// `a_k` and `(b_k + b_{k+1})/2`. ≤ 1 when feasible in ctopp's discretization.
+    peak_torque_ratio_midpoints: f64,
+    /// The same over copp's scheme: every grid point `s_k` with `ṡ² = b_k` and the path
+    /// acceleration of each adjacent interval. ≤ 1 when feasible in copp's discretization.
+    peak_torque_ratio_grid: f64,
+}
+
+#[derive(serde::Serialize)]
+struct Size {
+    points: usize,
+    repeats: usize,
+    socp_repeats: usize,
+    median_setup_ctopp_s: f64,
+    median_setup_copp_s: f64,
+    runs: Vec<Run>,
+}
+
+fn main() -> AnyResult<()> {
+    let mut sizes = vec![101usize, 1001, 10001];
+    let (mut repeats, mut socp_repeats, mut json) = (15usize, 5usize, None::<String>);
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut value = || args.next().ok_or(format!("{arg} needs a value"));
+        match arg.as_str() {
+            "--sizes" => {
+                sizes = value()?
+                    .split(',')
+                    .map(str::parse)
+                    .collect::<Result<_, _>>()?
+            }
+            "--repeats" => repeats = value()?.parse()?,
+            "--socp-repeats" => socp_repeats = value()?.parse()?,
+            "--json" => json = Some(value()?),
+            other => return Err(format!("unknown argument {other}").into()),
+        }
+    }
+    println!(
+        "ctopp vs copp {} on the SPEC demo (seed SCARA ellipse, torque limits); medians over {repeats} runs ({socp_repeats} for SOCPs)",
+        copp_version()
+    );
+    let mut out = Vec::new();
+    for &points in &sizes {
+        let size = measure(points, repeats, socp_repeats)?;
+        print_size(&size);
+        out.push(size);
+    }
+    if let Some(path) = json {
+        std::fs::write(&path, serde_json::to_string_pretty(&out)?)?;
+        println!("wrote {path}");
+    }
+    Ok(())
+}
+
+fn copp_version() -> &'static str {
+    "0.2"
+}
+
+fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size> {
+    let problem = ctopp::demo_problem(points)?;
+    let samples =
+        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
+    let (setup_ctopp, cons) = timed(repeats, || {
+        Ok(Constraints::build(
+            &samples,
+            &problem.limits,
+            &problem.boundary,
+        )?)
+    })?;
+    let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, &samples))?;
+    let energy = Objective {
+        energy: ENERGY_WEIGHT,
+        ..Objective::default()
+    };
+    let time = Objective::time_only();
+    let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 5])> {
+        let profile = Profile::from_b(samples.s.clone(), b);
+        let terms = ctopp::objective::evaluate(&profile, &samples, objective, &problem.limits)?;
+        let energy = ctopp::objective::evaluate(&profile, &samples, &energy, &problem.limits)?;
+        let figures = [
+            terms.duration,
+            energy.energy,
+            energy.total,
+            peak_ratio_midpoints(&problem, &samples, &profile),
+            peak_ratio_grid(&problem, &samples, &profile),
+        ];
+        Ok((profile, figures))
+    };
+    let mut runs = Vec::new();
+    let mut push = |library, solver, objective, t: f64, figures: [f64; 5]| {
+        runs.push(Run {
+            library,
+            solver,
+            objective,
+            median_solve_s: t,
+            duration: figures[0],
+            energy: figures[1],
+            objective_value: figures[2],
+            peak_torque_ratio_midpoints: figures[3],
+            peak_torque_ratio_grid: figures[4],
+        })
+    };
+
+    // ctopp reachability and SOCP.
+    let (t, (p, _)) = timed(repeats, || Ok(reach::solve(&cons)?))?;
+    push("ctopp", "reachability", "time", t, check(p.b, &time)?.1);
+    let settings = SolverSettings {
+        solver: SolverChoice::Socp,
+        ..SolverSettings::default()
+    };
+    for (name, objective) in [("time", &time), ("time+energy", &energy)] {
+        let (t, (p, _)) = timed(socp_repeats, || {
+            Ok(socp::solve(
+                &samples,
+                &cons,
+                objective,
+                &problem.limits,
+                &settings,
+            )?)
+        })?;
+        push("ctopp", "socp", name, t, check(p.b, objective)?.1);
+    }
+
+    // copp TOPP2-RA and COPP2-SOCP.
+    let n = points;
+    let options = ReachSet2OptionsBuilder::new().build()?;
+    let (t, a) = timed(repeats, || {
+        let topp = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0)).build()?;
+        Ok(topp2_ra(&topp, &options)?)
+    })?;
+    push("copp", "TOPP2-RA", "time", t, check(a, &time)?.1);
+    let nu: Vec<f64> = energy
+        .scale(&problem.limits)
+        .iter()
+        .map(|t| 1.0 / t)
+        .collect();
+    let socp_options = ClarabelOptionsBuilder::new().build()?;
+    for (name, weight, objective) in [
+        ("time", 0.0, &time),
+        ("time+energy", ENERGY_WEIGHT, &energy),
+    ] {
+        let mut terms = vec![CoppObjective::Time(1.0)];
+        if weight > 0.0 {
+            terms.push(CoppObjective::ThermalEnergy(weight, &nu));
+        }
+        let (t, a) = timed(socp_repeats, || {
+            let copp_problem =
+                Copp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0), &terms).build()?;
+            Ok(copp2_socp(&copp_problem, &socp_options)?)
+        })?;
+        push("copp", "COPP2-SOCP", name, t, check(a, objective)?.1);
+    }
+    Ok(Size {
+        points,
+        repeats,
+        socp_repeats,
+        median_setup_ctopp_s: setup_ctopp,
+        median_setup_copp_s: setup_copp,
+        runs,
+    })
+}
+
+/// copp's robot on the same grid, path samples, dynamics and torque limits.
+fn copp_robot(problem: &Problem, samples: &PathSamples) -> AnyResult<CoppRobot<Dynamics>> {
+    let n = samples.s.len();
+    let path = Path::from_evaluator_2nd(
+        Samples {
+            dof: samples.dof,
+            s: samples.s.clone(),
+            q: samples.q.clone(),
+            dq: samples.dq.clone(),
+            ddq: samples.ddq.clone(),
+        },
+        0.0,
+        1.0,
+    )?;
+    let mut robot = CoppRobot::with_capacity(Dynamics(problem.robot.clone()), n);
+    let (hi, lo) = (&problem.limits.torque_max, &problem.limits.torque_min);
+    robot
+        .with_s(samples.s.as_slice())?
+        .with_q_from_path_2nd(&path, 0, n)?
+        .with_axial_torque((hi.as_slice(), n), (lo.as_slice(), n), 0)?;
+    Ok(robot)
+}
+
+/// `τ/τ_max` for `τ ≥ 0`, `τ/τ_min` otherwise (1 on the limit).
+fn ratio(problem: &Problem, i: usize, tau: f64) -> f64 {
+    if tau >= 0.0 {
+        tau / problem.limits.torque_max[i]
+    } else {
+        tau / problem.limits.torque_min[i]
+    }
+}
+
+/// Peak torque ratio at the midpoints (SPEC §2), from ctopp's own midpoint torques.
+fn peak_ratio_midpoints(problem: &Problem, samples: &PathSamples, profile: &Profile) -> f64 {
+    let tau = ctopp::objective::midpoint_torques(profile, samples);
+    let n = samples.dof;
+    tau.iter()
+        .enumerate()
+        .map(|(j, &t)| ratio(problem, j % n, t))
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// Peak torque ratio at the grid points with both adjacent accelerations (copp's TOPP2 rows),
+/// by exact inverse dynamics: `q̇ = q'√b_k`, `q̈ = q' a_j + q'' b_k`, `j ∈ {k−1, k}`.
+fn peak_ratio_grid(problem: &Problem, samples: &PathSamples, profile: &Profile) -> f64 {
+    let n = samples.dof;
+    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut peak = f64::NEG_INFINITY;
+    for k in 0..samples.s.len() {
+        let (q, dq, ddq) = (
+            samples.at(&samples.q, k),
+            samples.at(&samples.dq, k),
+            samples.at(&samples.ddq, k),
+        );
+        let b = profile.b[k];
+        for j in [k.wrapping_sub(1), k] {
+            let Some(&a) = profile.a.get(j) else { continue };
+            for i in 0..n {
+                qd[i] = dq[i] * b.sqrt();
+                qdd[i] = dq[i] * a + ddq[i] * b;
+            }
+            problem.robot.inverse_dynamics(q, &qd, &qdd, &mut tau);
+            for (i, &t) in tau.iter().enumerate() {
+                peak = peak.max(ratio(problem, i, t));
+            }
+        }
+    }
+    peak
+}
+
+fn ms(s: f64) -> String {
+    if s < 1e-3 {
+        format!("{:.1} µs", s * 1e6)
+    } else {
+        format!("{:.3} ms", s * 1e3)
+    }
+}
+
+fn print_size(size: &Size) {
+    println!(
+        "\nN+1 = {}: row setup ctopp {} (Constraints::build from m, c, g), copp {} (with_q + with_axial_torque)",
+        size.points,
+        ms(size.median_setup_ctopp_s),
+        ms(size.median_setup_copp_s)
+    );
+    println!(
+        "{:<26} {:>12} {:>16} {:>14} {:>13} {:>13}",
+        "solver", "solve", "T (s, SPEC)", "T+0.1E", "τ/lim mid", "τ/lim grid"
+    );
+    for r in &size.runs {
+        println!(
+            "{:<26} {:>12} {:>16.9} {:>14.9} {:>13.7} {:>13.7}",
+            format!("{} {} {}", r.library, r.solver, r.objective),
+            ms(r.median_solve_s),
+            r.duration,
+            r.objective_value,
+            r.peak_torque_ratio_midpoints,
+            r.peak_torque_ratio_grid
+        );
+    }
+    let find = |lib: &str, solver: &str, obj: &str| {
+        size.runs
+            .iter()
+            .find(|r| r.library == lib && r.solver == solver && r.objective == obj)
+            .expect("run")
+    };
+    for (a, b) in [
+        (("reachability", "time"), ("TOPP2-RA", "time")),
+        (("socp", "time"), ("COPP2-SOCP", "time")),
+        (("socp", "time+energy"), ("COPP2-SOCP", "time+energy")),
+    ] {
+        let (x, y) = (find("ctopp", a.0, a.1), find("copp", b.0, b.1));
+        println!(
+            "ratio ctopp/copp  {:<12} {:<11} time {:.3}   T {:+.3e} rel",
+            a.0,
+            a.1,
+            x.median_solve_s / y.median_solve_s,
+            (x.duration - y.duration) / y.duration
+        );
+    }
+}
