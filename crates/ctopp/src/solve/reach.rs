@@ -5,7 +5,8 @@
 //! `(x, y)`. The backward pass computes the controllable sets `K_k = [lo_k, hi_k]` (speeds at `s_k`
 //! from which the end can be reached) by projecting each interval's polygon onto `x`; the forward
 //! pass takes the largest `b_{k+1}` reachable from `b_k`. Projections are exact 2-variable LPs
-//! (Fourier–Motzkin over pairs of half-planes, no allocation).
+//! (Fourier–Motzkin over pairs of half-planes, no allocation). Each interval's half-planes are
+//! built once, into one flat buffer that both passes read.
 //!
 //! Tolerances: every half-plane `n·(x, y) ≤ r` is relaxed *relatively*, each coefficient moved by
 //! `ε|·|` in the loosening direction (`x, y ≥ 0`), i.e. a row may be exceeded by
@@ -17,8 +18,9 @@
 //! Optimality: the greedy profile is the pointwise largest feasible one — hence time-optimal —
 //! where the one-step map `x ↦ max y` is non-decreasing. Alongside it the forward pass carries
 //! an upper bound `ū_k` on every feasible `b_k` (`ū_{k+1}` = max `y` over `x ∈ [lo_k, ū_k]`),
-//! whose duration is a lower bound on the optimal time: the report's certificate is the gap
-//! between the two (zero where the map is monotone).
+//! from which a lower bound on the optimal time follows (per interval, the largest
+//! `√b_k + √b_{k+1}` any feasible profile can have there; see [`lower_bound`]): the report's
+//! certificate is the gap between the two (zero where the map is monotone).
 
 mod diagnose;
 
@@ -244,133 +246,242 @@ fn swap_axes(planes: &mut [HalfPlane]) {
     }
 }
 
-/// One interval's half-planes sorted for the hot loops: `y`-lower (`n_y < 0`), `y`-upper
-/// (`n_y > 0`) as `(n_x, n_y, r)`, and the `x`-only ones folded into bounds.
-struct Split {
-    lower: Vec<[f64; 3]>,
-    upper: Vec<[f64; 3]>,
-    x_only: Bounds,
+/// `(n_x, n_y, r)` of the half-plane `n_x x + n_y y ≤ r`.
+type Plane = [f64; 3];
+
+/// Loosens a half-plane by the relative amount `eps` (valid for `x, y ≥ 0`).
+#[inline]
+fn loosen(p: Plane, eps: f64) -> Plane {
+    [
+        p[0] - eps * p[0].abs(),
+        p[1] - eps * p[1].abs(),
+        p[2] + eps * p[2].abs(),
+    ]
 }
 
-impl Split {
+/// Every interval's half-planes, built once from the rows into flat buffers that both passes
+/// read: interval k's `y`-lower planes (`n_y < 0`) are `planes[lower[k]..upper[k]]`, its
+/// `y`-upper planes (`n_y > 0`) `planes[upper[k]..lower[k + 1]]`, relaxed by [`EPS_BACKWARD`]
+/// for the backward pass; `forward` holds the same planes loosened once more by
+/// `EPS_BACKWARD` (a total of `(1 ± ε)²`, i.e. [`EPS_FORWARD`] up to `ε²`) for the forward pass.
+/// The `x`-only ones and `0 ≤ x ≤ b̄_k` are folded into `x_only[k]`.
+struct Planes {
+    planes: Vec<Plane>,
+    forward: Vec<Plane>,
+    lower: Vec<usize>,
+    upper: Vec<usize>,
+    x_only: Vec<Bounds>,
+}
+
+impl Planes {
     fn new(cons: &Constraints) -> Self {
-        let widest = (0..cons.intervals())
-            .map(|k| cons.interval_rows(k).len())
-            .max()
-            .unwrap_or(0);
-        Split {
-            lower: Vec::with_capacity(widest + 1),
-            upper: Vec::with_capacity(widest + 1),
-            x_only: Bounds::default(),
+        let n = cons.intervals();
+        let eps = EPS_BACKWARD;
+        let mut out = Planes {
+            planes: Vec::with_capacity(2 * cons.rows.len()),
+            forward: Vec::new(),
+            lower: Vec::with_capacity(n + 1),
+            upper: Vec::with_capacity(n),
+            x_only: Vec::with_capacity(n),
+        };
+        let mut uppers: Vec<Plane> = Vec::new();
+        for k in 0..n {
+            let half_inv = 0.5 / cons.ds[k];
+            let mut x_only = Bounds::default();
+            x_only.tighten(-1.0, 0.0);
+            if cons.b_max[k].is_finite() {
+                x_only.tighten(1.0, cons.b_max[k] * (1.0 + eps));
+            }
+            out.lower.push(out.planes.len());
+            uppers.clear();
+            for row in cons.interval_rows(k) {
+                let (p, q) = row_in_xy(row, half_inv);
+                for (sign, bound) in [(1.0, row.hi), (-1.0, -row.lo)] {
+                    if !bound.is_finite() {
+                        continue;
+                    }
+                    let plane = loosen([sign * p, sign * q, bound], eps);
+                    if plane[1] < 0.0 {
+                        out.planes.push(plane);
+                    } else if plane[1] > 0.0 {
+                        uppers.push(plane);
+                    } else {
+                        x_only.tighten(plane[0], plane[2]);
+                    }
+                }
+            }
+            out.upper.push(out.planes.len());
+            out.planes.extend_from_slice(&uppers);
+            out.x_only.push(x_only);
         }
+        out.lower.push(out.planes.len());
+        out.forward = out.planes.iter().map(|p| loosen(*p, eps)).collect();
+        out
     }
 
-    fn add(&mut self, nx: f64, ny: f64, r: f64) {
-        if ny > 0.0 {
-            self.upper.push([nx, ny, r]);
-        } else if ny < 0.0 {
-            self.lower.push([nx, ny, r]);
-        } else {
-            self.x_only.tighten(nx, r);
-        }
+    #[inline]
+    fn lower(&self, k: usize) -> &[Plane] {
+        &self.planes[self.lower[k]..self.upper[k]]
     }
 
-    /// Interval k's rows relaxed by `eps`, `0 ≤ x ≤ b̄_k` and `y ∈ next` (SPEC §2 rows).
-    fn load(&mut self, cons: &Constraints, k: usize, eps: f64, next: Interval) {
-        self.lower.clear();
-        self.upper.clear();
-        self.x_only = Bounds::default();
-        let half_inv = 0.5 / cons.ds[k];
-        let (lo_eps, hi_eps) = (1.0 - eps, 1.0 + eps);
-        let loosen = |c: f64| if c > 0.0 { c * lo_eps } else { c * hi_eps };
-        for row in cons.interval_rows(k) {
-            let (p, q) = row_in_xy(row, half_inv);
-            let (rp, rq, mp, mq) = (loosen(p), loosen(q), loosen(-p), loosen(-q));
-            if row.hi.is_finite() {
-                self.add(rp, rq, row.hi + eps * row.hi.abs());
-            }
-            if row.lo.is_finite() {
-                self.add(mp, mq, -row.lo + eps * row.lo.abs());
-            }
+    #[inline]
+    fn upper(&self, k: usize) -> &[Plane] {
+        &self.planes[self.upper[k]..self.lower[k + 1]]
+    }
+
+    /// Interval k's planes as the forward pass uses them (loosened once more).
+    #[inline]
+    fn forward(&self, k: usize) -> &[Plane] {
+        &self.forward[self.lower[k]..self.lower[k + 1]]
+    }
+
+    /// The forward pass's `y`-upper planes of interval k.
+    #[inline]
+    fn forward_upper(&self, k: usize) -> &[Plane] {
+        &self.forward[self.upper[k]..self.lower[k + 1]]
+    }
+
+    /// Range of `x` over interval k's polygon with `y ∈ next` (Fourier–Motzkin elimination of
+    /// `y`; the continuation `y ≥ next.lo`, `y ≤ next.hi` is paired in closed form).
+    fn project_x(&self, k: usize, next: Interval) -> Interval {
+        let mut out = self.x_only[k];
+        let (lower, upper) = (self.lower(k), self.upper(k));
+        for u in upper {
+            out.tighten(u[0], u[2] - next.lo * u[1]);
         }
-        self.x_only.tighten(-1.0, 0.0);
-        if cons.b_max[k].is_finite() {
-            self.x_only.tighten(1.0, cons.b_max[k] * hi_eps);
-        }
-        self.lower.push([0.0, -1.0, -next.lo]);
         if next.hi.is_finite() {
-            self.upper.push([0.0, 1.0, next.hi]);
+            for l in lower {
+                out.tighten(l[0], l[2] - next.hi * l[1]);
+            }
+            out.tighten(0.0, next.hi - next.lo);
         }
-    }
-
-    /// Range of `x` over the polygon (Fourier–Motzkin elimination of `y`).
-    fn project_x(&self) -> Interval {
-        let mut out = self.x_only;
-        for l in &self.lower {
-            for u in &self.upper {
+        for l in lower {
+            for u in upper {
                 out.tighten(l[0] * u[1] - u[0] * l[1], l[2] * u[1] - u[2] * l[1]);
             }
         }
         out.interval()
     }
 
-    /// Range of `y` at fixed `x` and the left slope of `x ↦ max y` there.
-    fn step(&self, x: f64) -> (Interval, f64) {
+    /// Range of `y` at fixed `x` on interval k (forward relaxation, `y ∈ next`) and the left
+    /// slope of `x ↦ max y` there.
+    fn step(&self, k: usize, x: f64, next: Interval) -> (Interval, f64) {
         let mut out = Bounds::default();
-        for p in self.lower.iter().chain(&self.upper) {
+        for p in self.forward(k) {
             out.tighten(p[1], p[2] - p[0] * x);
+        }
+        out.tighten(-1.0, -next.lo);
+        if next.hi.is_finite() {
+            out.tighten(1.0, next.hi);
         }
         let range = out.interval();
         let tol = 1e-12 * (1.0 + range.hi.abs());
         let mut slope = f64::NEG_INFINITY;
-        for p in &self.upper {
+        for p in self.forward_upper(k) {
             if ((p[2] - p[0] * x) - range.hi * p[1]).abs() <= tol * p[1] {
                 slope = slope.max(-p[0] / p[1]);
             }
         }
+        if next.hi.is_finite() && (next.hi - range.hi).abs() <= tol {
+            slope = slope.max(0.0);
+        }
         (range, slope)
     }
 
-    /// Largest `y` over the polygon with `x ∈ [x_lo, x_hi]` (elimination of `x`).
-    fn max_y(&self, x_lo: f64, x_hi: f64) -> f64 {
-        let mut all: Vec<HalfPlane> = Vec::with_capacity(self.lower.len() + self.upper.len() + 2);
-        let origin = Origin::SpeedBox;
-        for p in self.lower.iter().chain(&self.upper) {
-            all.push(HalfPlane {
-                nx: p[1],
-                ny: p[0],
-                r: p[2],
-                origin,
-            });
+    /// Largest `y` over interval k's polygon (forward relaxation, `y ∈ next`) with
+    /// `x ∈ [x_lo, x_hi]`, by Fourier–Motzkin elimination of `x`.
+    fn max_y(&self, k: usize, x_lo: f64, x_hi: f64, next: Interval) -> f64 {
+        let extra = [
+            [1.0, 0.0, x_hi],
+            [-1.0, 0.0, -x_lo],
+            [0.0, -1.0, -next.lo],
+            [0.0, 1.0, next.hi],
+        ];
+        let all = self
+            .forward(k)
+            .iter()
+            .copied()
+            .chain(extra.into_iter().filter(|p| p[2].is_finite()));
+        let mut out = Bounds::default();
+        for l in all.clone() {
+            if l[0] == 0.0 {
+                out.tighten(l[1], l[2]);
+            } else if l[0] < 0.0 {
+                for u in all.clone().filter(|u| u[0] > 0.0) {
+                    out.tighten(l[1] * u[0] - u[1] * l[0], l[2] * u[0] - u[2] * l[0]);
+                }
+            }
         }
-        all.push(HalfPlane {
-            nx: 0.0,
-            ny: 1.0,
-            r: x_hi,
-            origin,
-        });
-        all.push(HalfPlane {
-            nx: 0.0,
-            ny: -1.0,
-            r: -x_lo,
-            origin,
-        });
-        project_x(&all).hi
+        out.interval().hi
+    }
+
+    /// An upper bound on `√x + √y` over interval k's polygon (forward relaxation) within the box
+    /// `[x_lo, x_hi] × [y_lo, y_hi]`, or `None` if the clipped polygon comes out empty.
+    ///
+    /// The box is clipped by every plane (Sutherland–Hodgman); `√x + √y` is increasing in both
+    /// coordinates, so its maximum lies on the boundary, and on each edge it is concave in the
+    /// edge parameter: the edge maximum is at an end or at the stationary point
+    /// `dx²·y = dy²·x` (edges with `dx·dy < 0`). `work` holds the two vertex buffers.
+    fn max_speed_sum(
+        &self,
+        k: usize,
+        (x_lo, x_hi): (f64, f64),
+        (y_lo, y_hi): (f64, f64),
+        work: &mut (Vec<[f64; 2]>, Vec<[f64; 2]>),
+    ) -> Option<f64> {
+        let (poly, next) = work;
+        poly.clear();
+        poly.extend([[x_lo, y_lo], [x_hi, y_lo], [x_hi, y_hi], [x_lo, y_hi]]);
+        for p in self.forward(k) {
+            next.clear();
+            let side = |v: &[f64; 2]| p[0] * v[0] + p[1] * v[1] - p[2];
+            for (i, a) in poly.iter().enumerate() {
+                let b = &poly[(i + 1) % poly.len()];
+                let (da, db) = (side(a), side(b));
+                if da <= 0.0 {
+                    next.push(*a);
+                }
+                if (da <= 0.0) != (db <= 0.0) {
+                    let t = da / (da - db);
+                    next.push([a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]);
+                }
+            }
+            std::mem::swap(poly, next);
+            if poly.is_empty() {
+                return None;
+            }
+        }
+        let f = |x: f64, y: f64| x.max(0.0).sqrt() + y.max(0.0).sqrt();
+        let mut best = f64::NEG_INFINITY;
+        for (i, a) in poly.iter().enumerate() {
+            let b = &poly[(i + 1) % poly.len()];
+            best = best.max(f(a[0], a[1]));
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            if dx * dy < 0.0 {
+                let t = (dy * dy * a[0] - dx * dx * a[1]) / (dx * dy * (dx - dy));
+                let t = t.clamp(0.0, 1.0);
+                best = best.max(f(a[0] + t * dx, a[1] + t * dy));
+            }
+        }
+        Some(best)
     }
 }
 
 /// The controllable sets `K_0 … K_N`, or where the backward pass found an empty one.
 pub fn controllable_sets(cons: &Constraints) -> Result<Vec<Interval>> {
+    backward(cons, &Planes::new(cons))
+}
+
+/// The backward pass over prebuilt planes.
+fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
     let n = cons.intervals();
     let mut sets = vec![Interval { lo: 0.0, hi: 0.0 }; n + 1];
     sets[n] = Interval {
         lo: cons.b_end,
         hi: cons.b_end,
     };
-    let mut split = Split::new(cons);
     for k in (0..n).rev() {
-        split.load(cons, k, EPS_BACKWARD, sets[k + 1]);
-        let set = split.project_x();
+        let set = planes.project_x(k, sets[k + 1]);
         if set.is_empty() {
             return Err(Error::Infeasible(diagnose::empty_set(cons, k, sets[k + 1])));
         }
@@ -387,21 +498,20 @@ pub fn controllable_sets(cons: &Constraints) -> Result<Vec<Interval>> {
 }
 
 /// The greedy forward pass: the profile and the upper bounds `ū_k` on any feasible `b_k`.
-fn forward(cons: &Constraints, sets: &[Interval]) -> Result<(Vec<f64>, Vec<f64>)> {
+fn forward(cons: &Constraints, planes: &Planes, sets: &[Interval]) -> Result<(Vec<f64>, Vec<f64>)> {
     let n = cons.intervals();
     let mut b = vec![0.0; n + 1];
     let mut bound = vec![0.0; n + 1];
     b[0] = cons.b_start.clamp(sets[0].lo, sets[0].hi);
     bound[0] = b[0];
-    let mut split = Split::new(cons);
     for k in 0..n {
-        split.load(cons, k, EPS_FORWARD, sets[k + 1]);
-        let (range, slope) = split.step(b[k]);
-        b[k + 1] = greedy_step(cons, k, b[k], range, sets[k + 1])?;
+        let next = sets[k + 1];
+        let (range, slope) = planes.step(k, b[k], next);
+        b[k + 1] = greedy_step(cons, k, b[k], range, next)?;
         bound[k + 1] = if bound[k] == b[k] && (slope >= 0.0 || b[k] <= sets[k].lo) {
             b[k + 1]
         } else {
-            bound_step(&split, sets[k], bound[k], b[k + 1])
+            bound_step(planes, k, sets[k], bound[k], b[k + 1], next)
         };
     }
     b[n] = cons.b_end;
@@ -431,12 +541,64 @@ fn greedy_step(
 }
 
 /// `ū_{k+1}`: the largest `y` over `x ∈ [lo_k, ū_k]`, cheap where the step map is monotone.
-fn bound_step(split: &Split, set: Interval, bound: f64, greedy: f64) -> f64 {
-    let (range, slope) = split.step(bound);
+fn bound_step(
+    planes: &Planes,
+    k: usize,
+    set: Interval,
+    bound: f64,
+    greedy: f64,
+    next: Interval,
+) -> f64 {
+    let (range, slope) = planes.step(k, bound, next);
     if bound <= set.lo || slope >= 0.0 {
         return range.hi.max(greedy);
     }
-    split.max_y(set.lo, bound).max(greedy)
+    planes.max_y(k, set.lo, bound, next).max(greedy)
+}
+
+/// Below this relative excess of `√ū_k + √ū_{k+1}` over the greedy `√b_k + √b_{k+1}` an
+/// interval keeps the plain bound (the polygon maximum would gain at most that much there).
+const POLYGON_MIN_LOSS: f64 = 1e-4;
+
+/// A lower bound on the duration of every feasible profile (the certificate's "dual" value).
+///
+/// Any feasible `b` has, on each interval k, `(b_k, b_{k+1})` in that interval's polygon (the
+/// rows hold, relaxed only loosens them) with `b_k ∈ [lo_k, ū_k]` and
+/// `b_{k+1} ∈ [lo_{k+1}, ū_{k+1}]` (`lo` from the controllable sets, `ū` the forward upper
+/// bounds). So `√b_k + √b_{k+1} ≤ S_k`, the maximum of `√x + √y` over that clipped polygon, and
+/// `Δt_k ≥ 2Δs_k / S_k`; summed, `T ≥ Σ 2Δs_k / S_k`. Where the step map is monotone
+/// (`ū = b` at both ends) `S_k = √b_k + √b_{k+1}` and the interval contributes no gap. Elsewhere
+/// the polygon maximum is used, which is tighter than the plain `√ū_k + √ū_{k+1}` because the
+/// two ends cannot both be at their upper bounds where the map decreases; any `S_k` at least as
+/// large as a valid one is valid too, so it is taken as
+/// `max(√b_k + √b_{k+1}, min(S_poly (1 + 1e-12), √ū_k + √ū_{k+1}))` — the margin covers the
+/// round-off of the clipping, far below the rows' relaxation.
+fn lower_bound(
+    cons: &Constraints,
+    planes: &Planes,
+    sets: &[Interval],
+    b: &[f64],
+    bound: &[f64],
+) -> f64 {
+    let mut work = (Vec::with_capacity(16), Vec::with_capacity(16));
+    let mut total = 0.0;
+    for k in 0..cons.intervals() {
+        let greedy = b[k].sqrt() + b[k + 1].sqrt();
+        let (u0, u1) = (bound[k].max(b[k]), bound[k + 1].max(b[k + 1]));
+        let plain = u0.sqrt() + u1.sqrt();
+        let sum = if plain <= greedy * (1.0 + POLYGON_MIN_LOSS) {
+            plain
+        } else {
+            let xs = (sets[k].lo.min(b[k]), u0);
+            let ys = (sets[k + 1].lo.min(b[k + 1]), u1);
+            let tight = planes
+                .max_speed_sum(k, xs, ys, &mut work)
+                .map_or(plain, |m| (m * (1.0 + 1e-12)).min(plain));
+            tight.max(greedy)
+        };
+        total += 2.0 * (cons.s[k + 1] - cons.s[k]) / sum;
+    }
+    total
 }
 
 /// The speed is unbounded on interval k: the path does not move there.
@@ -464,12 +626,14 @@ fn check_start(cons: &Constraints, sets: &[Interval]) -> Result<()> {
 /// Solves the time-optimal problem by reachability (see the module doc).
 pub fn solve(cons: &Constraints) -> Result<(Profile, SolverReport)> {
     let started = Instant::now();
-    let sets = controllable_sets(cons)?;
-    let (b, bound) = forward(cons, &sets)?;
+    let planes = Planes::new(cons);
+    let sets = backward(cons, &planes)?;
+    let (b, bound) = forward(cons, &planes, &sets)?;
     check_traversable(cons, &b)?;
     let profile = Profile::from_b(cons.s.clone(), b);
     let duration = profile.duration()?;
-    let lower = Profile::from_b(cons.s.clone(), bound).duration()?;
+    let bound: Vec<f64> = bound.into_iter().map(|v| v.max(0.0)).collect();
+    let lower = lower_bound(cons, &planes, &sets, &profile.b, &bound);
     let solve_time = started.elapsed();
     let gap = (duration - lower).max(0.0) / duration;
     let certificate = Certificate {
@@ -528,8 +692,10 @@ pub fn max_violation(cons: &Constraints, profile: &Profile) -> f64 {
         let b_mid = 0.5 * (profile.b[k] + profile.b[k + 1]);
         for row in cons.interval_rows(k) {
             let v = row.alpha * profile.a[k] + row.beta * b_mid;
-            let scale = 1.0 + row.lo.abs().max(row.hi.abs());
-            worst = worst.max((v - row.hi) / scale).max((row.lo - v) / scale);
+            let excess = (v - row.hi).max(row.lo - v);
+            if excess > 0.0 {
+                worst = worst.max(excess / (1.0 + row.lo.abs().max(row.hi.abs())));
+            }
         }
     }
     for (b, max) in profile.b.iter().zip(&cons.b_max) {
