@@ -101,7 +101,7 @@ fn monotone_problem_is_certified_optimal() {
 
 #[test]
 fn dispatch_follows_the_choice() {
-    // At 1001 points the demo's certified gap (1.4e-4) is below AUTO_MAX_GAP; at 101 it is not.
+    // At 1001 points the demo's certified gap (9.2e-5) is below AUTO_MAX_GAP; at 101 it is not.
     let mut problem = demo_problem(1001).unwrap();
     let (samples, cons) = built(&problem);
     let run = |choice, objective: &Objective| {
@@ -363,8 +363,13 @@ fn tiny_motion_scales() {
         sr.certificate,
         reach::max_violation(&cons, &sp)
     );
-    // Reachability is feasible and not slower than the SOCP. (The SOCP is ~6 % slower here: with
-    // b up to ~5e3 its unscaled b columns leave a dual residual that voids its gap certificate.)
+    // Both are feasible and agree: the SOCP scales b by the reachability profile, so a tiny
+    // motion (b up to ~5e3) no longer leaves it short of the optimum; greedy reachability is
+    // within its certified gap of it (measured 1.6e-5 apart).
     assert!(tr.is_finite() && tr > 0.0 && cert.primal_residual < 1e-7);
-    assert!(tr <= ts * (1.0 + 1e-6));
+    assert!((tr - ts).abs() / tr < 1e-4, "reach {tr} vs socp {ts}");
+    assert!(
+        ts <= tr * (1.0 + 1e-9),
+        "the SOCP optimum cannot be slower than a feasible profile"
+    );
 }
