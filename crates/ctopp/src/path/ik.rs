@@ -60,19 +60,16 @@ impl JointPath for IkPath {
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
         let kin = kinematics(self.robot.as_ref())?;
         let x = self.tool.sample(s);
-        let mut qv = solve_ik(kin, self.tool.as_ref(), s)?;
+        let mut qv = ik(kin, &x.pose, s)?;
         unwrap_towards(&mut qv, &self.reference_at(s), kin.periodic_joints());
         check_singular(kin, &qv, s, &x.pose)?;
-        let lu = kin.jacobian(&qv).lu();
-        let singular = || Error::Singular {
-            s,
-            point: x.pose.into(),
-            why: "the Jacobian cannot be inverted".into(),
-        };
-        let dqv = lu.solve(&x.d).ok_or_else(singular)?;
-        let ddqv = lu
-            .solve(&(x.dd - kin.jacobian_dot_qdot(&qv, &dqv)))
-            .ok_or_else(singular)?;
+        let (dqv, ddqv) =
+            kin.joint_derivatives(&qv, &x.d, &x.dd)
+                .ok_or_else(|| Error::Singular {
+                    s,
+                    point: x.pose.into(),
+                    why: "the Jacobian cannot be inverted".into(),
+                })?;
         q.copy_from_slice(qv.as_slice());
         dq.copy_from_slice(dqv.as_slice());
         ddq.copy_from_slice(ddqv.as_slice());
@@ -93,17 +90,22 @@ fn kinematics(robot: &dyn Robot) -> Result<&dyn ToolKinematics> {
     })
 }
 
+/// IK of the tool path at `s`, refusing unreachable and singular points.
 fn solve_ik(kin: &dyn ToolKinematics, tool: &dyn ToolPath, s: f64) -> Result<Vector4<f64>> {
     let pose = tool.sample(s).pose;
-    let q = kin
-        .inverse_kinematics(&pose)
-        .map_err(|why| Error::Unreachable {
-            s,
-            point: pose.into(),
-            why,
-        })?;
+    let q = ik(kin, &pose, s)?;
     check_singular(kin, &q, s, &pose)?;
     Ok(q)
+}
+
+/// IK of `pose` (the path's pose at `s`), refusing unreachable poses.
+fn ik(kin: &dyn ToolKinematics, pose: &Vector4<f64>, s: f64) -> Result<Vector4<f64>> {
+    kin.inverse_kinematics(pose)
+        .map_err(|why| Error::Unreachable {
+            s,
+            point: (*pose).into(),
+            why,
+        })
 }
 
 fn check_singular(

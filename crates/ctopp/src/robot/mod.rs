@@ -64,9 +64,16 @@ pub trait Robot: Send + Sync {
         coeffs: &mut PathCoefficients<'_>,
     ) {
         let n = self.dof();
-        let zeros = vec![0.0; n];
-        self.inverse_dynamics(q, &zeros, &zeros, coeffs.g);
-        self.inverse_dynamics(q, &zeros, dq, coeffs.m);
+        let stack = [0.0; rnea::MAX_DOF];
+        let heap;
+        let zeros: &[f64] = if n <= rnea::MAX_DOF {
+            &stack[..n]
+        } else {
+            heap = vec![0.0; n];
+            &heap
+        };
+        self.inverse_dynamics(q, zeros, zeros, coeffs.g);
+        self.inverse_dynamics(q, zeros, dq, coeffs.m);
         self.inverse_dynamics(q, dq, ddq, coeffs.c);
         for i in 0..n {
             coeffs.m[i] -= coeffs.g[i];
@@ -141,6 +148,22 @@ pub trait ToolKinematics: Send + Sync {
     fn manipulability(&self, q: &Vector4<f64>) -> f64;
     /// The periodic joints, whose values may be shifted by 2π without changing the pose.
     fn periodic_joints(&self) -> [bool; 4];
+
+    /// Joint velocity and acceleration along a tool path through `q` with tool-pose derivatives
+    /// `x'`, `x''`: `q' = J⁻¹ x'`, `q'' = J⁻¹ (x'' − J̇(q, q') q')`; `None` where `J` cannot be
+    /// inverted. The default factors [`ToolKinematics::jacobian`] (LU); models may override it
+    /// with a closed form.
+    fn joint_derivatives(
+        &self,
+        q: &Vector4<f64>,
+        d: &Vector4<f64>,
+        dd: &Vector4<f64>,
+    ) -> Option<(Vector4<f64>, Vector4<f64>)> {
+        let lu = self.jacobian(q).lu();
+        let dq = lu.solve(d)?;
+        let ddq = lu.solve(&(dd - self.jacobian_dot_qdot(q, &dq)))?;
+        Some((dq, ddq))
+    }
 }
 
 /// Sign with `sign(0) = 0`, as friction uses it.

@@ -6,8 +6,14 @@
 //! the body-frame origin, both in body coordinates. Nothing here allocates: per-call state
 //! lives in stack arrays of [`MAX_DOF`] entries, so calls are reentrant across threads with no
 //! thread-local lookup or lock.
+//!
+//! For the dynamics, [`Chain::new`] re-expresses every body in an *aligned* frame: the joint
+//! frame turned by a constant rotation `Aᵢ` so that the joint axis is `z`. A joint's placement
+//! in its parent's aligned frame is then `Fᵢ Rz(qᵢ)` with a constant `Fᵢ = Aᵢ₋₁ᵀ Rᵢ⁰ Aᵢ`, the
+//! joint's motion subspace is `e_z` and its torque is the `z` component of the body wrench.
+//! Forward kinematics and the Jacobian use the URDF frames directly.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6xX, Rotation3, Translation3, Unit, Vector3};
+use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, Vector3};
 
 use super::JointKind;
 
@@ -75,77 +81,152 @@ pub struct ChainJoint {
     pub axis: Unit<Vector3<f64>>,
     /// Inertia of the moved body in the joint frame.
     pub body: BodyInertia,
-    /// Cached: origin rotation, first moment `m c` and inertia about the frame origin.
-    rot: Matrix3<f64>,
-    h: Vector3<f64>,
-    i_origin: Matrix3<f64>,
 }
 
 impl ChainJoint {
-    /// A joint; caches the spatial-inertia form of `body`.
+    /// A joint moving `body` about (revolute) or along (prismatic) `axis`.
     pub fn new(
         kind: JointKind,
         origin: Isometry3<f64>,
         axis: Unit<Vector3<f64>>,
         body: BodyInertia,
     ) -> Self {
-        let c = body.com.cross_matrix();
         ChainJoint {
             kind,
             origin,
             axis,
-            rot: *origin.rotation.to_rotation_matrix().matrix(),
-            h: body.com * body.mass,
-            i_origin: body.inertia_com - c * c * body.mass,
             body,
         }
     }
+}
 
-    /// Rotation and translation of this body's frame in the parent frame at position `q`.
-    fn placement(&self, q: f64) -> (Matrix3<f64>, Vector3<f64>) {
-        let p = self.origin.translation.vector;
-        match self.kind {
-            JointKind::Revolute => {
-                let rq = Rotation3::from_axis_angle(&self.axis, q);
-                (self.rot * rq.matrix(), p)
-            }
-            JointKind::Prismatic => (self.rot, p + self.rot * (self.axis.into_inner() * q)),
-        }
-    }
+/// A joint and its body in aligned frames (joint axis `z`), as the dynamics use them.
+#[derive(Debug, Clone)]
+struct Link {
+    revolute: bool,
+    /// `Fᵢ`: the aligned frame at `q = 0` in the parent's aligned frame.
+    fixed: Matrix3<f64>,
+    /// Origin of the joint frame in the parent's aligned frame.
+    pos: Vector3<f64>,
+    mass: f64,
+    /// First moment `m c` and rotational inertia about the frame origin, aligned frame.
+    h: Vector3<f64>,
+    i_origin: Matrix3<f64>,
 }
 
 /// A serial chain fixed at its base, with a tip frame on the last body.
 #[derive(Debug, Clone)]
 pub struct Chain {
-    pub joints: Vec<ChainJoint>,
-    /// Pose of the tip frame in the last body's frame (in the base frame if no joint).
-    pub tip: Isometry3<f64>,
-    /// Gravity acceleration in the base frame.
-    pub gravity: Vector3<f64>,
+    joints: Vec<ChainJoint>,
+    tip: Isometry3<f64>,
+    gravity: Vector3<f64>,
+    links: Vec<Link>,
 }
 
-/// Body placements relative to their parents at one joint position.
+/// A rotation taking `e_z` to `axis`, exact (entries 0, ±1) for coordinate axes.
+fn aligning_rotation(axis: &Vector3<f64>) -> Matrix3<f64> {
+    if *axis == Vector3::z() {
+        return Matrix3::identity();
+    }
+    if *axis == -Vector3::z() {
+        return Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
+    }
+    // The coordinate axis least aligned with `axis` gives a well-conditioned perpendicular.
+    let least = (0..3)
+        .min_by(|&i, &j| axis[i].abs().total_cmp(&axis[j].abs()))
+        .unwrap_or(0);
+    let x = Vector3::ith(least, 1.0).cross(axis).normalize();
+    let y = axis.cross(&x);
+    Matrix3::from_columns(&[x, y, *axis])
+}
+
+/// Body placements relative to their parents (aligned frames) at one joint position.
 struct Placements {
     rot: [Matrix3<f64>; MAX_DOF],
     pos: [Vector3<f64>; MAX_DOF],
 }
 
-/// Per-body spatial force `(n, f)` accumulated by the backward pass.
-type Wrenches = [(Vector3<f64>, Vector3<f64>); MAX_DOF];
+/// A spatial force `(n, f)`: moment about the frame origin and force.
+type Wrench = (Vector3<f64>, Vector3<f64>);
+
+/// `(w.y a, −w.x a, 0)`: the cross product `w × (a e_z)`.
+#[inline(always)]
+fn cross_z(w: &Vector3<f64>, a: f64) -> Vector3<f64> {
+    Vector3::new(w.y * a, -w.x * a, 0.0)
+}
 
 impl Chain {
+    /// A chain of `joints` (base to tip), the tip frame on the last body (on the base if there
+    /// is no joint) and gravity in the base frame; precomputes the aligned frames.
+    pub fn new(joints: Vec<ChainJoint>, tip: Isometry3<f64>, gravity: Vector3<f64>) -> Self {
+        let mut parent_align = Matrix3::identity();
+        let links = joints
+            .iter()
+            .map(|j| {
+                let align = aligning_rotation(&j.axis);
+                let rot0 = j.origin.rotation.to_rotation_matrix().into_inner();
+                let b = &j.body;
+                let com = align.tr_mul(&b.com);
+                let inertia_com = align.transpose() * b.inertia_com * align;
+                let c = com.cross_matrix();
+                let link = Link {
+                    revolute: j.kind == JointKind::Revolute,
+                    fixed: parent_align.tr_mul(&rot0) * align,
+                    pos: parent_align.tr_mul(&j.origin.translation.vector),
+                    mass: b.mass,
+                    h: com * b.mass,
+                    i_origin: inertia_com - c * c * b.mass,
+                };
+                parent_align = align;
+                link
+            })
+            .collect();
+        Chain {
+            joints,
+            tip,
+            gravity,
+            links,
+        }
+    }
+
     /// Number of joints.
     pub fn dof(&self) -> usize {
         self.joints.len()
     }
 
+    /// The joints, base to tip.
+    pub fn joints(&self) -> &[ChainJoint] {
+        &self.joints
+    }
+
+    /// Pose of the tip frame in the last body's frame (in the base frame if no joint).
+    pub fn tip(&self) -> &Isometry3<f64> {
+        &self.tip
+    }
+
+    /// Gravity acceleration in the base frame.
+    pub fn gravity(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
     fn placements(&self, q: &[f64]) -> Placements {
         let mut p = Placements {
-            rot: [Matrix3::identity(); MAX_DOF],
+            rot: [Matrix3::zeros(); MAX_DOF],
             pos: [Vector3::zeros(); MAX_DOF],
         };
-        for (i, joint) in self.joints.iter().enumerate() {
-            (p.rot[i], p.pos[i]) = joint.placement(q[i]);
+        for (i, link) in self.links.iter().enumerate() {
+            let f = &link.fixed;
+            if link.revolute {
+                // F Rz(q): the first two columns turn, the third (the axis) stays.
+                let (s, c) = q[i].sin_cos();
+                let (f0, f1) = (f.column(0), f.column(1));
+                p.rot[i] =
+                    Matrix3::from_columns(&[f0 * c + f1 * s, f1 * c - f0 * s, f.column(2).into()]);
+                p.pos[i] = link.pos;
+            } else {
+                p.rot[i] = *f;
+                p.pos[i] = link.pos + f.column(2) * q[i];
+            }
         }
         p
     }
@@ -153,18 +234,18 @@ impl Chain {
     /// `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)` (no friction) into `tau`.
     pub fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
         let p = self.placements(q);
-        let mut sweep = Sweep::<true>::new(qd, qdd, -self.gravity);
-        for (i, joint) in self.joints.iter().enumerate() {
-            sweep.forward(i, joint, &p);
+        let mut s = Moving::new(-self.gravity);
+        let mut wrench = [(Vector3::zeros(), Vector3::zeros()); MAX_DOF];
+        for (i, link) in self.links.iter().enumerate() {
+            wrench[i] = s.forward(link, &p.rot[i], &p.pos[i], qd[i], qdd[i]);
         }
-        for (i, joint) in self.joints.iter().enumerate().rev() {
-            tau[i] = sweep.backward(i, joint, &p);
-        }
+        backward(&self.links, &p, &wrench, tau);
     }
 
     /// The three path coefficients `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q)`: one
     /// evaluation of the body placements, three sweeps interleaved in one loop (they are
-    /// independent, so the CPU overlaps them), the two at rest without velocity terms.
+    /// independent, so the CPU overlaps them), the two at rest without velocity terms and the
+    /// gravity sweep without angular terms.
     pub fn path_coefficients(
         &self,
         q: &[f64],
@@ -175,21 +256,31 @@ impl Chain {
         g: &mut [f64],
     ) {
         let p = self.placements(q);
-        let zero = [0.0; MAX_DOF];
-        let zero = &zero[..self.dof()];
-        let mut sg = Sweep::<false>::new(zero, zero, -self.gravity);
-        let mut sm = Sweep::<false>::new(zero, dq, Vector3::zeros());
-        let mut sc = Sweep::<true>::new(dq, ddq, Vector3::zeros());
-        for (i, joint) in self.joints.iter().enumerate() {
-            sg.forward(i, joint, &p);
-            sm.forward(i, joint, &p);
-            sc.forward(i, joint, &p);
+        let z = Vector3::zeros();
+        let (mut wg, mut wm, mut wc) = ([(z, z); MAX_DOF], [(z, z); MAX_DOF], [(z, z); MAX_DOF]);
+        // Gravity sweep: at rest with no joint acceleration, only the linear acceleration
+        // (−g turned into each body) is non-zero.
+        let mut ag = -self.gravity;
+        // Mass sweep: at rest, joint accelerations q'.
+        let (mut dw, mut dv) = (z, z);
+        let mut sc = Moving::new(z);
+        for (i, link) in self.links.iter().enumerate() {
+            let (rot, r) = (&p.rot[i], &p.pos[i]);
+            ag = rot.tr_mul(&ag);
+            wg[i] = (link.h.cross(&ag), ag * link.mass);
+
+            dv = rot.tr_mul(&(dv + dw.cross(r)));
+            dw = rot.tr_mul(&dw);
+            if link.revolute {
+                dw.z += dq[i];
+            } else {
+                dv.z += dq[i];
+            }
+            wm[i] = link.wrench_at_rest(&dw, &dv);
+
+            wc[i] = sc.forward(link, rot, r, dq[i], ddq[i]);
         }
-        for (i, joint) in self.joints.iter().enumerate().rev() {
-            g[i] = sg.backward(i, joint, &p);
-            m[i] = sm.backward(i, joint, &p);
-            c[i] = sc.backward(i, joint, &p);
-        }
+        backward3(&self.links, &p, [&wg, &wm, &wc], [g, m, c]);
     }
 
     /// Pose of the tip frame in the base frame.
@@ -228,94 +319,126 @@ impl Chain {
     }
 }
 
-impl ChainJoint {
+impl Link {
+    /// `I a` for the body at rest with acceleration `(dw, dv)`.
+    #[inline(always)]
+    fn wrench_at_rest(&self, dw: &Vector3<f64>, dv: &Vector3<f64>) -> Wrench {
+        (
+            self.i_origin * dw + self.h.cross(dv),
+            dv * self.mass - self.h.cross(dw),
+        )
+    }
+
     /// `I a + v ×* I v` for the body with twist `(w, v)` and acceleration `(dw, dv)`.
-    fn body_wrench<const MOVING: bool>(
+    #[inline(always)]
+    fn wrench(
         &self,
         w: &Vector3<f64>,
         v: &Vector3<f64>,
         dw: &Vector3<f64>,
         dv: &Vector3<f64>,
-    ) -> (Vector3<f64>, Vector3<f64>) {
-        let (m, h, io) = (self.body.mass, self.h, &self.i_origin);
-        let n_a = io * dw + h.cross(dv);
-        let f_a = dv * m - h.cross(dw);
-        if !MOVING {
-            return (n_a, f_a);
-        }
-        let n_v = io * w + h.cross(v);
-        let f_v = v * m - h.cross(w);
+    ) -> Wrench {
+        let (n_a, f_a) = self.wrench_at_rest(dw, dv);
+        let n_v = self.i_origin * w + self.h.cross(v);
+        let f_v = v * self.mass - self.h.cross(w);
         (n_a + w.cross(&n_v) + v.cross(&f_v), f_a + w.cross(&f_v))
     }
 }
 
-/// One Newton–Euler sweep: the current body's twist `(w, v)` and acceleration `(dw, dv)`, and
-/// the body wrenches. `MOVING = false` means zero velocity (`qd` unused, no velocity terms).
-struct Sweep<'a, const MOVING: bool> {
-    qd: &'a [f64],
-    qdd: &'a [f64],
+/// The forward pass of a moving Newton–Euler sweep: the current body's twist `(w, v)` and
+/// acceleration `(dw, dv)`.
+struct Moving {
     w: Vector3<f64>,
     v: Vector3<f64>,
     dw: Vector3<f64>,
     dv: Vector3<f64>,
-    wrench: Wrenches,
 }
 
-impl<'a, const MOVING: bool> Sweep<'a, MOVING> {
-    /// A sweep from a base at rest with linear acceleration `base_accel` (−g for gravity).
-    fn new(qd: &'a [f64], qdd: &'a [f64], base_accel: Vector3<f64>) -> Self {
+impl Moving {
+    /// From a base at rest with linear acceleration `base_accel` (−g for gravity).
+    fn new(base_accel: Vector3<f64>) -> Self {
         let z = Vector3::zeros();
-        Sweep {
-            qd,
-            qdd,
+        Moving {
             w: z,
             v: z,
             dw: z,
             dv: base_accel,
-            wrench: [(z, z); MAX_DOF],
         }
     }
 
-    /// Outward step to body `i`: its twist, acceleration and `I a + v ×* I v`.
-    fn forward(&mut self, i: usize, joint: &ChainJoint, p: &Placements) {
-        let (rot, r) = (&p.rot[i], p.pos[i]);
-        let s = joint.axis.into_inner();
-        self.dv = rot.tr_mul(&(self.dv + self.dw.cross(&r)));
+    /// Outward step to the body of `link` placed at `(rot, r)`: its twist, acceleration and
+    /// wrench `I a + v ×* I v`.
+    #[inline(always)]
+    fn forward(
+        &mut self,
+        link: &Link,
+        rot: &Matrix3<f64>,
+        r: &Vector3<f64>,
+        qd: f64,
+        qdd: f64,
+    ) -> Wrench {
+        self.dv = rot.tr_mul(&(self.dv + self.dw.cross(r)));
         self.dw = rot.tr_mul(&self.dw);
-        if MOVING {
-            self.v = rot.tr_mul(&(self.v + self.w.cross(&r)));
-            self.w = rot.tr_mul(&self.w);
-            let ds = s * self.qd[i];
-            match joint.kind {
-                JointKind::Revolute => {
-                    self.w += ds;
-                    self.dw += self.w.cross(&ds);
-                    self.dv += self.v.cross(&ds);
-                }
-                JointKind::Prismatic => {
-                    self.v += ds;
-                    self.dv += self.w.cross(&ds);
-                }
-            }
+        self.v = rot.tr_mul(&(self.v + self.w.cross(r)));
+        self.w = rot.tr_mul(&self.w);
+        if link.revolute {
+            self.w.z += qd;
+            self.dw += cross_z(&self.w, qd);
+            self.dv += cross_z(&self.v, qd);
+            self.dw.z += qdd;
+        } else {
+            self.v.z += qd;
+            self.dv += cross_z(&self.w, qd);
+            self.dv.z += qdd;
         }
-        match joint.kind {
-            JointKind::Revolute => self.dw += s * self.qdd[i],
-            JointKind::Prismatic => self.dv += s * self.qdd[i],
-        }
-        self.wrench[i] = joint.body_wrench::<MOVING>(&self.w, &self.v, &self.dw, &self.dv);
+        link.wrench(&self.w, &self.v, &self.dw, &self.dv)
     }
+}
 
-    /// Inward step from body `i`: its joint torque; its wrench passed on to the parent.
-    fn backward(&mut self, i: usize, joint: &ChainJoint, p: &Placements) -> f64 {
-        let (n, f) = self.wrench[i];
-        if i > 0 {
-            let (rf, r) = (p.rot[i] * f, p.pos[i]);
-            self.wrench[i - 1].0 += p.rot[i] * n + r.cross(&rf);
-            self.wrench[i - 1].1 += rf;
-        }
-        match joint.kind {
-            JointKind::Revolute => joint.axis.dot(&n),
-            JointKind::Prismatic => joint.axis.dot(&f),
+/// The joint force of `link` from its body's total wrench.
+#[inline(always)]
+fn joint_force(link: &Link, (n, f): &Wrench) -> f64 {
+    if link.revolute {
+        n.z
+    } else {
+        f.z
+    }
+}
+
+/// A wrench on body `i` expressed in its parent's frame.
+#[inline(always)]
+fn to_parent(p: &Placements, i: usize, (n, f): &Wrench) -> Wrench {
+    let rf = p.rot[i] * f;
+    (p.rot[i] * n + p.pos[i].cross(&rf), rf)
+}
+
+/// Inward pass: each body's total wrench (its own plus its child's), whose axis component is
+/// the joint force.
+fn backward(links: &[Link], p: &Placements, own: &[Wrench; MAX_DOF], tau: &mut [f64]) {
+    let z = Vector3::zeros();
+    let mut child: Wrench = (z, z);
+    for (i, link) in links.iter().enumerate().rev() {
+        let total = (own[i].0 + child.0, own[i].1 + child.1);
+        tau[i] = joint_force(link, &total);
+        child = to_parent(p, i, &total);
+    }
+}
+
+/// Three inward passes interleaved.
+fn backward3(links: &[Link], p: &Placements, own: [&[Wrench; MAX_DOF]; 3], tau: [&mut [f64]; 3]) {
+    let z = Vector3::zeros();
+    let mut child: [Wrench; 3] = [(z, z); 3];
+    let [t0, t1, t2] = tau;
+    for (i, link) in links.iter().enumerate().rev() {
+        for k in 0..3 {
+            let total = (own[k][i].0 + child[k].0, own[k][i].1 + child[k].1);
+            let t = joint_force(link, &total);
+            match k {
+                0 => t0[i] = t,
+                1 => t1[i] = t,
+                _ => t2[i] = t,
+            }
+            child[k] = to_parent(p, i, &total);
         }
     }
 }
@@ -327,5 +450,173 @@ fn joint_pose(joint: &ChainJoint, q: f64) -> Isometry3<f64> {
             joint.origin * nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q)
         }
         JointKind::Prismatic => joint.origin * Translation3::from(joint.axis.into_inner() * q),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Rotation3, UnitQuaternion};
+
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in `[-r, r]`.
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self, r: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            r * (2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+        }
+        fn vec3(&mut self, r: f64) -> Vector3<f64> {
+            Vector3::new(self.next(r), self.next(r), self.next(r))
+        }
+        fn vec(&mut self, n: usize, r: f64) -> Vec<f64> {
+            (0..n).map(|_| self.next(r)).collect()
+        }
+    }
+
+    /// Newton–Euler in the unaligned joint frames, written plainly (the joint axis as given):
+    /// the reference the aligned-frame sweeps must reproduce.
+    fn reference_inverse_dynamics(chain: &Chain, q: &[f64], qd: &[f64], qdd: &[f64]) -> Vec<f64> {
+        let n = chain.dof();
+        let (mut w, mut v, mut dw, mut dv) = (
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            -chain.gravity(),
+        );
+        let mut placed = Vec::new();
+        let mut wrenches = Vec::new();
+        for (i, j) in chain.joints().iter().enumerate() {
+            let rot0 = j.origin.rotation.to_rotation_matrix().into_inner();
+            let p = j.origin.translation.vector;
+            let s = j.axis.into_inner();
+            let (rot, r) = match j.kind {
+                JointKind::Revolute => (
+                    rot0 * Rotation3::from_axis_angle(&j.axis, q[i]).into_inner(),
+                    p,
+                ),
+                JointKind::Prismatic => (rot0, p + rot0 * (s * q[i])),
+            };
+            dv = rot.tr_mul(&(dv + dw.cross(&r)));
+            dw = rot.tr_mul(&dw);
+            v = rot.tr_mul(&(v + w.cross(&r)));
+            w = rot.tr_mul(&w);
+            let ds = s * qd[i];
+            match j.kind {
+                JointKind::Revolute => {
+                    w += ds;
+                    dw += w.cross(&ds) + s * qdd[i];
+                    dv += v.cross(&ds);
+                }
+                JointKind::Prismatic => {
+                    v += ds;
+                    dv += w.cross(&ds) + s * qdd[i];
+                }
+            }
+            let (m, c) = (j.body.mass, j.body.com);
+            let h = c * m;
+            let io = j.body.inertia_com - c.cross_matrix() * c.cross_matrix() * m;
+            let n_i = io * dw
+                + h.cross(&dv)
+                + w.cross(&(io * w + h.cross(&v)))
+                + v.cross(&(v * m - h.cross(&w)));
+            let f_i = dv * m - h.cross(&dw) + w.cross(&(v * m - h.cross(&w)));
+            placed.push((rot, r));
+            wrenches.push((n_i, f_i));
+        }
+        let mut tau = vec![0.0; n];
+        for i in (0..n).rev() {
+            let (nn, f) = wrenches[i];
+            tau[i] = match chain.joints()[i].kind {
+                JointKind::Revolute => chain.joints()[i].axis.dot(&nn),
+                JointKind::Prismatic => chain.joints()[i].axis.dot(&f),
+            };
+            if i > 0 {
+                let (rot, r) = placed[i];
+                let rf = rot * f;
+                wrenches[i - 1].0 += rot * nn + r.cross(&rf);
+                wrenches[i - 1].1 += rf;
+            }
+        }
+        tau
+    }
+
+    /// A chain with oblique and coordinate axes (±z among them), revolute and prismatic joints.
+    fn random_chain(rng: &mut Lcg) -> Chain {
+        let axes = [
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::x(),
+            -Vector3::y(),
+            Vector3::new(0.3, -0.5, 0.8),
+            Vector3::new(-0.9, 0.1, 0.05),
+            Vector3::new(1e-3, 0.0, 1.0),
+        ];
+        let joints = axes
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let origin = Isometry3::from_parts(
+                    Translation3::from(rng.vec3(0.4)),
+                    UnitQuaternion::from_euler_angles(rng.next(3.0), rng.next(3.0), rng.next(3.0)),
+                );
+                let l = rng.vec3(1.0);
+                let inertia = Matrix3::identity() * 0.05 + l * l.transpose() * 0.02;
+                let body = BodyInertia {
+                    mass: 0.5 + rng.next(0.4),
+                    com: rng.vec3(0.2),
+                    inertia_com: inertia,
+                };
+                let kind = if i == 3 || i == 5 {
+                    JointKind::Prismatic
+                } else {
+                    JointKind::Revolute
+                };
+                ChainJoint::new(kind, origin, Unit::new_normalize(*a), body)
+            })
+            .collect();
+        Chain::new(
+            joints,
+            Isometry3::identity(),
+            Vector3::new(0.3, -0.2, -9.81),
+        )
+    }
+
+    #[test]
+    fn aligned_frames_reproduce_the_plain_newton_euler() {
+        let mut rng = Lcg(5);
+        for _ in 0..20 {
+            let chain = random_chain(&mut rng);
+            let n = chain.dof();
+            for _ in 0..10 {
+                let (q, qd, qdd) = (rng.vec(n, 3.0), rng.vec(n, 2.0), rng.vec(n, 5.0));
+                let expected = reference_inverse_dynamics(&chain, &q, &qd, &qdd);
+                let mut tau = vec![0.0; n];
+                chain.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+                for (a, b) in tau.iter().zip(&expected) {
+                    assert!(
+                        (a - b).abs() < 1e-12 * (1.0 + b.abs()),
+                        "{tau:?} vs {expected:?}"
+                    );
+                }
+                // The three interleaved sweeps against three plain calls.
+                let zero = vec![0.0; n];
+                let g0 = reference_inverse_dynamics(&chain, &q, &zero, &zero);
+                let m0 = reference_inverse_dynamics(&chain, &q, &zero, &qd);
+                let c0 = reference_inverse_dynamics(&chain, &q, &qd, &qdd);
+                let (mut m, mut c, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+                chain.path_coefficients(&q, &qd, &qdd, &mut m, &mut c, &mut g);
+                for i in 0..n {
+                    let tol = 1e-12 * (1.0 + g0[i].abs() + m0[i].abs() + c0[i].abs());
+                    assert!((g[i] - g0[i]).abs() < tol, "g {i}: {} vs {}", g[i], g0[i]);
+                    assert!((m[i] - (m0[i] - g0[i])).abs() < tol, "m {i}");
+                    assert!((c[i] - (c0[i] - g0[i])).abs() < tol, "c {i}");
+                }
+            }
+        }
     }
 }

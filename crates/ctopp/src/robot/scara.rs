@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::{JointInfo, JointKind, Robot, ToolKinematics, ToolPose};
+use super::{JointInfo, JointKind, PathCoefficients, Robot, ToolKinematics, ToolPose};
 use crate::error::{check_finite, check_positive, Error, Result};
 
 /// SCARA parameters; [`ScaraParams::default`] is the seed SCARA of SPEC §3.
@@ -120,7 +120,11 @@ impl Scara {
 
     /// Mass matrix `M(θ)` of SPEC §3.
     pub fn mass_matrix4(&self, q: &[f64]) -> Matrix4<f64> {
-        let c2 = q[1].cos();
+        self.mass_matrix_at(q[1].cos())
+    }
+
+    /// `M` as a function of `cos θ₂`.
+    fn mass_matrix_at(&self, c2: f64) -> Matrix4<f64> {
         let (a1, a2, b, i34, m4) = (self.a1, self.a2, self.beta, self.i34, self.p.masses[3]);
         Matrix4::new(
             a1 + a2 + i34 + 2.0 * b * c2,
@@ -144,7 +148,12 @@ impl Scara {
 
     /// Coriolis/centrifugal vector `C(θ, θ̇) θ̇` of SPEC §3.
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Vector4<f64> {
-        let bs2 = self.beta * q[1].sin();
+        self.coriolis_at(q[1].sin(), qd)
+    }
+
+    /// `C(θ, θ̇) θ̇` as a function of `sin θ₂`.
+    fn coriolis_at(&self, s2: f64, qd: &[f64]) -> Vector4<f64> {
+        let bs2 = self.beta * s2;
         Vector4::new(
             -bs2 * qd[1] * (2.0 * qd[0] + qd[1]),
             bs2 * qd[0] * qd[0],
@@ -191,6 +200,24 @@ impl Robot for Scara {
             + self.coriolis(q, qd)
             + self.gravity_vector();
         tau.copy_from_slice(t.as_slice());
+    }
+
+    /// Closed form of SPEC §1: `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G`, with one
+    /// `sin_cos` of `θ₂` (the trait default makes three inverse-dynamics calls).
+    fn path_coefficients(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        coeffs: &mut PathCoefficients<'_>,
+    ) {
+        let (s2, c2) = q[1].sin_cos();
+        let mass = self.mass_matrix_at(c2);
+        let m = mass * Vector4::from_column_slice(dq);
+        let c = mass * Vector4::from_column_slice(ddq) + self.coriolis_at(s2, dq);
+        coeffs.m.copy_from_slice(m.as_slice());
+        coeffs.c.copy_from_slice(c.as_slice());
+        coeffs.g.copy_from_slice(self.gravity_vector().as_slice());
     }
 
     fn mass_matrix(&self, q: &[f64]) -> nalgebra::DMatrix<f64> {
@@ -274,8 +301,11 @@ impl ToolKinematics for Scara {
                 self.p.l0 + hi
             ));
         }
-        let t2 = self.p.elbow * c2.clamp(-1.0, 1.0).acos();
-        let t1 = (-x).atan2(y) - (l2 * t2.sin()).atan2(l1 + l2 * t2.cos());
+        // sin θ₂ and cos θ₂ without evaluating them at θ₂ = σ acos c₂.
+        let c2 = c2.clamp(-1.0, 1.0);
+        let t2 = self.p.elbow * c2.acos();
+        let s2 = self.p.elbow * ((1.0 - c2) * (1.0 + c2)).sqrt();
+        let t1 = (-x).atan2(y) - (l2 * s2).atan2(l1 + l2 * c2);
         Ok(Vector4::new(t1, t2, yaw - t1 - t2, t4))
     }
 
@@ -286,5 +316,166 @@ impl ToolKinematics for Scara {
 
     fn periodic_joints(&self) -> [bool; 4] {
         [true, true, true, false]
+    }
+
+    /// Closed form through the block structure of `J`: the planar 2×2 block for `θ₁, θ₂`
+    /// (determinant `L₁L₂ sin θ₂`), then `θ₄` from `z` and `θ₃` from the yaw.
+    fn joint_derivatives(
+        &self,
+        q: &Vector4<f64>,
+        d: &Vector4<f64>,
+        dd: &Vector4<f64>,
+    ) -> Option<(Vector4<f64>, Vector4<f64>)> {
+        let [l1, l2] = self.p.lengths;
+        let (s1, c1) = q[0].sin_cos();
+        let (s12, c12) = (q[0] + q[1]).sin_cos();
+        // Planar block [[a, b], [c, e]] of J and its determinant L₁L₂ sin θ₂.
+        let (a, b) = (-l1 * c1 - l2 * c12, -l2 * c12);
+        let (c, e) = (-l1 * s1 - l2 * s12, -l2 * s12);
+        let det = l1 * l2 * (c1 * s12 - s1 * c12);
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let solve = |r0: f64, r1: f64, r2: f64, r3: f64| {
+            let u1 = (e * r0 - b * r1) / det;
+            let u2 = (a * r1 - c * r0) / det;
+            Vector4::new(u1, u2, r3 - u1 - u2, r2)
+        };
+        let dq = solve(d[0], d[1], d[2], d[3]);
+        // J̇ q̇ (see `jacobian_dot_qdot`): non-zero in x and y only.
+        let (w1, w12) = (dq[0], dq[0] + dq[1]);
+        let (w1s, w12s) = (w1 * w1, w12 * w12);
+        let jx = l1 * s1 * w1s + l2 * s12 * w12s;
+        let jy = -l1 * c1 * w1s - l2 * c12 * w12s;
+        let ddq = solve(dd[0] - jx, dd[1] - jy, dd[2], dd[3]);
+        Some((dq, ddq))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The SCARA seen only through inverse dynamics and the required kinematics: every trait
+    /// default (three-call `path_coefficients`, LU `joint_derivatives`) applies.
+    struct Generic(Scara);
+
+    impl Robot for Generic {
+        fn dof(&self) -> usize {
+            4
+        }
+        fn joints(&self) -> Vec<JointInfo> {
+            self.0.joints()
+        }
+        fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
+            self.0.inverse_dynamics(q, qd, qdd, tau)
+        }
+    }
+
+    impl ToolKinematics for Generic {
+        fn forward_kinematics(&self, q: &Vector4<f64>) -> ToolPose {
+            self.0.forward_kinematics(q)
+        }
+        fn jacobian(&self, q: &Vector4<f64>) -> Matrix4<f64> {
+            self.0.jacobian(q)
+        }
+        fn jacobian_dot_qdot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
+            self.0.jacobian_dot_qdot(q, qd)
+        }
+        fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String> {
+            self.0.inverse_kinematics(pose)
+        }
+        fn manipulability(&self, q: &Vector4<f64>) -> f64 {
+            self.0.manipulability(q)
+        }
+        fn periodic_joints(&self) -> [bool; 4] {
+            self.0.periodic_joints()
+        }
+    }
+
+    /// Deterministic pseudo-random numbers in `[-r, r]`.
+    struct Lcg(u64);
+
+    impl Lcg {
+        fn next(&mut self, r: f64) -> f64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            r * (2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
+        }
+        fn vec4(&mut self, r: f64) -> Vector4<f64> {
+            Vector4::new(self.next(r), self.next(r), self.next(r), self.next(r))
+        }
+    }
+
+    fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
+        a.iter()
+            .zip(b)
+            .all(|(x, y)| (x - y).abs() <= tol * (1.0 + y.abs()))
+    }
+
+    #[test]
+    fn closed_form_path_coefficients_equal_the_three_call_default() {
+        let (scara, generic) = (Scara::seed(), Generic(Scara::seed()));
+        let mut rng = Lcg(7);
+        for _ in 0..200 {
+            let (q, dq, ddq) = (rng.vec4(3.0), rng.vec4(3.0), rng.vec4(20.0));
+            let mut a = [[0.0; 4]; 3];
+            let mut b = [[0.0; 4]; 3];
+            for (robot, out) in [
+                (&scara as &dyn Robot, &mut a),
+                (&generic as &dyn Robot, &mut b),
+            ] {
+                let [m, c, g] = out;
+                robot.path_coefficients(
+                    q.as_slice(),
+                    dq.as_slice(),
+                    ddq.as_slice(),
+                    &mut PathCoefficients { m, c, g },
+                );
+            }
+            for k in 0..3 {
+                assert!(close(&a[k], &b[k], 1e-12), "{k}: {:?} vs {:?}", a[k], b[k]);
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_joint_derivatives_equal_the_lu_default() {
+        for elbow in [1.0, -1.0] {
+            let p = ScaraParams {
+                elbow,
+                ..ScaraParams::default()
+            };
+            let (scara, generic) = (
+                Scara::new(p.clone()).unwrap(),
+                Generic(Scara::new(p).unwrap()),
+            );
+            let mut rng = Lcg(11);
+            for _ in 0..200 {
+                let mut q = rng.vec4(3.0);
+                if q[1].sin().abs() < 0.05 {
+                    q[1] += 0.5;
+                }
+                let (d, dd) = (rng.vec4(1.0), rng.vec4(5.0));
+                let (dq_a, ddq_a) = scara.joint_derivatives(&q, &d, &dd).unwrap();
+                let (dq_b, ddq_b) = generic.joint_derivatives(&q, &d, &dd).unwrap();
+                // Relative to the size of the solution: J⁻¹ amplifies by up to 1/|sin θ₂|.
+                let scale = 1.0 + dq_b.amax() + ddq_b.amax();
+                assert!((dq_a - dq_b).amax() < 1e-12 * scale, "{dq_a} vs {dq_b}");
+                assert!((ddq_a - ddq_b).amax() < 1e-12 * scale, "{ddq_a} vs {ddq_b}");
+                // And the closed form inverts J.
+                assert!((scara.jacobian(&q) * dq_a - d).amax() < 1e-12 * scale);
+            }
+        }
+    }
+
+    #[test]
+    fn joint_derivatives_refuse_the_exact_singularity() {
+        let scara = Scara::seed();
+        let q = Vector4::new(0.3, 0.0, 0.1, 0.0);
+        let d = Vector4::new(0.1, 0.2, 0.3, 0.4);
+        assert!(scara.joint_derivatives(&q, &d, &d).is_none());
     }
 }

@@ -121,7 +121,7 @@ impl UrdfRobot {
 
     /// Gravity in the base frame.
     pub fn gravity(&self) -> [f64; 3] {
-        self.chain.gravity.into()
+        self.chain.gravity().into()
     }
 
     /// Pose of the tip link frame in the base link frame.
@@ -383,15 +383,7 @@ fn build_chain(
         ));
     }
     let friction = friction.iter().any(|f| *f > 0.0).then_some(friction);
-    Ok((
-        Chain {
-            joints,
-            tip: pose,
-            gravity,
-        },
-        infos,
-        friction,
-    ))
+    Ok((Chain::new(joints, pose, gravity), infos, friction))
 }
 
 /// Sets the finished body's inertia on its joint, refusing a body with no mass.
