@@ -94,18 +94,22 @@ pub fn solve_within_limits(
     let within = |r: &LimitRatios| max_ratio(r) <= 1.0 + guarantee.tolerance;
     let mut rounds = 0;
     let mut stuck = false;
+    // The grid check of the current solution, when it has had one.
+    let mut grid_ratios: Option<LimitRatios> = None;
     // The grid phase: both sides of every grid point, where `s̈` jumps and the excess peaks;
     // the geometry is already known there, so a check costs inverse dynamics only.
     while rounds < guarantee.max_rounds {
         let mut ratios = empty_ratios(&problem.limits);
         check_grid_points(problem, &solution, &mut backoff, &mut ratios);
         if within(&ratios) {
+            grid_ratios = Some(ratios);
             break;
         }
         match resolve(&ctx, &solution, &backoff) {
             Some(next) => solution = next,
             None => {
                 stuck = true;
+                grid_ratios = Some(ratios);
                 break;
             }
         }
@@ -118,7 +122,12 @@ pub fn solve_within_limits(
     let ratios = loop {
         let mut ratios = trajectory.limit_ratios(&problem.limits);
         check_samples(problem, &solution, &trajectory, &mut backoff);
-        check_grid_points(problem, &solution, &mut backoff, &mut ratios);
+        let grid = grid_ratios.take().unwrap_or_else(|| {
+            let mut g = empty_ratios(&problem.limits);
+            check_grid_points(problem, &solution, &mut backoff, &mut g);
+            g
+        });
+        merge_max(&mut ratios, &grid);
         if within(&ratios) || stuck || rounds >= guarantee.max_rounds {
             break ratios;
         }
@@ -171,6 +180,19 @@ fn resolve(ctx: &Context<'_>, last: &Solution, backoff: &Backoff) -> Option<Solu
         last.build_time,
     )
     .ok()
+}
+
+/// Elementwise maximum of two sets of ratios over the same limits.
+fn merge_max(into: &mut LimitRatios, other: &LimitRatios) {
+    let max_into =
+        |a: &mut Vec<f64>, b: &[f64]| a.iter_mut().zip(b).for_each(|(x, y)| *x = x.max(*y));
+    max_into(&mut into.torque, &other.torque);
+    if let (Some(a), Some(b)) = (into.velocity.as_mut(), other.velocity.as_ref()) {
+        max_into(a, b);
+    }
+    if let (Some(a), Some(b)) = (into.acceleration.as_mut(), other.acceleration.as_ref()) {
+        max_into(a, b);
+    }
 }
 
 fn empty_ratios(l: &Limits) -> LimitRatios {
