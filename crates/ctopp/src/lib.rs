@@ -47,7 +47,8 @@ pub struct Solution {
     pub profile: Profile,
     pub report: SolverReport,
     pub terms: ObjectiveTerms,
-    pub samples: PathSamples,
+    /// Shared, so that re-solves on tightened rows (guaranteed mode) need not copy it.
+    pub samples: Arc<PathSamples>,
     pub constraints: Constraints,
     /// Path evaluation and constraint building.
     pub build_time: Duration,
@@ -61,13 +62,19 @@ pub fn solve(problem: &Problem, settings: &SolverSettings) -> Result<Solution> {
         PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
     let constraints = Constraints::build(&samples, &problem.limits, &problem.boundary)?;
     let build_time = started.elapsed();
-    solve_rows(problem, samples, constraints, settings, build_time)
+    solve_rows(
+        problem,
+        Arc::new(samples),
+        constraints,
+        settings,
+        build_time,
+    )
 }
 
 /// The solver stage alone, on given samples and rows (used again when rows are tightened).
 pub(crate) fn solve_rows(
     problem: &Problem,
-    samples: PathSamples,
+    samples: Arc<PathSamples>,
     constraints: Constraints,
     settings: &SolverSettings,
     build_time: Duration,
