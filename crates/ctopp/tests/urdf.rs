@@ -9,7 +9,14 @@ use ctopp::{
     demo_problem, solve, Error, Grid, Limits, Problem, Robot, Scara, SolverSettings, UrdfOptions,
     UrdfRobot,
 };
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
 use serde_json::Value;
+
+/// `n` values uniform in `[-r, r]`, from a seeded generator (reproducible states).
+fn uniform(rng: &mut StdRng, n: usize, r: f64) -> Vec<f64> {
+    (0..n).map(|_| rng.random_range(-r..=r)).collect()
+}
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -102,21 +109,6 @@ fn panda_matches_pinocchio() {
     );
 }
 
-/// A small deterministic generator of states in `[-r, r]`.
-struct Lcg(u64);
-impl Lcg {
-    fn next(&mut self, r: f64) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * r
-    }
-    fn vec(&mut self, n: usize, r: f64) -> Vec<f64> {
-        (0..n).map(|_| self.next(r)).collect()
-    }
-}
-
 fn scara_urdf() -> UrdfRobot {
     UrdfRobot::from_file(
         repo().join("examples/urdf/scara.urdf"),
@@ -130,10 +122,14 @@ fn scara_urdf_matches_analytic_dynamics() {
     let (urdf, scara) = (scara_urdf(), Scara::seed());
     assert_eq!(urdf.tip_link(), "tool0");
     assert_eq!(urdf.base_link(), "world");
-    let mut rng = Lcg(7);
+    let mut rng = StdRng::seed_from_u64(7);
     let mut worst = 0.0f64;
     for _ in 0..200 {
-        let (q, qd, qdd) = (rng.vec(4, 3.0), rng.vec(4, 5.0), rng.vec(4, 20.0));
+        let (q, qd, qdd) = (
+            uniform(&mut rng, 4, 3.0),
+            uniform(&mut rng, 4, 5.0),
+            uniform(&mut rng, 4, 20.0),
+        );
         let (mut a, mut b) = (vec![0.0; 4], vec![0.0; 4]);
         urdf.inverse_dynamics(&q, &qd, &qdd, &mut a);
         scara.inverse_dynamics(&q, &qd, &qdd, &mut b);
@@ -154,9 +150,9 @@ fn scara_urdf_matches_analytic_dynamics() {
 fn scara_urdf_tool_frame_matches_scara_kinematics() {
     let (urdf, scara) = (scara_urdf(), Scara::seed());
     let kin = scara.tool_kinematics().unwrap();
-    let mut rng = Lcg(11);
+    let mut rng = StdRng::seed_from_u64(11);
     for _ in 0..20 {
-        let q = rng.vec(4, 2.0);
+        let q = uniform(&mut rng, 4, 2.0);
         let pose = kin.forward_kinematics(&nalgebra::Vector4::from_column_slice(&q));
         let tip = urdf.forward_kinematics(&q);
         for i in 0..3 {
@@ -194,9 +190,13 @@ fn scara_urdf_gives_the_demo_duration() {
 #[test]
 fn path_coefficients_override_matches_three_inverse_dynamics_calls() {
     let robot = load("panda", "panda_hand_tcp");
-    let mut rng = Lcg(3);
+    let mut rng = StdRng::seed_from_u64(3);
     for _ in 0..20 {
-        let (q, dq, ddq) = (rng.vec(7, 1.5), rng.vec(7, 2.0), rng.vec(7, 5.0));
+        let (q, dq, ddq) = (
+            uniform(&mut rng, 7, 1.5),
+            uniform(&mut rng, 7, 2.0),
+            uniform(&mut rng, 7, 5.0),
+        );
         let (mut m, mut c, mut g) = (vec![0.0; 7], vec![0.0; 7], vec![0.0; 7]);
         robot.path_coefficients(
             &q,
@@ -224,8 +224,8 @@ fn path_coefficients_override_matches_three_inverse_dynamics_calls() {
 #[test]
 fn jacobian_matches_finite_differences_of_the_tip_position() {
     let robot = load("ur5", "tool0");
-    let mut rng = Lcg(5);
-    let q = rng.vec(6, 2.0);
+    let mut rng = StdRng::seed_from_u64(5);
+    let q = uniform(&mut rng, 6, 2.0);
     let jac = robot.jacobian(&q);
     let h = 1e-6;
     for j in 0..6 {

@@ -457,25 +457,14 @@ fn joint_pose(joint: &ChainJoint, q: f64) -> Isometry3<f64> {
 mod tests {
     use nalgebra::{Rotation3, UnitQuaternion};
 
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+
     use super::*;
 
-    /// Deterministic pseudo-random numbers in `[-r, r]`.
-    struct Lcg(u64);
-
-    impl Lcg {
-        fn next(&mut self, r: f64) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            r * (2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
-        }
-        fn vec3(&mut self, r: f64) -> Vector3<f64> {
-            Vector3::new(self.next(r), self.next(r), self.next(r))
-        }
-        fn vec(&mut self, n: usize, r: f64) -> Vec<f64> {
-            (0..n).map(|_| self.next(r)).collect()
-        }
+    /// `n` values uniform in `[-r, r]`.
+    fn uniform(rng: &mut StdRng, n: usize, r: f64) -> Vec<f64> {
+        (0..n).map(|_| rng.random_range(-r..=r)).collect()
     }
 
     /// Newton–Euler in the unaligned joint frames, written plainly (the joint axis as given):
@@ -546,7 +535,7 @@ mod tests {
     }
 
     /// A chain with oblique and coordinate axes (±z among them), revolute and prismatic joints.
-    fn random_chain(rng: &mut Lcg) -> Chain {
+    fn random_chain(rng: &mut StdRng) -> Chain {
         let axes = [
             Vector3::z(),
             -Vector3::z(),
@@ -561,14 +550,18 @@ mod tests {
             .enumerate()
             .map(|(i, a)| {
                 let origin = Isometry3::from_parts(
-                    Translation3::from(rng.vec3(0.4)),
-                    UnitQuaternion::from_euler_angles(rng.next(3.0), rng.next(3.0), rng.next(3.0)),
+                    Translation3::from(Vector3::from_vec(uniform(rng, 3, 0.4))),
+                    UnitQuaternion::from_euler_angles(
+                        rng.random_range(-3.0..=3.0),
+                        rng.random_range(-3.0..=3.0),
+                        rng.random_range(-3.0..=3.0),
+                    ),
                 );
-                let l = rng.vec3(1.0);
+                let l = Vector3::from_vec(uniform(rng, 3, 1.0));
                 let inertia = Matrix3::identity() * 0.05 + l * l.transpose() * 0.02;
                 let body = BodyInertia {
-                    mass: 0.5 + rng.next(0.4),
-                    com: rng.vec3(0.2),
+                    mass: 0.5 + rng.random_range(-0.4..=0.4),
+                    com: Vector3::from_vec(uniform(rng, 3, 0.2)),
                     inertia_com: inertia,
                 };
                 let kind = if i == 3 || i == 5 {
@@ -588,12 +581,16 @@ mod tests {
 
     #[test]
     fn aligned_frames_reproduce_the_plain_newton_euler() {
-        let mut rng = Lcg(5);
+        let mut rng = StdRng::seed_from_u64(5);
         for _ in 0..20 {
             let chain = random_chain(&mut rng);
             let n = chain.dof();
             for _ in 0..10 {
-                let (q, qd, qdd) = (rng.vec(n, 3.0), rng.vec(n, 2.0), rng.vec(n, 5.0));
+                let (q, qd, qdd) = (
+                    uniform(&mut rng, n, 3.0),
+                    uniform(&mut rng, n, 2.0),
+                    uniform(&mut rng, n, 5.0),
+                );
                 let expected = reference_inverse_dynamics(&chain, &q, &qd, &qdd);
                 let mut tau = vec![0.0; n];
                 chain.inverse_dynamics(&q, &qd, &qdd, &mut tau);

@@ -354,7 +354,15 @@ impl ToolKinematics for Scara {
 
 #[cfg(test)]
 mod tests {
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+
     use super::*;
+
+    /// `n` values uniform in `[-r, r]`.
+    fn uniform(rng: &mut StdRng, n: usize, r: f64) -> Vec<f64> {
+        (0..n).map(|_| rng.random_range(-r..=r)).collect()
+    }
 
     /// The SCARA seen only through inverse dynamics and the required kinematics: every trait
     /// default (three-call `path_coefficients`, LU `joint_derivatives`) applies.
@@ -393,22 +401,6 @@ mod tests {
         }
     }
 
-    /// Deterministic pseudo-random numbers in `[-r, r]`.
-    struct Lcg(u64);
-
-    impl Lcg {
-        fn next(&mut self, r: f64) -> f64 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            r * (2.0 * ((self.0 >> 11) as f64 / (1u64 << 53) as f64) - 1.0)
-        }
-        fn vec4(&mut self, r: f64) -> Vector4<f64> {
-            Vector4::new(self.next(r), self.next(r), self.next(r), self.next(r))
-        }
-    }
-
     fn close(a: &[f64], b: &[f64], tol: f64) -> bool {
         a.iter()
             .zip(b)
@@ -418,9 +410,13 @@ mod tests {
     #[test]
     fn closed_form_path_coefficients_equal_the_three_call_default() {
         let (scara, generic) = (Scara::seed(), Generic(Scara::seed()));
-        let mut rng = Lcg(7);
+        let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..200 {
-            let (q, dq, ddq) = (rng.vec4(3.0), rng.vec4(3.0), rng.vec4(20.0));
+            let (q, dq, ddq) = (
+                Vector4::from_vec(uniform(&mut rng, 4, 3.0)),
+                Vector4::from_vec(uniform(&mut rng, 4, 3.0)),
+                Vector4::from_vec(uniform(&mut rng, 4, 20.0)),
+            );
             let mut a = [[0.0; 4]; 3];
             let mut b = [[0.0; 4]; 3];
             for (robot, out) in [
@@ -452,13 +448,16 @@ mod tests {
                 Scara::new(p.clone()).unwrap(),
                 Generic(Scara::new(p).unwrap()),
             );
-            let mut rng = Lcg(11);
+            let mut rng = StdRng::seed_from_u64(11);
             for _ in 0..200 {
-                let mut q = rng.vec4(3.0);
+                let mut q = Vector4::from_vec(uniform(&mut rng, 4, 3.0));
                 if q[1].sin().abs() < 0.05 {
                     q[1] += 0.5;
                 }
-                let (d, dd) = (rng.vec4(1.0), rng.vec4(5.0));
+                let (d, dd) = (
+                    Vector4::from_vec(uniform(&mut rng, 4, 1.0)),
+                    Vector4::from_vec(uniform(&mut rng, 4, 5.0)),
+                );
                 let (dq_a, ddq_a) = scara.joint_derivatives(&q, &d, &dd).unwrap();
                 let (dq_b, ddq_b) = generic.joint_derivatives(&q, &d, &dd).unwrap();
                 // Relative to the size of the solution: J⁻¹ amplifies by up to 1/|sin θ₂|.
