@@ -20,6 +20,7 @@ pub mod problem;
 pub mod profile;
 pub mod robot;
 pub mod samples;
+pub mod scp;
 pub mod simulate;
 pub mod solve;
 pub mod trajectory;
@@ -52,6 +53,8 @@ pub struct Solution {
     pub constraints: Constraints,
     /// Path evaluation and constraint building.
     pub build_time: Duration,
+    /// The sequential convex programming run, for limits with `√b` terms (viscous friction).
+    pub scp: Option<scp::ScpReport>,
 }
 
 /// Solves `problem`: samples the path, builds the rows, runs the solver.
@@ -62,6 +65,9 @@ pub fn solve(problem: &Problem, settings: &SolverSettings) -> Result<Solution> {
         PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
     let constraints = Constraints::build(&samples, &problem.limits, &problem.boundary)?;
     let build_time = started.elapsed();
+    if samples.d.is_some() {
+        return solve_sequential(problem, samples, constraints, settings, build_time);
+    }
     solve_rows(
         problem,
         Arc::new(samples),
@@ -95,6 +101,53 @@ pub(crate) fn solve_rows(
         samples,
         constraints,
         build_time,
+        scp: None,
+    })
+}
+
+/// The SCP of [`scp`] for problems whose limits have `√b` terms; the solution's rows are the
+/// last subproblem's (linear, conservative), so that re-solves on tightened rows stay feasible.
+fn solve_sequential(
+    problem: &Problem,
+    samples: PathSamples,
+    plain: Constraints,
+    settings: &SolverSettings,
+    build_time: Duration,
+) -> Result<Solution> {
+    if !problem.objective.is_time_only() {
+        return Err(Error::invalid(
+            "objective",
+            "energy and torque-variation weights are not supported with viscous friction yet (their torque would lack the friction term); minimise time only",
+        ));
+    }
+    let rows = scp::sqrt_rows(
+        &samples,
+        &problem.limits,
+        &scp::SpeedDependentLimits::default(),
+    );
+    let outcome = scp::solve_scp(
+        &samples,
+        &plain,
+        &rows,
+        &problem.objective,
+        &problem.limits,
+        settings,
+        &scp::ScpSettings::default(),
+    )?;
+    let terms = objective::evaluate(
+        &outcome.profile,
+        &samples,
+        &problem.objective,
+        &problem.limits,
+    )?;
+    Ok(Solution {
+        profile: outcome.profile,
+        report: outcome.report,
+        terms,
+        samples: Arc::new(samples),
+        constraints: outcome.constraints,
+        build_time,
+        scp: Some(outcome.scp),
     })
 }
 

@@ -18,7 +18,7 @@ pub struct ObjectiveTerms {
     pub total: f64,
 }
 
-/// Midpoint torques `τ_k = m a_k + c b̂_k + g` of the profile, row-major.
+/// Midpoint torques `τ_k = m a_k + c b̂_k + g (+ d √b̂_k)` of the profile, row-major.
 pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> Vec<f64> {
     let n = samples.dof;
     let mut tau = vec![0.0; samples.m.len()];
@@ -27,6 +27,12 @@ pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> Vec<f64> {
         for i in 0..n {
             let j = k * n + i;
             tau[j] = samples.m[j] * profile.a[k] + samples.c[j] * b_mid + samples.g[j];
+        }
+        if let Some(d) = &samples.d {
+            let sd_mid = b_mid.max(0.0).sqrt();
+            for j in k * n..(k + 1) * n {
+                tau[j] += d[j] * sd_mid;
+            }
         }
     }
     tau

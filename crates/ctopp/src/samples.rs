@@ -7,7 +7,7 @@
 use crate::error::Result;
 use crate::path::JointPath;
 use crate::problem::Grid;
-use crate::robot::{PathCoefficients, Robot};
+use crate::robot::{viscous_path_coefficient, PathCoefficients, Robot};
 
 /// Path and model data at the grid points and midpoints, stored row-major (`dof` per point).
 #[derive(Debug, Clone)]
@@ -30,6 +30,9 @@ pub struct PathSamples {
     pub m: Vec<f64>,
     pub c: Vec<f64>,
     pub g: Vec<f64>,
+    /// Viscous coefficient `d = D q'` at the midpoints (`τ` gains `d ṡ`), for robots with
+    /// viscous friction.
+    pub d: Option<Vec<f64>>,
 }
 
 impl PathSamples {
@@ -49,6 +52,7 @@ impl PathSamples {
             m: vec![0.0; nm * n],
             c: vec![0.0; nm * n],
             g: vec![0.0; nm * n],
+            d: robot.viscous_friction().map(|_| vec![0.0; nm * n]),
             s,
             s_mid,
         };
@@ -77,9 +81,12 @@ impl PathSamples {
                 &mut PathCoefficients {
                     m: &mut out.m[r.clone()],
                     c: &mut out.c[r.clone()],
-                    g: &mut out.g[r],
+                    g: &mut out.g[r.clone()],
                 },
             );
+            if let Some(d) = out.d.as_mut() {
+                viscous_path_coefficient(robot, &out.mid_dq[r.clone()], &mut d[r]);
+            }
         }
         Ok(out)
     }

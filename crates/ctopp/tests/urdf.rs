@@ -385,23 +385,21 @@ fn several_leaves_need_a_tip_link() {
 }
 
 #[test]
-fn viscous_damping_is_refused_unless_ignored() {
+fn viscous_damping_is_loaded_unless_ignored() {
     let text = two_joint(
         "revolute",
         r#"<dynamics damping="0.3" friction="0.5"/>"#,
         LINK_OK,
     );
-    let msg = urdf_error(&text);
-    assert!(
-        msg.contains("joint `j2`") && msg.contains("damping"),
-        "{msg}"
-    );
+    let robot = load_str(&text).unwrap();
+    assert_eq!(robot.viscous_friction(), Some(&[0.0, 0.3][..]));
     let options = UrdfOptions {
         ignore_damping: true,
         ..UrdfOptions::default()
     };
     let robot = UrdfRobot::from_urdf_str(&text, &options).unwrap();
     assert_eq!(robot.coulomb_friction(), Some(&[0.0, 0.5][..]));
+    assert_eq!(robot.viscous_friction(), None);
 }
 
 #[test]

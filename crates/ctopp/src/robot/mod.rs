@@ -3,6 +3,10 @@
 //! A robot provides inverse dynamics `τ = ID(q, q̇, q̈)`; everything else the solver needs
 //! (the path coefficients `m`, `c`, `g` of SPEC §1, the mass matrix for simulation) follows
 //! from it, with default implementations a model may override with closed forms.
+//!
+//! Friction: Coulomb `F sign(q̇)` enters `g` (constant along a motion direction); viscous
+//! `D q̇` is the one term linear in `ṡ = √b` rather than in `(a, b)`: along the path it is
+//! `d(s) ṡ` with `d = D q'`, kept apart from `m, c, g` (see [`viscous_path_coefficient`]).
 
 pub mod rnea;
 mod scara;
@@ -42,8 +46,9 @@ pub trait Robot: Send + Sync {
     /// Per-joint name, kind and model limits.
     fn joints(&self) -> Vec<JointInfo>;
 
-    /// Inverse dynamics `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)` (+ Coulomb friction `F sign(q̇)` where
-    /// the model has it), written into `tau`. All slices have length [`Robot::dof`].
+    /// Inverse dynamics `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)` (+ Coulomb friction `F sign(q̇)` and
+    /// viscous friction `D q̇` where the model has them), written into `tau`. All slices have
+    /// length [`Robot::dof`].
     fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]);
 
     /// Coulomb friction magnitudes per joint, if the model has friction.
@@ -51,11 +56,19 @@ pub trait Robot: Send + Sync {
         None
     }
 
-    /// Path coefficients of SPEC §1 at a path point: `τ = m s̈ + c ṡ² + g` for `ṡ > 0`,
-    /// with `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q) + F sign(q')`.
+    /// Viscous friction coefficients `D` per joint (N·m·s/rad, N·s/m), if the model has any:
+    /// [`Robot::inverse_dynamics`] includes `D q̇`.
+    fn viscous_friction(&self) -> Option<&[f64]> {
+        None
+    }
+
+    /// Path coefficients of SPEC §1 at a path point: `τ = m s̈ + c ṡ² + g (+ d ṡ)` for `ṡ > 0`,
+    /// with `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q) + F sign(q')`. The viscous term
+    /// `d = D q'` is not among them (see [`viscous_path_coefficient`]).
     ///
-    /// The default uses three inverse-dynamics calls; friction (constant along the motion
-    /// direction) goes into `g`, which keeps the problem convex.
+    /// The default uses three inverse-dynamics calls; Coulomb friction (constant along the
+    /// motion direction) goes into `g`, which keeps the problem convex; the viscous part of
+    /// the third call is taken out of `c`.
     fn path_coefficients(
         &self,
         q: &[f64],
@@ -84,6 +97,11 @@ pub trait Robot: Send + Sync {
                 let f = friction[i] * sign(dq[i]);
                 coeffs.c[i] -= f;
                 coeffs.g[i] += f;
+            }
+        }
+        if let Some(viscous) = self.viscous_friction() {
+            for i in 0..n {
+                coeffs.c[i] -= viscous[i] * dq[i];
             }
         }
     }
@@ -164,6 +182,34 @@ pub trait ToolKinematics: Send + Sync {
         let ddq = lu.solve(&(dd - self.jacobian_dot_qdot(q, &dq)))?;
         Some((dq, ddq))
     }
+}
+
+/// The viscous path coefficient `d = D q'` of `τ = m s̈ + c ṡ² + g + d ṡ`, written into `d`;
+/// `false` (and `d` untouched) when the robot has no viscous friction.
+pub fn viscous_path_coefficient(robot: &dyn Robot, dq: &[f64], d: &mut [f64]) -> bool {
+    let Some(viscous) = robot.viscous_friction() else {
+        return false;
+    };
+    for ((d, v), dq) in d.iter_mut().zip(viscous).zip(dq) {
+        *d = v * dq;
+    }
+    true
+}
+
+/// Checks a viscous friction vector: one finite coefficient ≥ 0 per joint.
+pub(crate) fn check_viscous(field: &str, viscous: &[f64], dof: usize) -> crate::error::Result<()> {
+    crate::error::check_len(field, viscous, dof)?;
+    crate::error::check_finite(field, viscous)?;
+    if let Some(i) = viscous.iter().position(|v| *v < 0.0) {
+        return Err(crate::error::Error::invalid(
+            format!("{field}[{i}]"),
+            format!(
+                "a viscous friction coefficient must be ≥ 0, got {}",
+                viscous[i]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Sign with `sign(0) = 0`, as friction uses it.

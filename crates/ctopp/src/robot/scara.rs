@@ -24,6 +24,8 @@ pub struct ScaraParams {
     pub stroke: (f64, f64),
     /// Effort limits of the model (N·m, N), used where a problem gives none.
     pub effort: [f64; 4],
+    /// Viscous friction `D` per joint (N·m·s/rad, N·s/m): `τ` gains `D q̇`. Default none.
+    pub viscous: [f64; 4],
 }
 
 impl Default for ScaraParams {
@@ -39,6 +41,7 @@ impl Default for ScaraParams {
             elbow: 1.0,
             stroke: (-0.1, 0.2),
             effort: [8.0, 4.0, 1.0, 15.0],
+            viscous: [0.0; 4],
         }
     }
 }
@@ -90,6 +93,7 @@ impl Scara {
             ));
         }
         check_finite("robot.stroke", &[p.stroke.0, p.stroke.1])?;
+        super::check_viscous("robot.viscous", &p.viscous, 4)?;
         if p.stroke.0 >= p.stroke.1 {
             return Err(Error::invalid(
                 "robot.stroke",
@@ -198,12 +202,22 @@ impl Robot for Scara {
     fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
         let t = self.mass_matrix4(q) * Vector4::from_column_slice(qdd)
             + self.coriolis(q, qd)
-            + self.gravity_vector();
+            + self.gravity_vector()
+            + Vector4::from(self.p.viscous).component_mul(&Vector4::from_column_slice(qd));
         tau.copy_from_slice(t.as_slice());
     }
 
+    fn viscous_friction(&self) -> Option<&[f64]> {
+        self.p
+            .viscous
+            .iter()
+            .any(|v| *v > 0.0)
+            .then_some(&self.p.viscous[..])
+    }
+
     /// Closed form of SPEC §1: `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G`, with one
-    /// `sin_cos` of `θ₂` (the trait default makes three inverse-dynamics calls).
+    /// `sin_cos` of `θ₂` (the trait default makes three inverse-dynamics calls); the viscous
+    /// term stays out, as in the default.
     fn path_coefficients(
         &self,
         q: &[f64],
@@ -378,6 +392,9 @@ mod tests {
         fn inverse_dynamics(&self, q: &[f64], qd: &[f64], qdd: &[f64], tau: &mut [f64]) {
             self.0.inverse_dynamics(q, qd, qdd, tau)
         }
+        fn viscous_friction(&self) -> Option<&[f64]> {
+            self.0.viscous_friction()
+        }
     }
 
     impl ToolKinematics for Generic {
@@ -409,7 +426,14 @@ mod tests {
 
     #[test]
     fn closed_form_path_coefficients_equal_the_three_call_default() {
-        let (scara, generic) = (Scara::seed(), Generic(Scara::seed()));
+        let damped = || {
+            Scara::new(ScaraParams {
+                viscous: [0.3, 0.2, 0.05, 1.5],
+                ..ScaraParams::default()
+            })
+            .unwrap()
+        };
+        let (scara, generic) = (damped(), Generic(damped()));
         let mut rng = StdRng::seed_from_u64(7);
         for _ in 0..200 {
             let (q, dq, ddq) = (

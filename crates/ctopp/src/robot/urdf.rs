@@ -5,8 +5,8 @@
 //! merge their child into the parent body. Links hanging off the chain (and below the tip) are
 //! merged into the body they hang from, with any movable joint among them locked at zero.
 //! Visual and collision elements, meshes, `transmission` and `gazebo` elements are ignored.
-//! Coulomb friction comes from `<dynamics friction=…>`; viscous `damping` is refused unless
-//! [`UrdfOptions::ignore_damping`] is set.
+//! Coulomb friction comes from `<dynamics friction=…>`, viscous friction from
+//! `<dynamics damping=…>` (dropped when [`UrdfOptions::ignore_damping`] is set).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -26,7 +26,7 @@ pub struct UrdfOptions {
     pub tip_link: Option<String>,
     /// Gravity acceleration in the base-link frame (m/s²).
     pub gravity: [f64; 3],
-    /// Drop viscous `damping` instead of refusing it (ctopp's model has no viscous term).
+    /// Drop the URDF's viscous `damping` (an explicit opt-out: it is loaded by default).
     pub ignore_damping: bool,
 }
 
@@ -50,6 +50,7 @@ pub struct UrdfRobot {
     chain: Chain,
     joints: Vec<JointInfo>,
     friction: Option<Vec<f64>>,
+    viscous: Option<Vec<f64>>,
 }
 
 fn urdf_err(at: impl Into<String>, why: impl Into<String>) -> Error {
@@ -93,15 +94,24 @@ impl UrdfRobot {
             None => tree.only_leaf(base)?,
         };
         let path = tree.chain(base, tip)?;
-        let (chain, joints, friction) = build_chain(&tree, base, &path, gravity, options)?;
+        let built = build_chain(&tree, base, &path, gravity, options)?;
         Ok(UrdfRobot {
             name: model.name.clone(),
             base: tree.links[base].name.clone(),
             tip: tree.links[tip].name.clone(),
-            chain,
-            joints,
-            friction,
+            chain: built.chain,
+            joints: built.joints,
+            friction: built.friction,
+            viscous: built.viscous,
         })
+    }
+
+    /// Replaces the URDF's viscous damping by `viscous` (one coefficient ≥ 0 per joint;
+    /// all zeros removes it), as `[robot] viscous = [...]` does.
+    pub fn with_viscous_friction(mut self, viscous: &[f64]) -> Result<Self> {
+        super::check_viscous("robot.viscous", viscous, self.chain.dof())?;
+        self.viscous = viscous.iter().any(|v| *v > 0.0).then(|| viscous.to_vec());
+        Ok(self)
     }
 
     /// The URDF robot name.
@@ -157,14 +167,23 @@ impl Robot for UrdfRobot {
                 tau[i] += friction[i] * sign(qd[i]);
             }
         }
+        if let Some(viscous) = &self.viscous {
+            for i in 0..tau.len() {
+                tau[i] += viscous[i] * qd[i];
+            }
+        }
     }
 
     fn coulomb_friction(&self) -> Option<&[f64]> {
         self.friction.as_deref()
     }
 
-    /// One placement evaluation shared by the three sweeps; friction goes into `g` as in the
-    /// trait's default.
+    fn viscous_friction(&self) -> Option<&[f64]> {
+        self.viscous.as_deref()
+    }
+
+    /// One placement evaluation shared by the three sweeps; Coulomb friction goes into `g` as
+    /// in the trait's default (the chain's sweeps have no viscous term to take out).
     fn path_coefficients(
         &self,
         q: &[f64],
@@ -323,8 +342,14 @@ impl<'a> Tree<'a> {
     }
 }
 
-/// What the chain builder produces: the chain, the joint infos, the friction (if any).
-type Built = (Chain, Vec<JointInfo>, Option<Vec<f64>>);
+/// What the chain builder produces: the chain, the joint infos, Coulomb and viscous friction
+/// (each only if some joint has it).
+struct Built {
+    chain: Chain,
+    joints: Vec<JointInfo>,
+    friction: Option<Vec<f64>>,
+    viscous: Option<Vec<f64>>,
+}
 
 fn build_chain(
     tree: &Tree,
@@ -337,6 +362,7 @@ fn build_chain(
     let mut joints: Vec<ChainJoint> = Vec::new();
     let mut infos = Vec::new();
     let mut friction = Vec::new();
+    let mut viscous = Vec::new();
     // Pose of the current link in the current body's frame; the body so far.
     let mut pose = Isometry3::identity();
     let mut body = BodyInertia::zero();
@@ -360,7 +386,9 @@ fn build_chain(
                     BodyInertia::zero(),
                 ));
                 infos.push(joint_info(joint, kind));
-                friction.push(joint_friction(joint, options)?);
+                let (coulomb, damping) = joint_friction(joint, options)?;
+                friction.push(coulomb);
+                viscous.push(damping);
                 pose = Isometry3::identity();
                 body = BodyInertia::zero();
                 body_link = tree.child(j);
@@ -382,8 +410,13 @@ fn build_chain(
             ),
         ));
     }
-    let friction = friction.iter().any(|f| *f > 0.0).then_some(friction);
-    Ok((Chain::new(joints, pose, gravity), infos, friction))
+    let nonzero = |v: Vec<f64>| v.iter().any(|f| *f > 0.0).then_some(v);
+    Ok(Built {
+        chain: Chain::new(joints, pose, gravity),
+        joints: infos,
+        friction: nonzero(friction),
+        viscous: nonzero(viscous),
+    })
 }
 
 /// Sets the finished body's inertia on its joint, refusing a body with no mass.
@@ -502,9 +535,10 @@ fn joint_info(joint: &urdf_rs::Joint, kind: JointKind) -> JointInfo {
     }
 }
 
-fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> {
+/// The joint's Coulomb friction and viscous damping (0 where absent; damping 0 when ignored).
+fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<(f64, f64)> {
     let Some(d) = &joint.dynamics else {
-        return Ok(0.0);
+        return Ok((0.0, 0.0));
     };
     let at = || format!("joint `{}`", joint.name);
     if !(d.friction.is_finite() && d.friction >= 0.0) {
@@ -525,13 +559,12 @@ fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> 
             ),
         ));
     }
-    if d.damping > 0.0 && !options.ignore_damping {
-        return Err(urdf_err(at(), format!(
-            "has viscous damping {} but ctopp models only Coulomb friction (a viscous term would make the torques nonlinear in ṡ); set damping=\"0\" or ignore_damping = true to drop it",
-            d.damping
-        )));
-    }
-    Ok(d.friction)
+    let damping = if options.ignore_damping {
+        0.0
+    } else {
+        d.damping
+    };
+    Ok((d.friction, damping))
 }
 
 /// A link's inertia in its own frame; massless links without inertia are allowed.
