@@ -217,3 +217,89 @@ fn path_coefficients_with_d_reproduce_inverse_dynamics() {
     .unwrap();
     check_path_identity(&scara, 3);
 }
+
+fn damped_scara_problem(viscous: [f64; 4]) -> ctopp::Problem {
+    let robot: std::sync::Arc<dyn Robot> = std::sync::Arc::new(
+        Scara::new(ScaraParams {
+            viscous,
+            ..ScaraParams::default()
+        })
+        .unwrap(),
+    );
+    let tool = ctopp::EllipticArc::ellipse([0.0, 0.3, 0.2], [0.35, 0.0, 0.0], [0.0, 0.0, 0.1], 0.0)
+        .unwrap();
+    let mut problem = ctopp::demo_problem(1001).unwrap();
+    problem.path =
+        std::sync::Arc::new(ctopp::IkPath::new(robot.clone(), std::sync::Arc::new(tool)).unwrap());
+    problem.robot = robot;
+    problem
+}
+
+const SCARA_VISCOUS: [f64; 4] = [0.4, 0.2, 0.01, 5.0];
+
+#[test]
+fn guaranteed_mode_keeps_the_sampled_torques_with_friction_within_the_limits() {
+    let problem = damped_scara_problem(SCARA_VISCOUS);
+    let settings = ctopp::SolverSettings::default();
+    let (solution, trajectory, report) = ctopp::solve_within_limits(
+        &problem,
+        &settings,
+        &ctopp::LimitGuarantee::default(),
+        1000.0,
+    )
+    .unwrap();
+    assert!(report.satisfied, "{report:?}");
+    // the sampled torques are the full model's, D q̇ included: recompute them without friction
+    // and add D q̇ by hand
+    let plain = Scara::seed();
+    let n = 4;
+    let mut worst_ratio = 0.0f64;
+    for j in 0..trajectory.len() {
+        let r = j * n..(j + 1) * n;
+        let mut rigid = [0.0; 4];
+        plain.inverse_dynamics(
+            &trajectory.q[r.clone()],
+            &trajectory.qd[r.clone()],
+            &trajectory.qdd[r.clone()],
+            &mut rigid,
+        );
+        for i in 0..n {
+            let expected = rigid[i] + SCARA_VISCOUS[i] * trajectory.qd[j * n + i];
+            assert!((trajectory.tau[j * n + i] - expected).abs() < 1e-12);
+            worst_ratio = worst_ratio.max(expected.abs() / problem.limits.torque_max[i]);
+        }
+    }
+    println!(
+        "damped SCARA: {} s, {} re-solves, worst sampled |τ|/limit {worst_ratio:.5}",
+        solution.terms.duration, report.rounds
+    );
+    assert!(worst_ratio <= 1.0 + 1e-3, "{worst_ratio}");
+    // and the limits with friction bind (a time-optimal timing touches them)
+    assert!(worst_ratio > 0.999);
+}
+
+#[test]
+fn simulation_uses_the_full_model_with_friction() {
+    use ctopp::simulate::{simulate, Controller, SimulationSettings};
+    let damped = damped_scara_problem(SCARA_VISCOUS);
+    // the forward dynamics M q̈ = τ − h(q, q̇) sees the friction through h ...
+    let (q, qd) = ([0.2, 0.9, -0.4, 0.05], [1.5, -2.0, 0.7, 0.4]);
+    let h = damped.robot.bias_forces(&q, &qd) - Scara::seed().bias_forces(&q, &qd);
+    for i in 0..4 {
+        assert!((h[i] - SCARA_VISCOUS[i] * qd[i]).abs() < 1e-13);
+    }
+    assert_eq!(damped.robot.mass_matrix(&q), Scara::seed().mass_matrix(&q));
+    // ... and the damped robot driven open loop by its own torques stays on the path
+    let solution = ctopp::solve(&damped, &ctopp::SolverSettings::default()).unwrap();
+    let settings = SimulationSettings {
+        step: 1e-4,
+        record_every: 1e-3,
+        controller: Controller::OpenLoop,
+    };
+    let report = simulate(&damped, &solution.profile, &settings).unwrap();
+    println!(
+        "open loop tool error {:.2e} m",
+        report.max_tool_error.unwrap()
+    );
+    assert!(report.max_tool_error.unwrap() < 1e-8);
+}
