@@ -18,7 +18,7 @@ so the fixture's best_duration is the smallest of those Clarabel solved to full 
 
 Dynamics: the UR5 from Pinocchio (pin.rnea on examples/urdf/ur5_damping.urdf, its damping read by
 Pinocchio's URDF parser as model.damping and added as D qd), the spline as scipy CubicSpline with
-chord-length knots and clamped ends; the SCARA from tools/peers/scara.py (SPEC section 3) with
+chord-length knots and natural ends; the SCARA from tools/peers/scara.py (SPEC section 3) with
 the ellipse of the demo.  Durations are recomputed from b alone: T = sum 2 ds/(sqrt b_k + sqrt b_k+1).
 """
 import datetime
@@ -63,7 +63,7 @@ def ur5_data(n_points):
     model = pin.buildModelFromUrdf(os.path.join(ROOT, "examples", "urdf", "ur5_damping.urdf"))
     model.gravity.linear = np.array([0.0, 0.0, -9.81])
     data = model.createData()
-    spline = CubicSpline(chord_knots(UR5_WAYPOINTS), UR5_WAYPOINTS, bc_type="clamped")
+    spline = CubicSpline(chord_knots(UR5_WAYPOINTS), UR5_WAYPOINTS, bc_type="natural")
     s = np.linspace(0.0, 1.0, n_points)
     smid = 0.5 * (s[1:] + s[:-1])
     q, qp, qpp = spline(smid), spline(smid, 1), spline(smid, 2)
@@ -105,8 +105,23 @@ def limit_sides(P, torque_speed=None, power=None):
         sides += [(m, c, d + slope, z, st - g), (-m, -c, -d + slope, z, st + g)]
     if power is not None:
         speed = np.abs(P["qp_mid"])
-        h = np.where(speed > 0, -np.tile(power, (m.shape[0], 1)) / np.maximum(speed, 1e-300), 0.0)
-        sides += [(m, c, d, h, -g), (-m, -c, -d, h, g)]
+        # a power row binds only where |q'| sqrt(bm) > P / tau_max; bm is bounded by the
+        # velocity limits at the interval's ends and, with torque-speed lines, by the no-load
+        # speeds at the midpoint: rows that cannot bind are left out (and keep Clarabel sane)
+        cap = np.full(m.shape[0], np.inf)
+        if P["velocity"] is not None:
+            with np.errstate(divide="ignore"):
+                bbar = np.min((P["velocity"] / np.abs(P["qp_grid"])) ** 2, axis=1)
+            cap = np.maximum(bbar[1:], bbar[:-1])
+        tau_max = P["torque"]
+        if torque_speed is not None:
+            with np.errstate(divide="ignore"):
+                cap = np.minimum(cap, np.min((torque_speed[1] / speed) ** 2, axis=1))
+            tau_max = np.minimum(tau_max, torque_speed[0])
+        binds = speed * np.sqrt(cap)[:, None] * tau_max > power
+        h = np.where(binds, -np.tile(power, (m.shape[0], 1)) / np.maximum(speed, 1e-300), 0.0)
+        sides += [(m * binds, c * binds, d * binds, h, -g * binds),
+                  (-m * binds, -c * binds, -d * binds, h, g * binds)]
     return sides
 
 
@@ -129,9 +144,16 @@ def solve(P, sides, bm0, exact_sqrt=True):
                                    (P["velocity"] / np.abs(P["qp_grid"])) ** 2, np.inf), axis=1)
         fin = np.isfinite(bbar)
         cons.append(b[fin] <= bbar[fin])
+    unit = 1.0 / np.tile(P["torque"], (N, 1))  # rows in units of the torque limit
     for A, B, E, H, R in sides:
         if bm0 is None and np.any(H < 0):
             continue  # the reference has no power rows
+        if bm0 is not None and np.any(H < 0):
+            # power rows in units of their bound P/(|q'| sqrt(bm0)) at the reference
+            u = np.where(H < 0, np.sqrt(bm0)[:, None] / np.maximum(-H, 1e-300), 1.0)
+        else:
+            u = unit
+        A, B, E, H, R = (u * X for X in (A, B, E, H, R))
         expr = cp.multiply(A, col(a)) + cp.multiply(B, col(bm))
         rhs = R.copy()
         if bm0 is not None:
@@ -146,13 +168,18 @@ def solve(P, sides, bm0, exact_sqrt=True):
             rhs = rhs - 1.5 * Hn / r0
         cons.append(expr <= rhs)
     prob = cp.Problem(cp.Minimize(cp.sum(2 * cp.multiply(ds, w))), cons)
-    try:
-        prob.solve(solver="CLARABEL", tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10,
-                   max_iter=400)
-    except cp.error.SolverError as e:
-        return None, str(e)
-    if prob.status not in ("optimal", "optimal_inaccurate"):
-        return None, prob.status
+    # tight tolerances first; Clarabel's defaults (1e-8) where those fail numerically
+    for opts in (dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10, max_iter=400), {}):
+        try:
+            prob.solve(solver="CLARABEL", **opts)
+        except cp.error.SolverError as e:
+            status = str(e)
+            continue
+        status = prob.status
+        if status in ("optimal", "optimal_inaccurate"):
+            break
+    if prob.status not in ("optimal", "optimal_inaccurate") or b.value is None:
+        return None, status
     return np.maximum(np.array(b.value), 0.0), prob.status
 
 
@@ -270,7 +297,7 @@ def main():
             "sqrt terms kept as cones, concave ones replaced by tangents at the previous iterate, "
             "first reference the frictionless optimum; stop at |relative change| <= 1e-9. "
             "UR5 from Pinocchio on examples/urdf/ur5_damping.urdf (tau = rnea + D qd), waypoints "
-            "below, chord-length knots, clamped cubic spline; SCARA from tools/peers/scara.py. "
+            "below, chord-length knots, natural cubic spline; SCARA from tools/peers/scara.py. "
             "b at the grid points; durations recomputed from b."
         ),
         "versions": vers,

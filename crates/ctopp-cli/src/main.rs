@@ -269,6 +269,16 @@ fn print_summary(
     if let Some(a) = &s.max_acceleration_ratio {
         println!("  max |q̈|/limit {}", ratios(a));
     }
+    if let Some(scp) = &s.scp {
+        let durations: Vec<String> = scp.durations.iter().map(|t| format!("{t:.6}")).collect();
+        println!(
+            "  scp           {} iterations ({}), duration {} s, final change {:.1e}",
+            scp.iterations,
+            scp.stop,
+            durations.join(" → "),
+            scp.final_change
+        );
+    }
     match &s.guarantee {
         Some(g) if g.satisfied => println!(
             "  limits        hold on the samples within {} % ({} re-solves, {:.1} ms in all vs {:.1} ms plain)",

@@ -40,6 +40,10 @@ pub struct Summary {
     pub limits: LimitsUsed,
     /// The guaranteed-limits mode's report; absent for the plain grid solution.
     pub guarantee: Option<GuaranteeSummary>,
+    /// The sequential convex programming run (limits with `√b` terms: viscous friction,
+    /// torque–speed, power): iterations, duration per iteration, final relative change.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scp: Option<ctopp::scp::ScpReport>,
     /// Simulation checks (`ctopp verify`): open loop, then closed loop.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub simulation: Vec<SimulationSummary>,
@@ -204,6 +208,7 @@ impl Summary {
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,
+            scp: solution.scp.clone(),
             simulation: Vec::new(),
             warnings: Vec::new(),
         }

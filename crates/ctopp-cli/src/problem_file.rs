@@ -55,6 +55,8 @@ struct RobotSection {
     base_link: Option<String>,
     tip_link: Option<String>,
     ignore_damping: Option<bool>,
+    /// Viscous friction per joint (N·m·s/rad, N·s/m); for a URDF it replaces `damping`.
+    viscous: Option<Vec<f64>>,
 }
 
 /// `gravity`: a magnitude along −z (built-in SCARA) or a vector in the base frame (URDF).
@@ -324,7 +326,7 @@ fn build_urdf(r: &RobotSection, file: &str, base: &Path) -> Result<UrdfRobot> {
     if let Some((key, _)) = scara_keys.iter().find(|(_, set)| *set) {
         bail!(ctopp::Error::invalid(
             format!("robot.{key}"),
-            "belongs to the built-in SCARA; a URDF robot takes urdf, base_link, tip_link, gravity, ignore_damping"
+            "belongs to the built-in SCARA; a URDF robot takes urdf, base_link, tip_link, gravity, ignore_damping, viscous"
         ));
     }
     let gravity = match r.gravity {
@@ -341,7 +343,11 @@ fn build_urdf(r: &RobotSection, file: &str, base: &Path) -> Result<UrdfRobot> {
         gravity,
         ignore_damping: r.ignore_damping.unwrap_or(false),
     };
-    Ok(UrdfRobot::from_file(base.join(file), &options)?)
+    let robot = UrdfRobot::from_file(base.join(file), &options)?;
+    Ok(match &r.viscous {
+        Some(viscous) => robot.with_viscous_friction(viscous)?,
+        None => robot,
+    })
 }
 
 /// A joint-space spline through `waypoints`, or through the samples of a CSV `file`.
@@ -465,6 +471,14 @@ fn build_scara(r: &RobotSection) -> Result<Scara> {
     p.elbow = r.elbow.unwrap_or(p.elbow);
     if let Some([lo, hi]) = r.stroke {
         p.stroke = (lo, hi);
+    }
+    if let Some(viscous) = &r.viscous {
+        p.viscous = viscous.as_slice().try_into().map_err(|_| {
+            ctopp::Error::invalid(
+                "robot.viscous",
+                format!("has {} values; the SCARA has 4 joints", viscous.len()),
+            )
+        })?;
     }
     Ok(Scara::new(p)?)
 }

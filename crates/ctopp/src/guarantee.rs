@@ -172,14 +172,17 @@ struct Context<'a> {
 fn resolve(ctx: &Context<'_>, last: &Solution, backoff: &Backoff) -> Option<Solution> {
     let tightened = tighten(&ctx.base, backoff, &ctx.problem.limits, ctx.tolerance);
     let samples = last.samples.clone();
-    solve_rows(
+    let mut next = solve_rows(
         ctx.problem,
         samples,
         tightened,
         ctx.settings,
         last.build_time,
     )
-    .ok()
+    .ok()?;
+    // a re-solve on an SCP's last (linear, conservative) rows keeps its report
+    next.scp.clone_from(&last.scp);
+    Some(next)
 }
 
 /// Elementwise maximum of two sets of ratios over the same limits.

@@ -1,6 +1,7 @@
-//! A simulation check: integrate the forward dynamics `M(q) q̈ = τ − C(q, q̇) q̇ − G(q)` with
-//! fixed-step RK4 from the trajectory's start state, driven by the computed torques, open loop
-//! or through a computed-torque PD tracking controller, and measure how far it leaves the path.
+//! A simulation check: integrate the forward dynamics `M(q) q̈ = τ − C(q, q̇) q̇ − G(q)` (with
+//! the model's friction, Coulomb and viscous `D q̇`) with fixed-step RK4 from the trajectory's
+//! start state, driven by the computed torques, open loop or through a computed-torque PD
+//! tracking controller, and measure how far it leaves the path.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -32,7 +33,8 @@ impl Controller {
 /// Integration settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SimulationSettings {
-    /// RK4 step (s).
+    /// RK4 step (s), at most: viscous friction on a light link makes the dynamics stiff, and
+    /// the step is then shortened to keep RK4 stable (the report gives the step used).
     pub step: f64,
     /// Record the tracking error every this many seconds.
     pub record_every: f64,
@@ -121,11 +123,20 @@ pub fn simulate(
         timing: Timing::new(profile)?,
     };
     let duration = reference.timing.duration();
+    let step = settings.step.min(stable_step(problem, &reference)?);
+    if duration / step > MAX_STEPS {
+        return Err(Error::invalid(
+            "simulation.step",
+            format!(
+                "the viscous friction makes the dynamics too stiff for explicit RK4: a stable step is {step:.2e} s, over {MAX_STEPS:e} steps for this {duration:.3} s trajectory"
+            ),
+        ));
+    }
     let (q0, qd0, _) = reference.at(0.0)?;
     let mut state = (q0, qd0);
     let mut report = SimulationReport {
         controller: settings.controller,
-        step: settings.step,
+        step,
         t: Vec::new(),
         joint_error: Vec::new(),
         tool_error: problem.robot.tool_kinematics().map(|_| Vec::new()),
@@ -140,7 +151,7 @@ pub fn simulate(
     // where the right-hand side is smooth.
     for k in 0..reference.timing.intervals() {
         let (t0, t1) = (reference.timing.time_of(k), reference.timing.time_of(k + 1));
-        let steps = ((t1 - t0) / settings.step).ceil().max(1.0) as usize;
+        let steps = ((t1 - t0) / step).ceil().max(1.0) as usize;
         let h = (t1 - t0) / steps as f64;
         for j in 0..steps {
             let t = t0 + j as f64 * h;
@@ -160,6 +171,40 @@ pub fn simulate(
         .as_ref()
         .map(|e| e.iter().copied().fold(0.0, f64::max));
     Ok(report)
+}
+
+/// Most RK4 steps one simulation may take.
+const MAX_STEPS: f64 = 2e7;
+
+/// RK4 is stable on `ẋ = −λx` for `hλ ≤ 2.78`; half of that leaves a margin.
+const RK4_STABLE_H_LAMBDA: f64 = 1.4;
+
+/// The largest step RK4 stays stable with under the viscous friction: `1.4/λ`, `λ` the largest
+/// eigenvalue of `M(q)⁻¹ D` at the reference's grid points (∞ without viscous friction).
+fn stable_step(problem: &Problem, reference: &Reference<'_>) -> Result<f64> {
+    let Some(viscous) = problem.robot.viscous_friction() else {
+        return Ok(f64::INFINITY);
+    };
+    let root = DVector::from_iterator(viscous.len(), viscous.iter().map(|d| d.sqrt()));
+    let mut lambda: f64 = 0.0;
+    for k in 0..=reference.timing.intervals() {
+        let (q, _, _) = reference.at(reference.timing.time_of(k))?;
+        let m = problem.robot.mass_matrix(q.as_slice());
+        let Some(inverse) = m.cholesky().map(|c| c.inverse()) else {
+            continue; // the integration reports a singular mass matrix where it meets one
+        };
+        // D^½ M⁻¹ D^½ is symmetric and has the eigenvalues of M⁻¹ D
+        let scaled = DMatrix::from_fn(root.len(), root.len(), |i, j| {
+            root[i] * inverse[(i, j)] * root[j]
+        });
+        let largest = scaled.symmetric_eigenvalues().max();
+        lambda = lambda.max(largest);
+    }
+    Ok(if lambda > 0.0 {
+        RK4_STABLE_H_LAMBDA / lambda
+    } else {
+        f64::INFINITY
+    })
 }
 
 type State = (DVector<f64>, DVector<f64>);

@@ -303,3 +303,39 @@ fn simulation_uses_the_full_model_with_friction() {
     );
     assert!(report.max_tool_error.unwrap() < 1e-8);
 }
+
+#[test]
+fn stiff_damping_on_light_links_shortens_the_simulation_step() {
+    use ctopp::simulate::{simulate, Controller, SimulationSettings};
+    // the UR5's wrist 3 (≈1e-4 kg·m²) with D = 8 N·m·s/rad: M⁻¹D ≈ 1e5 /s, beyond RK4's
+    // stability at the default 0.1 ms step
+    let robot = load("examples/urdf/ur5_damping.urdf", "tool0", false);
+    let effort: Vec<f64> = robot.joints().iter().map(|j| j.effort.unwrap()).collect();
+    let waypoints: Vec<Vec<f64>> = ctopp::scp::UR5_WAYPOINTS
+        .iter()
+        .map(|w| w.to_vec())
+        .collect();
+    let path =
+        ctopp::JointSplinePath::through(&waypoints, None, ctopp::SplineEnds::Natural).unwrap();
+    let problem = ctopp::Problem {
+        robot: std::sync::Arc::new(robot),
+        path: std::sync::Arc::new(path),
+        limits: ctopp::Limits::symmetric(&effort),
+        objective: ctopp::Objective::time_only(),
+        boundary: ctopp::Boundary::default(),
+        grid: ctopp::Grid::uniform(201).unwrap(),
+    };
+    let solution = ctopp::solve(&problem, &ctopp::SolverSettings::default()).unwrap();
+    let settings = SimulationSettings {
+        step: 1e-4,
+        record_every: 1e-3,
+        controller: Controller::OpenLoop,
+    };
+    let report = simulate(&problem, &solution.profile, &settings).unwrap();
+    println!(
+        "damped UR5 open loop: step {:.2e} s, max joint error {:.2e}",
+        report.step, report.max_joint_error
+    );
+    assert!(report.step < 1e-4);
+    assert!(report.max_joint_error < 1e-6, "{}", report.max_joint_error);
+}

@@ -47,12 +47,12 @@ fn ur5(file: &str) -> UrdfRobot {
     UrdfRobot::from_file(repo().join("examples/urdf").join(file), &options).unwrap()
 }
 
-/// The UR5 waypoint spline under the URDF's effort and velocity limits.
+/// The UR5 waypoint spline (natural ends) under the URDF's effort and velocity limits.
 fn ur5_problem(robot: UrdfRobot, points: usize) -> Problem {
     let effort: Vec<f64> = robot.joints().iter().map(|j| j.effort.unwrap()).collect();
     let velocity: Vec<f64> = robot.joints().iter().map(|j| j.velocity.unwrap()).collect();
     let waypoints: Vec<Vec<f64>> = UR5_WAYPOINTS.iter().map(|w| w.to_vec()).collect();
-    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Clamped).unwrap();
+    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Natural).unwrap();
     Problem {
         robot: Arc::new(robot),
         path: Arc::new(path),
