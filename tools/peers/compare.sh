@@ -3,13 +3,14 @@
 #   tools/peers/compare.sh [sizes...]            (default 101 1001 10001)
 #   FIXTURE=crates/ctopp/tests/fixtures/peer_timings.json tools/peers/compare.sh
 # Runs `ctopp bench`, tools/peers/toppra_bench.py (venv python) and the copp_compare example
-# (ctopp vs the Rust crate copp); with FIXTURE set, also writes all figures as one JSON file.
+# (ctopp vs the Rust crate copp); REPEATS (default 15) applies to all three; with FIXTURE set, also writes all figures as one JSON file.
 set -u
 cd "$(dirname "$0")/../.."
 SIZES=("${@:-101 1001 10001}")
 SIZES=(${SIZES[*]})
 CSV=$(IFS=,; echo "${SIZES[*]}")
-PY=${PY:-/work/peers-venv/bin/python}
+PEERS_VENV=${PEERS_VENV:-$(cd .. && pwd)/peers-venv}
+PY=${PY:-$PEERS_VENV/bin/python}
 REPEATS=${REPEATS:-15}
 OUT=$(mktemp -d)
 trap 'rm -rf "$OUT"' EXIT
@@ -18,9 +19,9 @@ echo "== ctopp bench =="
 cargo run --release -q -p ctopp-cli -- bench --sizes "$CSV" --repeats "$REPEATS" | tee "$OUT/ctopp.txt"
 echo "== toppra =="
 if [ -x "$PY" ]; then
-    "$PY" tools/peers/toppra_bench.py --repeats 9 "${SIZES[@]}" | tee "$OUT/toppra.txt"
+    "$PY" tools/peers/toppra_bench.py --repeats "$REPEATS" "${SIZES[@]}" | tee "$OUT/toppra.txt"
 else
-    echo "(no python venv at $PY; see tools/peers/README.md)"
+    echo "(no python venv at $PY: run tools/peers/setup.sh, or set PEERS_VENV / PY)"
 fi
 echo "== ctopp vs copp =="
 cargo run --release -q -p ctopp --example copp_compare -- --sizes "$CSV" --repeats "$REPEATS" \
