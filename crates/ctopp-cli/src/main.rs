@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
@@ -160,15 +161,20 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         ..SolverSettings::default()
     };
     let guarantee = options.guarantee.clone().filter(|_| !flags.plain);
-    let (solution, trajectory, report) = match &guarantee {
+    let discrete = Arc::new(problem.discretize()?);
+    let solver = settings.solver();
+    let (solution, trajectory) = match guarantee {
         Some(g) => {
-            let (s, t, r) = ctopp::solve_within_limits(&problem, &settings, g, options.rate_hz)?;
-            (s, t, Some(r))
+            let g = ctopp::LimitGuarantee {
+                rate_hz: options.rate_hz,
+                ..g
+            };
+            ctopp::solve_within_limits(discrete, solver.as_ref(), &g)?
         }
         None => {
-            let s = ctopp::solve(&problem, &settings)?;
-            let t = s.trajectory(&problem, options.rate_hz)?;
-            (s, t, None)
+            let s = ctopp::Solution::solve(discrete, solver.as_ref(), None)?;
+            let t = s.trajectory(options.rate_hz)?;
+            (s, t)
         }
     };
     let mut summary = output::Summary::new(
@@ -178,7 +184,7 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         options.rate_hz,
         &options.limit_sources,
     );
-    summary.guarantee = report.as_ref().map(output::GuaranteeSummary::from);
+    summary.guarantee = solution.guarantee().map(output::GuaranteeSummary::from);
     let simulations = match flags.verify {
         Some((step, omega)) => simulate_both(&problem, &solution, step, omega)?,
         None => Vec::new(),
@@ -220,7 +226,7 @@ fn simulate_both(
                 record_every: 1e-3,
                 controller,
             };
-            Ok(simulate(problem, &solution.profile, &settings)?)
+            Ok(simulate(problem, solution.profile(), &settings)?)
         })
         .collect()
 }
@@ -257,17 +263,18 @@ fn print_summary(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
-        "  max |τ|/limit {}   (sampled at {} Hz, {} samples)",
-        ratios(&s.max_torque_ratio),
-        options.rate_hz,
-        tr.len()
-    );
-    if let Some(v) = &s.max_velocity_ratio {
-        println!("  max |q̇|/limit {}", ratios(v));
-    }
-    if let Some(a) = &s.max_acceleration_ratio {
-        println!("  max |q̈|/limit {}", ratios(a));
+    for (i, (kind, values)) in s.max_ratio.iter().enumerate() {
+        let sampled = format!(
+            "   (sampled at {} Hz, {} samples)",
+            options.rate_hz,
+            tr.len()
+        );
+        println!(
+            "  {:<13} {}{}",
+            output::ratio_label(kind),
+            ratios(values),
+            if i == 0 { sampled.as_str() } else { "" }
+        );
     }
     match &s.guarantee {
         Some(g) if g.satisfied => println!(

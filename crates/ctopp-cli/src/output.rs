@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, Context, Result};
 use ctopp::simulate::{Controller, SimulationReport};
-use ctopp::{LimitRatios, Problem, Solution, Trajectory};
+use ctopp::{LimitKind, LimitRatios, Problem, Solution, Trajectory};
 use serde::Serialize;
 
 use crate::plots;
@@ -31,11 +31,15 @@ pub struct Summary {
     pub rate_hz: f64,
     pub samples: usize,
     pub joint_names: Vec<String>,
-    /// Per joint, max |τᵢ|/limit over the sampled trajectory.
+    /// Per limit kind and component, max value/limit over the sampled trajectory.
+    pub max_ratio: LimitRatios,
+    /// Per joint, max |τᵢ|/limit over the sampled trajectory (also in `max_ratio`).
     pub max_torque_ratio: Vec<f64>,
+    /// Per joint, max |q̇ᵢ|/limit, where velocity limits are set.
     pub max_velocity_ratio: Option<Vec<f64>>,
+    /// Per joint, max |q̈ᵢ|/limit, where acceleration limits are set.
     pub max_acceleration_ratio: Option<Vec<f64>>,
-    /// Per joint, the same ratio at the grid's midpoints (what the optimizer constrains).
+    /// Per joint, the torque ratio at the grid's midpoints (what the optimizer constrains).
     pub max_torque_ratio_grid: Vec<f64>,
     pub limits: LimitsUsed,
     /// The guaranteed-limits mode's report; absent for the plain grid solution.
@@ -171,31 +175,34 @@ impl Summary {
         rate_hz: f64,
         limit_sources: &[(String, String)],
     ) -> Self {
-        let ratios: LimitRatios = trajectory.limit_ratios(&problem.limits);
+        let ratios: LimitRatios = solution.limit_ratios(trajectory);
         let l = &problem.limits;
+        let (report, terms) = (solution.report(), solution.terms());
+        let of = |kind| ratios.get(kind).map(<[f64]>::to_vec);
         Summary {
-            duration: solution.terms.duration,
-            objective: solution.terms.total,
-            objective_terms: solution.terms,
+            duration: terms.duration,
+            objective: terms.total,
+            objective_terms: terms,
             objective_weights: Weights {
                 energy: problem.objective.energy,
                 torque_variation: problem.objective.torque_variation,
                 torque_scale: problem.objective.scale(l),
             },
-            status: solution.report.status.to_string(),
-            solver: solution.report.solver.to_string(),
-            iterations: solution.report.iterations,
-            certificate: solution.report.certificate,
-            solve_time_ms: solution.report.solve_time.as_secs_f64() * 1e3,
-            build_time_ms: solution.build_time.as_secs_f64() * 1e3,
-            grid_points: solution.profile.s.len(),
+            status: report.status.to_string(),
+            solver: report.solver.to_string(),
+            iterations: report.iterations,
+            certificate: report.certificate,
+            solve_time_ms: report.solve_time.as_secs_f64() * 1e3,
+            build_time_ms: solution.build_time().as_secs_f64() * 1e3,
+            grid_points: solution.profile().s().len(),
             rate_hz,
             samples: trajectory.len(),
             joint_names: problem.robot.joints().into_iter().map(|j| j.name).collect(),
-            max_torque_ratio: ratios.torque,
-            max_velocity_ratio: ratios.velocity,
-            max_acceleration_ratio: ratios.acceleration,
+            max_torque_ratio: of(LimitKind::Torque).unwrap_or_default(),
+            max_velocity_ratio: of(LimitKind::Velocity),
+            max_acceleration_ratio: of(LimitKind::Acceleration),
             max_torque_ratio_grid: grid_torque_ratios(problem, solution),
+            max_ratio: ratios,
             limits: LimitsUsed {
                 torque_min: l.torque_min.clone(),
                 torque_max: l.torque_max.clone(),
@@ -211,15 +218,13 @@ impl Summary {
 }
 
 fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
-    let n = problem.robot.dof();
-    let tau = ctopp::objective::midpoint_torques(&solution.profile, &solution.samples);
+    let tau = ctopp::objective::midpoint_torques(solution.profile(), solution.samples());
     let l = &problem.limits;
-    (0..n)
+    (0..problem.robot.dof())
         .map(|i| {
-            tau.iter()
-                .skip(i)
-                .step_by(n)
-                .map(|t| ctopp::trajectory::torque_ratio(*t, l.torque_min[i], l.torque_max[i]))
+            tau.joint(i)
+                .into_iter()
+                .map(|t| ctopp::constraints::range_ratio(t, l.torque_min[i], l.torque_max[i]))
                 .fold(0.0, f64::max)
         })
         .collect()
@@ -243,7 +248,7 @@ pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
                 .map(|v| v.to_string()),
         );
         for values in [&tr.q, &tr.qd, &tr.qdd, &tr.tau] {
-            row.extend(values[j * n..(j + 1) * n].iter().map(|v| v.to_string()));
+            row.extend(values.at(j).iter().map(|v| v.to_string()));
         }
         w.write_record(&row)?;
     }
@@ -254,18 +259,18 @@ pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
 /// (empty on the last point).
 pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
-    let p = &solution.profile;
+    let p = solution.profile();
     let times = p.times()?;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["k", "s", "t", "b", "sd", "a"])?;
     for (k, t) in times.iter().enumerate() {
-        let a = p.a.get(k).map(|a| a.to_string()).unwrap_or_default();
+        let a = p.a().get(k).map(|a| a.to_string()).unwrap_or_default();
         w.write_record([
             k.to_string(),
-            p.s[k].to_string(),
+            p.s()[k].to_string(),
             t.to_string(),
-            p.b[k].to_string(),
-            p.b[k].sqrt().to_string(),
+            p.b()[k].to_string(),
+            p.b()[k].sqrt().to_string(),
             a,
         ])?;
     }
@@ -365,4 +370,14 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
         fs::rename(stage.join(name), dir.join(name)).map_err(|e| unwritable(dir, &e))?;
     }
     Ok(names)
+}
+
+/// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
+pub fn ratio_label(kind: LimitKind) -> String {
+    match kind {
+        LimitKind::Torque => "max |τ|/limit".into(),
+        LimitKind::Velocity => "max |q̇|/limit".into(),
+        LimitKind::Acceleration => "max |q̈|/limit".into(),
+        other => format!("max {other}/limit"),
+    }
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use anyhow::{anyhow, Result};
 use ctopp::simulate::{Controller, SimulationReport};
-use ctopp::{Problem, Solution, Trajectory};
+use ctopp::{JointSeries, Problem, Solution, Trajectory};
 use plotters::coord::ranged1d::Ranged;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -123,7 +123,7 @@ fn joint_names(problem: &Problem) -> Vec<String> {
 
 fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
     let names = joint_names(problem);
-    let panel = |title: &str, unit: &str, values: &[f64]| Panel {
+    let panel = |title: &str, unit: &str, values: &JointSeries| Panel {
         title: title.to_string(),
         x_label: "time (s)",
         y_label: unit.to_string(),
@@ -131,7 +131,7 @@ fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
             .map(|i| Series {
                 label: names[i].clone(),
                 x: tr.t.clone(),
-                y: tr.column(values, i),
+                y: values.joint(i),
                 style: Style::Line(i),
             })
             .collect(),
@@ -164,7 +164,7 @@ fn torque_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
                     Series {
                         label: names[i].clone(),
                         x: tr.t.clone(),
-                        y: tr.column(&tr.tau, i),
+                        y: tr.tau.joint(i),
                         style: Style::Line(i),
                     },
                     limit(l.torque_max[i], "limits"),
@@ -177,7 +177,7 @@ fn torque_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
 }
 
 fn phase_panel(solution: &Solution, tr: &Trajectory) -> Panel {
-    let p = &solution.profile;
+    let p = solution.profile();
     let top = p.speeds().iter().copied().fold(0.0, f64::max).max(1e-9) * 1.5;
     let mut series = vec![
         Series {
@@ -188,25 +188,25 @@ fn phase_panel(solution: &Solution, tr: &Trajectory) -> Panel {
         },
         Series {
             label: "ṡ at grid points".into(),
-            x: p.s.clone(),
+            x: p.s().to_vec(),
             y: p.speeds(),
             style: Style::Line(1),
         },
     ];
-    let bound = &solution.constraints.b_max;
+    let bound = solution.constraints().b_max();
     if bound.iter().any(|b| b.is_finite()) {
         series.push(Series {
             label: "joint-velocity limit".into(),
-            x: p.s.clone(),
+            x: p.s().to_vec(),
             y: bound.iter().map(|b| b.sqrt().min(top)).collect(),
             style: Style::Limit,
         });
     }
     series.push(Series {
         label: "max speed (torque/acceleration limits)".into(),
-        x: solution.samples.s_mid.clone(),
+        x: solution.samples().s_mid.clone(),
         y: solution
-            .constraints
+            .constraints()
             .max_speed_curve()
             .iter()
             .map(|b| b.sqrt().min(top))
@@ -303,7 +303,7 @@ fn tool_pose_series(problem: &Problem, tr: &Trajectory) -> Option<Vec<[f64; 4]>>
     Some(
         (0..tr.len())
             .map(|j| {
-                let q = ctopp::robot::ToolPose::from_column_slice(&tr.q[j * 4..j * 4 + 4]);
+                let q = ctopp::robot::ToolPose::from_column_slice(tr.q.at(j));
                 kin.forward_kinematics(&q).into()
             })
             .collect(),

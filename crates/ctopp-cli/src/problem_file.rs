@@ -417,6 +417,7 @@ fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarant
     Ok(g.enabled.then_some(ctopp::LimitGuarantee {
         tolerance: g.tolerance,
         max_rounds: g.max_rounds,
+        ..ctopp::LimitGuarantee::default()
     }))
 }
 

@@ -4,30 +4,31 @@
 //!     cargo bench -p ctopp --bench pipeline
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use ctopp::solve::{reach, socp};
-use ctopp::{demo_problem, Constraints, Objective, PathSamples, Problem, SolverSettings};
+use ctopp::solve::{reach, Socp, Solver};
+use ctopp::{
+    demo_problem, Constraints, DiscreteProblem, Objective, PathSamples, Problem, SolverSettings,
+};
 
-fn prepared(points: usize) -> (Problem, PathSamples, Constraints) {
+fn prepared(points: usize) -> (Problem, DiscreteProblem) {
     let problem = demo_problem(points).expect("demo problem");
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-            .expect("path evaluates");
-    let cons =
-        Constraints::build(&samples, &problem.limits, &problem.boundary).expect("rows build");
-    (problem, samples, cons)
+    let discrete = problem.discretize().expect("path evaluates, rows build");
+    (problem, discrete)
 }
 
 fn fast_stages(c: &mut Criterion) {
     let mut group = c.benchmark_group("fast");
     for points in [101, 1001, 10001, 100001] {
-        let (problem, samples, cons) = prepared(points);
+        let (problem, discrete) = prepared(points);
+        let limits = problem.limit_set();
         group.bench_with_input(BenchmarkId::new("path_eval", points), &problem, |b, p| {
             b.iter(|| PathSamples::evaluate(p.robot.as_ref(), p.path.as_ref(), &p.grid))
         });
-        group.bench_with_input(BenchmarkId::new("build", points), &samples, |b, s| {
-            b.iter(|| Constraints::build(s, &problem.limits, &problem.boundary))
+        let samples = discrete.samples();
+        group.bench_with_input(BenchmarkId::new("build", points), samples, |b, s| {
+            b.iter(|| Constraints::build(s, &limits, &problem.boundary, None))
         });
-        group.bench_with_input(BenchmarkId::new("reachability", points), &cons, |b, c| {
+        let cons = discrete.constraints();
+        group.bench_with_input(BenchmarkId::new("reachability", points), cons, |b, c| {
             b.iter(|| reach::solve(c))
         });
     }
@@ -37,19 +38,20 @@ fn fast_stages(c: &mut Criterion) {
 fn socp_stages(c: &mut Criterion) {
     let mut group = c.benchmark_group("socp");
     group.sample_size(10);
-    let settings = SolverSettings::default();
+    let socp = Socp::new(SolverSettings::default());
     let energy = Objective {
         energy: 0.1,
         ..Objective::default()
     };
     for points in [101, 1001, 10001] {
-        let (problem, samples, cons) = prepared(points);
+        let (_, discrete) = prepared(points);
         for (name, objective) in [
             ("time", Objective::time_only()),
             ("time_energy", energy.clone()),
         ] {
-            group.bench_with_input(BenchmarkId::new(name, points), &cons, |b, c| {
-                b.iter(|| socp::solve(&samples, c, &objective, &problem.limits, &settings))
+            let with_objective = discrete.with_objective(objective).expect("valid objective");
+            group.bench_with_input(BenchmarkId::new(name, points), &with_objective, |b, d| {
+                b.iter(|| socp.solve(d, None))
             });
         }
     }

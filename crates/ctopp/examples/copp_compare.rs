@@ -29,7 +29,7 @@ use copp::solver::copp2_socp::{
     copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
 };
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
-use ctopp::solve::{reach, socp};
+use ctopp::solve::{reach, Socp, Solver};
 use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
 
 /// Energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
@@ -188,31 +188,33 @@ fn copp_version() -> &'static str {
 
 fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size> {
     let problem = ctopp::demo_problem(points)?;
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
+    let discrete = problem.discretize()?;
+    let samples = discrete.samples();
+    let limits = problem.limit_set();
     let (setup_ctopp, cons) = timed(repeats, || {
         Ok(Constraints::build(
-            &samples,
-            &problem.limits,
+            samples,
+            &limits,
             &problem.boundary,
+            None,
         )?)
     })?;
-    let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, &samples))?;
+    let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, samples))?;
     let energy = Objective {
         energy: ENERGY_WEIGHT,
         ..Objective::default()
     };
     let time = Objective::time_only();
     let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 5])> {
-        let profile = Profile::from_b(samples.s.clone(), b);
-        let terms = ctopp::objective::evaluate(&profile, &samples, objective, &problem.limits)?;
-        let energy = ctopp::objective::evaluate(&profile, &samples, &energy, &problem.limits)?;
+        let profile = Profile::from_b(samples.s.clone(), b)?;
+        let terms = ctopp::objective::evaluate(&profile, samples, objective, &problem.limits)?;
+        let energy = ctopp::objective::evaluate(&profile, samples, &energy, &problem.limits)?;
         let figures = [
             terms.duration,
             energy.energy,
             energy.total,
-            peak_ratio_midpoints(&problem, &samples, &profile),
-            peak_ratio_grid(&problem, &samples, &profile),
+            peak_ratio_midpoints(&problem, samples, &profile),
+            peak_ratio_grid(&problem, samples, &profile),
         ];
         Ok((profile, figures))
     };
@@ -233,22 +235,28 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
 
     // ctopp reachability and SOCP.
     let (t, (p, _)) = timed(repeats, || Ok(reach::solve(&cons)?))?;
-    push("ctopp", "reachability", "time", t, check(p.b, &time)?.1);
+    push(
+        "ctopp",
+        "reachability",
+        "time",
+        t,
+        check(p.b().to_vec(), &time)?.1,
+    );
     let settings = SolverSettings {
         solver: SolverChoice::Socp,
         ..SolverSettings::default()
     };
+    let socp = Socp::new(settings);
     for (name, objective) in [("time", &time), ("time+energy", &energy)] {
-        let (t, (p, _)) = timed(socp_repeats, || {
-            Ok(socp::solve(
-                &samples,
-                &cons,
-                objective,
-                &problem.limits,
-                &settings,
-            )?)
-        })?;
-        push("ctopp", "socp", name, t, check(p.b, objective)?.1);
+        let with_objective = discrete.with_objective(objective.clone())?;
+        let (t, (p, _)) = timed(socp_repeats, || Ok(socp.solve(&with_objective, None)?))?;
+        push(
+            "ctopp",
+            "socp",
+            name,
+            t,
+            check(p.b().to_vec(), objective)?.1,
+        );
     }
 
     // copp TOPP2-RA and COPP2-SOCP.
@@ -297,9 +305,9 @@ fn copp_robot(problem: &Problem, samples: &PathSamples) -> AnyResult<CoppRobot<D
         Samples {
             dof: samples.dof,
             s: samples.s.clone(),
-            q: samples.q.clone(),
-            dq: samples.dq.clone(),
-            ddq: samples.ddq.clone(),
+            q: samples.q.as_slice().to_vec(),
+            dq: samples.dq.as_slice().to_vec(),
+            ddq: samples.ddq.as_slice().to_vec(),
         },
         0.0,
         1.0,
@@ -325,10 +333,8 @@ fn ratio(problem: &Problem, i: usize, tau: f64) -> f64 {
 /// Peak torque ratio at the midpoints (SPEC §2), from ctopp's own midpoint torques.
 fn peak_ratio_midpoints(problem: &Problem, samples: &PathSamples, profile: &Profile) -> f64 {
     let tau = ctopp::objective::midpoint_torques(profile, samples);
-    let n = samples.dof;
     tau.iter()
-        .enumerate()
-        .map(|(j, &t)| ratio(problem, j % n, t))
+        .flat_map(|point| point.iter().enumerate().map(|(i, &t)| ratio(problem, i, t)))
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -339,14 +345,12 @@ fn peak_ratio_grid(problem: &Problem, samples: &PathSamples, profile: &Profile) 
     let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut peak = f64::NEG_INFINITY;
     for k in 0..samples.s.len() {
-        let (q, dq, ddq) = (
-            samples.at(&samples.q, k),
-            samples.at(&samples.dq, k),
-            samples.at(&samples.ddq, k),
-        );
-        let b = profile.b[k];
+        let (q, dq, ddq) = (samples.q.at(k), samples.dq.at(k), samples.ddq.at(k));
+        let b = profile.b()[k];
         for j in [k.wrapping_sub(1), k] {
-            let Some(&a) = profile.a.get(j) else { continue };
+            let Some(&a) = profile.a().get(j) else {
+                continue;
+            };
             for i in 0..n {
                 qd[i] = dq[i] * b.sqrt();
                 qdd[i] = dq[i] * a + ddq[i] * b;

@@ -1,4 +1,5 @@
-//! Solves the seed SCARA ellipse of SPEC §3 and prints the duration and solver status.
+//! Solves the seed SCARA ellipse of SPEC §3 (guaranteed limits, the default) and prints the
+//! duration, the solver status and the sampled limit ratios.
 fn main() -> Result<(), ctopp::Error> {
     let problem = ctopp::demo_problem(
         std::env::var("N")
@@ -6,27 +7,25 @@ fn main() -> Result<(), ctopp::Error> {
             .and_then(|v| v.parse().ok())
             .unwrap_or(1001),
     )?;
-    let solution = ctopp::solve(
-        &problem,
-        &ctopp::SolverSettings {
-            verbose: std::env::var("VERBOSE").is_ok(),
-            ..Default::default()
-        },
-    )?;
-    let trajectory = solution.trajectory(&problem, 1000.0)?;
-    let ratios = trajectory.limit_ratios(&problem.limits);
+    let options = ctopp::SolveOptions::guaranteed(ctopp::SolverSettings {
+        verbose: std::env::var("VERBOSE").is_ok(),
+        ..Default::default()
+    });
+    let solution = ctopp::solve(&problem, &options)?;
+    let trajectory = solution.trajectory(1000.0)?;
+    let ratios = solution.limit_ratios(&trajectory);
+    let report = solution.report();
     println!(
         "duration {:.6} s, status {}, {} iterations, build {:?}, solve {:?}",
-        solution.terms.duration,
-        solution.report.status,
-        solution.report.iterations,
-        solution.build_time,
-        solution.report.solve_time
+        solution.terms().duration,
+        report.status,
+        report.iterations,
+        solution.build_time(),
+        report.solve_time
     );
-    println!("certificate {:?}", solution.report.certificate);
-    println!(
-        "max torque ratio per joint (sampled at 1 kHz): {:?}",
-        ratios.torque
-    );
+    println!("certificate {:?}", report.certificate);
+    for (kind, values) in ratios.iter() {
+        println!("max {kind} ratio per joint (sampled at 1 kHz): {values:?}");
+    }
     Ok(())
 }

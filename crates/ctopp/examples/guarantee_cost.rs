@@ -3,7 +3,9 @@
 //! `cargo run --release -p ctopp --example guarantee_cost`
 use std::time::{Duration, Instant};
 
-use ctopp::{demo_problem, solve, solve_within_limits, LimitGuarantee, SolverSettings};
+use std::sync::Arc;
+
+use ctopp::{demo_problem, solve_within_limits, LimitGuarantee, Solution, SolverSettings};
 
 fn median(mut v: Vec<Duration>) -> Duration {
     v.sort();
@@ -12,19 +14,20 @@ fn median(mut v: Vec<Duration>) -> Duration {
 
 fn main() -> Result<(), ctopp::Error> {
     let problem = demo_problem(1001)?;
-    let settings = SolverSettings::default();
+    let solver = SolverSettings::default().solver();
     let guarantee = LimitGuarantee::default();
     let (mut plain, mut guaranteed) = (Vec::new(), Vec::new());
     let mut rounds = 0;
     for _ in 0..51 {
         let t = Instant::now();
-        let solution = solve(&problem, &settings)?;
-        let _trajectory = solution.trajectory(&problem, 1000.0)?;
+        let solution = Solution::solve(Arc::new(problem.discretize()?), solver.as_ref(), None)?;
+        let _trajectory = solution.trajectory(1000.0)?;
         plain.push(t.elapsed());
         let t = Instant::now();
-        let (_, _, report) = solve_within_limits(&problem, &settings, &guarantee, 1000.0)?;
+        let discrete = Arc::new(problem.discretize()?);
+        let (solution, _) = solve_within_limits(discrete, solver.as_ref(), &guarantee)?;
         guaranteed.push(t.elapsed());
-        rounds = report.rounds;
+        rounds = solution.guarantee().map_or(0, |g| g.rounds);
     }
     let (p, g) = (median(plain), median(guaranteed));
     println!(

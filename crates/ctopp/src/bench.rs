@@ -13,7 +13,7 @@ use crate::constraints::Constraints;
 use crate::error::{Error, Result};
 use crate::problem::{Objective, Problem};
 use crate::samples::PathSamples;
-use crate::solve::{reach, socp, SolverChoice, SolverSettings};
+use crate::solve::{reach, Socp, Solver, SolverChoice, SolverSettings};
 
 /// Above this many grid points the SOCP stages are skipped (they take seconds each).
 pub const SOCP_MAX_POINTS: usize = 20_001;
@@ -134,8 +134,9 @@ fn format_seconds(s: f64) -> String {
 fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
     let problem = crate::demo_problem(points)?;
     let (path_eval, samples) = timed(repeats, || evaluate(&problem))?;
+    let limits = problem.limit_set();
     let (build, cons) = timed(repeats, || {
-        Constraints::build(&samples, &problem.limits, &problem.boundary)
+        Constraints::build(&samples, &limits, &problem.boundary, None)
     })?;
     let (reach_time, (profile, _)) = timed(repeats, || reach::solve(&cons))?;
     let mut median_s = [Some(path_eval), Some(build), Some(reach_time), None, None];
@@ -149,9 +150,12 @@ fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
             energy: ENERGY_WEIGHT,
             ..Objective::default()
         };
+        let discrete = problem.discretize()?;
+        let socp = Socp::new(settings);
         for (slot, objective) in [(3, Objective::time_only()), (4, energy)] {
+            let with_objective = discrete.with_objective(objective)?;
             let (t, (p, _)) = timed(repeats.min(SOCP_MAX_REPEATS), || {
-                socp::solve(&samples, &cons, &objective, &problem.limits, &settings)
+                socp.solve(&with_objective, None)
             })?;
             median_s[slot] = Some(t);
             if slot == 3 {

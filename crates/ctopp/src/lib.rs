@@ -1,17 +1,23 @@
 //! # ctopp — time-optimal trajectories along a path by convex optimization
 //!
-//! Data flows one way (see `SPEC.md` for the math):
-//! robot + path → [`PathSamples`] → [`Constraints`] → solver → [`Profile`] → [`Trajectory`].
+//! Data flows one way (see `SPEC.md` for the math), one module per stage:
+//! [`Problem`] (`problem`) → [`DiscreteProblem`] (`discrete`: [`PathSamples`] from `samples`,
+//! the [`LimitSet`] and its rows [`Constraints`] from `constraints`) → a [`Solver`] (`solve`)
+//! → [`Solution`] (`solution`, holding the [`Profile`] of `profile`) → [`Trajectory`]
+//! (`trajectory`). The guaranteed mode (`guarantee`) wraps a solver and changes rows only
+//! through [`Constraints::tightened`].
 //!
 //! ```
-//! use ctopp::{demo_problem, solve, SolverSettings};
+//! use ctopp::{demo_problem, solve, SolveOptions};
 //! let problem = demo_problem(101).unwrap();
-//! let solution = solve(&problem, &SolverSettings::default()).unwrap();
-//! assert!(solution.terms.duration > 1.0 && solution.terms.duration < 1.2);
+//! let solution = solve(&problem, &SolveOptions::default()).unwrap();
+//! assert!(solution.terms().duration > 1.0 && solution.terms().duration < 1.2);
+//! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
 pub mod bench;
 pub mod constraints;
+pub mod discrete;
 pub mod error;
 pub mod guarantee;
 pub mod objective;
@@ -20,14 +26,16 @@ pub mod problem;
 pub mod profile;
 pub mod robot;
 pub mod samples;
+pub mod series;
 pub mod simulate;
+pub mod solution;
 pub mod solve;
 pub mod trajectory;
 
 use std::sync::Arc;
-use std::time::{Duration, Instant};
 
-pub use constraints::{Constraints, Row};
+pub use constraints::{Constraint, Constraints, LimitSet, Row};
+pub use discrete::DiscreteProblem;
 pub use error::{Error, InfeasibleAt, LimitKind, Result};
 pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
@@ -38,77 +46,12 @@ pub use profile::Profile;
 pub use robot::{Robot, Scara, ScaraParams};
 pub use robot::{UrdfOptions, UrdfRobot};
 pub use samples::PathSamples;
-pub use solve::{SolveStatus, SolverChoice, SolverReport, SolverSettings};
+pub use series::JointSeries;
+pub use solution::Solution;
+pub use solve::{
+    solve, SolveOptions, SolveStatus, Solver, SolverChoice, SolverReport, SolverSettings,
+};
 pub use trajectory::{LimitRatios, Trajectory};
-
-/// A solved problem: the profile, how it was obtained, and its objective terms.
-#[derive(Debug, Clone)]
-pub struct Solution {
-    pub profile: Profile,
-    pub report: SolverReport,
-    pub terms: ObjectiveTerms,
-    /// Shared, so that re-solves on tightened rows (guaranteed mode) need not copy it.
-    pub samples: Arc<PathSamples>,
-    pub constraints: Constraints,
-    /// Path evaluation and constraint building.
-    pub build_time: Duration,
-}
-
-/// Solves `problem`: samples the path, builds the rows, runs the solver.
-pub fn solve(problem: &Problem, settings: &SolverSettings) -> Result<Solution> {
-    problem.validate()?;
-    let started = Instant::now();
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
-    let constraints = Constraints::build(&samples, &problem.limits, &problem.boundary)?;
-    let build_time = started.elapsed();
-    solve_rows(
-        problem,
-        Arc::new(samples),
-        constraints,
-        settings,
-        build_time,
-    )
-}
-
-/// The solver stage alone, on given samples and rows (used again when rows are tightened).
-pub(crate) fn solve_rows(
-    problem: &Problem,
-    samples: Arc<PathSamples>,
-    constraints: Constraints,
-    settings: &SolverSettings,
-    build_time: Duration,
-) -> Result<Solution> {
-    let (mut profile, report) = solve::solve_profile(
-        &samples,
-        &constraints,
-        &problem.objective,
-        &problem.limits,
-        settings,
-    )?;
-    profile.pin_ends(constraints.b_start, constraints.b_end);
-    let terms = objective::evaluate(&profile, &samples, &problem.objective, &problem.limits)?;
-    Ok(Solution {
-        profile,
-        report,
-        terms,
-        samples,
-        constraints,
-        build_time,
-    })
-}
-
-impl Solution {
-    /// The trajectory sampled at `rate_hz` with exact dynamics at every sample.
-    pub fn trajectory(&self, problem: &Problem, rate_hz: f64) -> Result<Trajectory> {
-        Trajectory::sample(
-            problem.robot.as_ref(),
-            problem.path.as_ref(),
-            &self.profile,
-            rate_hz,
-        )
-    }
-}
 
 /// The seed problem of SPEC §3: the SCARA on its ellipse under the default torque limits.
 pub fn demo_problem(grid_points: usize) -> Result<Problem> {

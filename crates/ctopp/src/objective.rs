@@ -4,6 +4,7 @@ use crate::error::Result;
 use crate::problem::{Limits, Objective};
 use crate::profile::Profile;
 use crate::samples::PathSamples;
+use crate::series::JointSeries;
 
 /// The three terms of the objective and their weighted sum.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -18,15 +19,15 @@ pub struct ObjectiveTerms {
     pub total: f64,
 }
 
-/// Midpoint torques `τ_k = m a_k + c b̂_k + g` of the profile, row-major.
-pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> Vec<f64> {
+/// Midpoint torques `τ_k = m a_k + c b̂_k + g` of the profile.
+pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> JointSeries {
     let n = samples.dof;
-    let mut tau = vec![0.0; samples.m.len()];
+    let mut tau = JointSeries::zeros(samples.intervals(), n);
     for k in 0..samples.intervals() {
-        let b_mid = 0.5 * (profile.b[k] + profile.b[k + 1]);
-        for i in 0..n {
-            let j = k * n + i;
-            tau[j] = samples.m[j] * profile.a[k] + samples.c[j] * b_mid + samples.g[j];
+        let b_mid = profile.b_mid(k);
+        let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
+        for (i, t) in tau.at_mut(k).iter_mut().enumerate() {
+            *t = m[i] * profile.a()[k] + c[i] * b_mid + g[i];
         }
     }
     tau
@@ -39,19 +40,19 @@ pub fn evaluate(
     objective: &Objective,
     limits: &Limits,
 ) -> Result<ObjectiveTerms> {
-    let n = samples.dof;
     let scale = objective.scale(limits);
     let dt = profile.interval_times()?;
     let tau = midpoint_torques(profile, samples);
     let duration: f64 = dt.iter().sum();
     let mut energy = 0.0;
     let mut variation = 0.0;
-    for k in 0..samples.intervals() {
-        for i in 0..n {
-            let t = tau[k * n + i] / scale[i];
-            energy += dt[k] * t * t;
+    for (k, dt) in dt.iter().enumerate() {
+        let now = tau.at(k);
+        for (i, s) in scale.iter().enumerate() {
+            let t = now[i] / s;
+            energy += dt * t * t;
             if k > 0 {
-                variation += (tau[k * n + i] - tau[(k - 1) * n + i]).abs() / scale[i];
+                variation += (now[i] - tau.at(k - 1)[i]).abs() / s;
             }
         }
     }

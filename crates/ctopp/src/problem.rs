@@ -2,6 +2,8 @@
 
 use std::sync::Arc;
 
+use crate::constraints::LimitSet;
+use crate::discrete::DiscreteProblem;
 use crate::error::{check_finite, check_len, check_positive, Error, Result};
 use crate::path::JointPath;
 use crate::robot::Robot;
@@ -227,12 +229,30 @@ fn check_grid_size(n_points: usize) -> Result<()> {
 /// Everything needed to compute a trajectory.
 #[derive(Clone)]
 pub struct Problem {
+    /// The robot model.
     pub robot: Arc<dyn Robot>,
+    /// The path in joint space, `q(s)` for `s ∈ [0, 1]`.
     pub path: Arc<dyn JointPath>,
+    /// Actuator and joint limits.
     pub limits: Limits,
+    /// Objective weights.
     pub objective: Objective,
+    /// Path speeds at the ends.
     pub boundary: Boundary,
+    /// The discretization grid.
     pub grid: Grid,
+}
+
+impl std::fmt::Debug for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Problem")
+            .field("dof", &self.robot.dof())
+            .field("limits", &self.limits)
+            .field("objective", &self.objective)
+            .field("boundary", &self.boundary)
+            .field("grid_points", &self.grid.points().len())
+            .finish()
+    }
 }
 
 impl Problem {
@@ -248,5 +268,15 @@ impl Problem {
         self.limits.validate(dof)?;
         self.objective.validate(dof)?;
         self.boundary.validate()
+    }
+
+    /// The problem's limits as the one list of constraints every stage loops over.
+    pub fn limit_set(&self) -> LimitSet {
+        LimitSet::from_limits(&self.limits)
+    }
+
+    /// Validates, samples the path on the grid and builds the rows: the input of every solver.
+    pub fn discretize(&self) -> Result<DiscreteProblem> {
+        DiscreteProblem::new(Arc::new(self.clone()))
     }
 }

@@ -3,24 +3,62 @@
 use crate::error::{Error, Result};
 
 /// `b_k = ṡ²(s_k)` at grid points, `a_k = s̈` on each interval, with `b_{k+1} − b_k = 2 a_k Δs_k`.
+///
+/// The fields are private so that `a` always agrees with `b`: a profile is made from `b` alone
+/// ([`Profile::from_b`]) and only [`Profile::pin_ends`] changes it, keeping the agreement.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Profile {
-    pub s: Vec<f64>,
-    pub b: Vec<f64>,
-    pub a: Vec<f64>,
+    s: Vec<f64>,
+    b: Vec<f64>,
+    a: Vec<f64>,
 }
 
 impl Profile {
     /// A profile from `b` at the grid points; `a` follows from `b` so the two agree exactly.
     /// Round-off negatives in `b` are clipped to 0.
-    pub fn from_b(s: Vec<f64>, b: Vec<f64>) -> Self {
+    pub fn from_b(s: Vec<f64>, b: Vec<f64>) -> Result<Self> {
+        if s.len() != b.len() || s.len() < 2 {
+            return Err(Error::invalid(
+                "profile",
+                format!(
+                    "needs one b per grid point and at least 2 points, got {} points and {} values",
+                    s.len(),
+                    b.len()
+                ),
+            ));
+        }
         let b: Vec<f64> = b.into_iter().map(|v| v.max(0.0)).collect();
         let a = s
             .windows(2)
             .zip(b.windows(2))
             .map(|(s, b)| (b[1] - b[0]) / (2.0 * (s[1] - s[0])))
             .collect();
-        Profile { s, b, a }
+        Ok(Profile { s, b, a })
+    }
+
+    /// Grid points `s_k`.
+    pub fn s(&self) -> &[f64] {
+        &self.s
+    }
+
+    /// `b_k = ṡ²` at the grid points.
+    pub fn b(&self) -> &[f64] {
+        &self.b
+    }
+
+    /// `a_k = s̈` on each interval.
+    pub fn a(&self) -> &[f64] {
+        &self.a
+    }
+
+    /// Number of intervals N.
+    pub fn intervals(&self) -> usize {
+        self.a.len()
+    }
+
+    /// `b̂_k = (b_k + b_{k+1})/2`, the interval's mean `ṡ²` that the rows constrain.
+    pub fn b_mid(&self, k: usize) -> f64 {
+        0.5 * (self.b[k] + self.b[k + 1])
     }
 
     /// Sets `b_0` and `b_N` to the boundary values exactly (removing solver round-off) and
@@ -71,7 +109,7 @@ impl Profile {
         Ok(self.interval_times()?.iter().sum())
     }
 
-    /// Path speed `ṡ_k = √b_k` at the grid points.
+    /// Path speed `ṡ_k = √b_k` (not its square) at the grid points.
     pub fn speeds(&self) -> Vec<f64> {
         self.b.iter().map(|b| b.sqrt()).collect()
     }

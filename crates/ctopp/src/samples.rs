@@ -8,28 +8,35 @@ use crate::error::Result;
 use crate::path::JointPath;
 use crate::problem::Grid;
 use crate::robot::{PathCoefficients, Robot};
+use crate::series::JointSeries;
 
-/// Path and model data at the grid points and midpoints, stored row-major (`dof` per point).
+/// Path and model data at the grid points and midpoints.
 #[derive(Debug, Clone)]
 pub struct PathSamples {
+    /// Number of joints.
     pub dof: usize,
     /// Grid points `s_k`, k = 0 … N.
     pub s: Vec<f64>,
-    /// `q'` at the grid points.
-    pub dq: Vec<f64>,
     /// `q` at the grid points.
-    pub q: Vec<f64>,
+    pub q: JointSeries,
+    /// `q'` at the grid points.
+    pub dq: JointSeries,
     /// `q''` at the grid points.
-    pub ddq: Vec<f64>,
+    pub ddq: JointSeries,
     /// Midpoints `s_{k+½}`, k = 0 … N−1.
     pub s_mid: Vec<f64>,
-    /// `q'` and `q''` at the midpoints.
-    pub mid_dq: Vec<f64>,
-    pub mid_ddq: Vec<f64>,
-    /// Path coefficients at the midpoints.
-    pub m: Vec<f64>,
-    pub c: Vec<f64>,
-    pub g: Vec<f64>,
+    /// `q` at the midpoints.
+    pub mid_q: JointSeries,
+    /// `q'` at the midpoints.
+    pub mid_dq: JointSeries,
+    /// `q''` at the midpoints.
+    pub mid_ddq: JointSeries,
+    /// Path coefficient `m` (of `s̈`) at the midpoints.
+    pub m: JointSeries,
+    /// Path coefficient `c` (of `ṡ²`) at the midpoints.
+    pub c: JointSeries,
+    /// Path coefficient `g` (speed-independent load: gravity, Coulomb friction) at the midpoints.
+    pub g: JointSeries,
 }
 
 impl PathSamples {
@@ -41,43 +48,41 @@ impl PathSamples {
         let (np, nm) = (s.len(), s_mid.len());
         let mut out = PathSamples {
             dof: n,
-            q: vec![0.0; np * n],
-            dq: vec![0.0; np * n],
-            ddq: vec![0.0; np * n],
-            mid_dq: vec![0.0; nm * n],
-            mid_ddq: vec![0.0; nm * n],
-            m: vec![0.0; nm * n],
-            c: vec![0.0; nm * n],
-            g: vec![0.0; nm * n],
+            q: JointSeries::zeros(np, n),
+            dq: JointSeries::zeros(np, n),
+            ddq: JointSeries::zeros(np, n),
+            mid_q: JointSeries::zeros(nm, n),
+            mid_dq: JointSeries::zeros(nm, n),
+            mid_ddq: JointSeries::zeros(nm, n),
+            m: JointSeries::zeros(nm, n),
+            c: JointSeries::zeros(nm, n),
+            g: JointSeries::zeros(nm, n),
             s,
             s_mid,
         };
-        let mut q = vec![0.0; n];
         for k in 0..np {
-            let r = k * n..(k + 1) * n;
             path.eval(
                 out.s[k],
-                &mut out.q[r.clone()],
-                &mut out.dq[r.clone()],
-                &mut out.ddq[r],
+                out.q.at_mut(k),
+                out.dq.at_mut(k),
+                out.ddq.at_mut(k),
             )?;
         }
         for k in 0..nm {
-            let r = k * n..(k + 1) * n;
             path.eval(
                 out.s_mid[k],
-                &mut q,
-                &mut out.mid_dq[r.clone()],
-                &mut out.mid_ddq[r.clone()],
+                out.mid_q.at_mut(k),
+                out.mid_dq.at_mut(k),
+                out.mid_ddq.at_mut(k),
             )?;
             robot.path_coefficients(
-                &q,
-                &out.mid_dq[r.clone()],
-                &out.mid_ddq[r.clone()],
+                out.mid_q.at(k),
+                out.mid_dq.at(k),
+                out.mid_ddq.at(k),
                 &mut PathCoefficients {
-                    m: &mut out.m[r.clone()],
-                    c: &mut out.c[r.clone()],
-                    g: &mut out.g[r],
+                    m: out.m.at_mut(k),
+                    c: out.c.at_mut(k),
+                    g: out.g.at_mut(k),
                 },
             );
         }
@@ -92,10 +97,5 @@ impl PathSamples {
     /// Interval widths `Δs_k`.
     pub fn ds(&self) -> Vec<f64> {
         self.s.windows(2).map(|w| w[1] - w[0]).collect()
-    }
-
-    /// Joint-vector view of a row-major array at point `k`.
-    pub fn at<'a>(&self, values: &'a [f64], k: usize) -> &'a [f64] {
-        &values[k * self.dof..(k + 1) * self.dof]
     }
 }

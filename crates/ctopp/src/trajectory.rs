@@ -1,28 +1,38 @@
 //! The trajectory: exact timing of a profile, sampled at a controller's rate with the model's
 //! inverse dynamics at every sample, and the limit ratios measured on those samples.
 
-use crate::error::{Error, Result};
+use crate::constraints::{LimitSet, State};
+use crate::error::{Error, LimitKind, Result};
 use crate::path::JointPath;
-use crate::problem::Limits;
 use crate::profile::Profile;
 use crate::robot::Robot;
+use crate::series::JointSeries;
 
-/// Samples `t, s, ṡ, s̈, q, q̇, q̈, τ`, joint arrays row-major (`dof` per sample).
+/// Samples `t, s, ṡ, s̈, q, q̇, q̈, τ` of a timed profile.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
+    /// Number of joints.
     pub dof: usize,
+    /// Sample times (s).
     pub t: Vec<f64>,
+    /// Path parameter.
     pub s: Vec<f64>,
+    /// Path speed `ṡ`.
     pub sd: Vec<f64>,
+    /// Path acceleration `s̈`.
     pub sdd: Vec<f64>,
-    pub q: Vec<f64>,
-    pub qd: Vec<f64>,
-    pub qdd: Vec<f64>,
-    pub tau: Vec<f64>,
+    /// Joint positions.
+    pub q: JointSeries,
+    /// Joint velocities.
+    pub qd: JointSeries,
+    /// Joint accelerations.
+    pub qdd: JointSeries,
+    /// Joint torques (forces) from the exact model.
+    pub tau: JointSeries,
 }
 
 /// The exact timing of a profile: `(s, ṡ, s̈)` at any time (SPEC §2: within interval k,
-/// `s(t) = s_k + √b_k τ + ½ a_k τ²`, exact for `b` linear in `s`).
+/// `s(t) = s_k + √b_k (t − t_k) + ½ a_k (t − t_k)²`, exact for `b` linear in `s`).
 #[derive(Debug, Clone)]
 pub struct Timing<'a> {
     profile: &'a Profile,
@@ -45,7 +55,7 @@ impl<'a> Timing<'a> {
 
     /// The interval that contains time `t` (the last one for `t ≥ T`).
     pub fn interval_at(&self, t: f64) -> usize {
-        let n = self.profile.a.len();
+        let n = self.profile.intervals();
         self.times.partition_point(|&tk| tk <= t).clamp(1, n) - 1
     }
 
@@ -61,17 +71,17 @@ impl<'a> Timing<'a> {
 
     /// Number of intervals.
     pub fn intervals(&self) -> usize {
-        self.profile.a.len()
+        self.profile.intervals()
     }
 
     /// `(s, ṡ, s̈)` at time `t` on interval k's motion (its `s̈` even at its end points).
     pub fn state_in(&self, k: usize, t: f64) -> (f64, f64, f64) {
         let p = self.profile;
-        let tau = (t.min(self.duration()) - self.times[k]).max(0.0);
-        let (v0, a) = (p.b[k].sqrt(), p.a[k]);
-        let s = p.s[k] + v0 * tau + 0.5 * a * tau * tau;
-        let sd = (v0 + a * tau).max(0.0);
-        (s.clamp(p.s[k], p.s[k + 1]), sd, a)
+        let elapsed = (t.min(self.duration()) - self.times[k]).max(0.0);
+        let (v0, a) = (p.b()[k].sqrt(), p.a()[k]);
+        let s = p.s()[k] + v0 * elapsed + 0.5 * a * elapsed * elapsed;
+        let sd = (v0 + a * elapsed).max(0.0);
+        (s.clamp(p.s()[k], p.s()[k + 1]), sd, a)
     }
 }
 
@@ -131,27 +141,21 @@ impl Trajectory {
             s: Vec::with_capacity(m),
             sd: Vec::with_capacity(m),
             sdd: Vec::with_capacity(m),
-            q: vec![0.0; m * n],
-            qd: vec![0.0; m * n],
-            qdd: vec![0.0; m * n],
-            tau: vec![0.0; m * n],
+            q: JointSeries::zeros(m, n),
+            qd: JointSeries::zeros(m, n),
+            qdd: JointSeries::zeros(m, n),
+            tau: JointSeries::zeros(m, n),
         };
         for (j, &t) in sample_times.iter().enumerate() {
             let state = timing.state(t);
-            let r = j * n..(j + 1) * n;
             joint_state(
                 path,
                 state,
-                &mut out.q[r.clone()],
-                &mut out.qd[r.clone()],
-                &mut out.qdd[r.clone()],
+                out.q.at_mut(j),
+                out.qd.at_mut(j),
+                out.qdd.at_mut(j),
             )?;
-            robot.inverse_dynamics(
-                &out.q[r.clone()],
-                &out.qd[r.clone()],
-                &out.qdd[r.clone()],
-                &mut out.tau[r],
-            );
+            robot.inverse_dynamics(out.q.at(j), out.qd.at(j), out.qdd.at(j), out.tau.at_mut(j));
             out.t.push(t);
             out.s.push(state.0);
             out.sd.push(state.1);
@@ -170,60 +174,105 @@ impl Trajectory {
         self.t.is_empty()
     }
 
-    /// Joint `i`'s column of a row-major array.
-    pub fn column(&self, values: &[f64], i: usize) -> Vec<f64> {
-        values.iter().skip(i).step_by(self.dof).copied().collect()
+    /// The state at sample `j`, as the limits see it.
+    pub fn state(&self, j: usize) -> State<'_> {
+        State {
+            s: self.s[j],
+            b: self.sd[j] * self.sd[j],
+            sd: self.sd[j],
+            sdd: self.sdd[j],
+            q: self.q.at(j),
+            qd: self.qd.at(j),
+            qdd: self.qdd.at(j),
+            tau: self.tau.at(j),
+        }
     }
 
-    /// Largest use of each limit over the samples (1 = on the limit).
-    pub fn limit_ratios(&self, limits: &Limits) -> LimitRatios {
-        let n = self.dof;
-        let mut torque = vec![0.0f64; n];
-        let mut velocity = limits.velocity.as_ref().map(|_| vec![0.0f64; n]);
-        let mut acceleration = limits.acceleration.as_ref().map(|_| vec![0.0f64; n]);
+    /// Largest use of each limit of `limits` over the samples (1 = on the limit).
+    pub fn limit_ratios(&self, limits: &LimitSet) -> LimitRatios {
+        let mut ratios = LimitRatios::zeros(limits);
         for j in 0..self.len() {
-            for i in 0..n {
-                let x = j * n + i;
-                torque[i] = torque[i].max(torque_ratio(
-                    self.tau[x],
-                    limits.torque_min[i],
-                    limits.torque_max[i],
-                ));
-                if let (Some(r), Some(v)) = (velocity.as_mut(), limits.velocity.as_ref()) {
-                    r[i] = r[i].max(self.qd[x].abs() / v[i]);
-                }
-                if let (Some(r), Some(a)) = (acceleration.as_mut(), limits.acceleration.as_ref()) {
-                    r[i] = r[i].max(self.qdd[x].abs() / a[i]);
-                }
+            ratios.observe(limits, &self.state(j));
+        }
+        ratios
+    }
+}
+
+/// Per constraint of a [`LimitSet`] and per component, the largest `value/limit` seen
+/// (see [`range_ratio`](crate::constraints::range_ratio)). Serialized as a map from the limit
+/// kind to the per-component values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitRatios {
+    entries: Vec<(LimitKind, Vec<f64>)>,
+}
+
+impl LimitRatios {
+    /// Zero for every component of every constraint in `limits`.
+    pub fn zeros(limits: &LimitSet) -> Self {
+        LimitRatios {
+            entries: limits
+                .iter()
+                .map(|c| (c.kind(), vec![0.0; c.components()]))
+                .collect(),
+        }
+    }
+
+    /// Raises the maxima by the ratios at `state`.
+    pub fn observe(&mut self, limits: &LimitSet, state: &State<'_>) {
+        for ((_, max), ratios) in self.entries.iter_mut().zip(limits.ratios(state)) {
+            for (m, r) in max.iter_mut().zip(ratios) {
+                *m = m.max(r);
             }
         }
+    }
+
+    /// The values of the first constraint of `kind`, if the set has one.
+    pub fn get(&self, kind: LimitKind) -> Option<&[f64]> {
+        self.entries
+            .iter()
+            .find(|(k, _)| *k == kind)
+            .map(|(_, v)| v.as_slice())
+    }
+
+    /// `(kind, per-component values)` for every constraint, in the set's order.
+    pub fn iter(&self) -> impl Iterator<Item = (LimitKind, &[f64])> {
+        self.entries.iter().map(|(k, v)| (*k, v.as_slice()))
+    }
+
+    /// The largest value over all constraints and components (0 without any).
+    pub fn max(&self) -> f64 {
+        self.entries
+            .iter()
+            .flat_map(|(_, v)| v.iter())
+            .fold(0.0, |m, v| m.max(*v))
+    }
+
+    /// Elementwise maximum with `other` (of the same set).
+    pub fn merge_max(&mut self, other: &LimitRatios) {
+        for ((_, a), (_, b)) in self.entries.iter_mut().zip(&other.entries) {
+            a.iter_mut().zip(b).for_each(|(x, y)| *x = x.max(*y));
+        }
+    }
+
+    /// Every value minus `offset` (e.g. 1, for the excess over the limits).
+    pub fn shifted(&self, offset: f64) -> Self {
         LimitRatios {
-            torque,
-            velocity,
-            acceleration,
+            entries: self
+                .entries
+                .iter()
+                .map(|(k, v)| (*k, v.iter().map(|x| x - offset).collect()))
+                .collect(),
         }
     }
 }
 
-/// How much of a torque range `τ` uses (1 = on a bound, above 1 = outside): `τ/τ_max` above
-/// zero and `τ/τ_min` below when the range contains zero (so `|τ|/limit` for symmetric limits),
-/// otherwise the distance from the range's centre relative to its half-width.
-pub fn torque_ratio(tau: f64, lo: f64, hi: f64) -> f64 {
-    if lo < 0.0 && hi > 0.0 {
-        if tau >= 0.0 {
-            tau / hi
-        } else {
-            tau / lo
+impl serde::Serialize for LimitRatios {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.entries.len()))?;
+        for (kind, values) in &self.entries {
+            map.serialize_entry(kind, values)?;
         }
-    } else {
-        (tau - 0.5 * (lo + hi)).abs() / (0.5 * (hi - lo))
+        map.end()
     }
-}
-
-/// Per-joint maxima of `|τ|/limit`, `|q̇|/v`, `|q̈|/α` over a trajectory.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct LimitRatios {
-    pub torque: Vec<f64>,
-    pub velocity: Option<Vec<f64>>,
-    pub acceleration: Option<Vec<f64>>,
 }

@@ -1,7 +1,7 @@
 //! The guaranteed-limits mode: the trajectory sampled at the output rate keeps every limit
 //! within 0.1 %, where the plain grid solution does not.
 
-use ctopp::{demo_problem, solve, solve_within_limits, LimitGuarantee, Limits, SolverSettings};
+use ctopp::{demo_problem, solve, LimitGuarantee, Limits, SolveOptions, SolverSettings};
 
 fn vel_acc() -> Limits {
     // the limits of the toppra fixture's velocity/acceleration case (they bind)
@@ -16,31 +16,36 @@ fn check(limits: Option<Limits>, rate_hz: f64) {
         problem.limits = l;
     }
     let settings = SolverSettings::default();
-    let plain = solve(&problem, &settings).unwrap();
-    let plain_ratios = plain
-        .trajectory(&problem, rate_hz)
-        .unwrap()
-        .limit_ratios(&problem.limits);
-    let (sol, tr, report) =
-        solve_within_limits(&problem, &settings, &LimitGuarantee::default(), rate_hz).unwrap();
-    let ratios = tr.limit_ratios(&problem.limits);
+    let plain = solve(&problem, &SolveOptions::plain(settings.clone())).unwrap();
+    let plain_ratios = plain.limit_ratios(&plain.trajectory(rate_hz).unwrap());
+    let guarantee = LimitGuarantee {
+        rate_hz,
+        ..LimitGuarantee::default()
+    };
+    let options = SolveOptions {
+        solver: settings,
+        guarantee: Some(guarantee),
+    };
+    let sol = solve(&problem, &options).unwrap();
+    let report = sol.guarantee().unwrap().clone();
+    let tr = sol.trajectory(rate_hz).unwrap();
+    let ratios = sol.limit_ratios(&tr);
     println!(
         "plain {:?}\nguaranteed {:?}\nrounds {}, duration {} → {}, time {:?} vs plain {:?}",
         plain_ratios,
         ratios,
         report.rounds,
-        plain.terms.duration,
-        sol.terms.duration,
+        plain.terms().duration,
+        sol.terms().duration,
         report.total_time,
         report.plain_time
     );
     assert!(report.satisfied, "{report:?}");
-    let all = |r: &ctopp::LimitRatios| {
-        let mut v = r.torque.clone();
-        v.extend(r.velocity.iter().flatten());
-        v.extend(r.acceleration.iter().flatten());
-        v
+    let all = |r: &ctopp::LimitRatios| -> Vec<f64> {
+        r.iter().flat_map(|(_, v)| v.iter().copied()).collect()
     };
+    let kinds = ratios.iter().count();
+    assert_eq!(kinds, 1 + 2 * problem.limits.velocity.is_some() as usize);
     assert!(
         all(&plain_ratios).iter().any(|r| *r > 1.001),
         "the plain solution violates (else this test proves nothing)"
@@ -52,8 +57,8 @@ fn check(limits: Option<Limits>, rate_hz: f64) {
         assert!(v <= 1e-3);
     }
     // the price in time is small: limits hold with a trajectory barely slower
-    assert!(sol.terms.duration >= plain.terms.duration);
-    assert!(sol.terms.duration < plain.terms.duration * 1.01);
+    assert!(sol.terms().duration >= plain.terms().duration);
+    assert!(sol.terms().duration < plain.terms().duration * 1.01);
 }
 
 #[test]

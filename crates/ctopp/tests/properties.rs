@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use ctopp::{
     solve, Boundary, EllipticArc, Grid, IkPath, Limits, Objective, Problem, Robot, Scara,
-    ScaraParams, SolverChoice, SolverSettings,
+    ScaraParams, SolveOptions, SolverChoice, SolverSettings,
 };
 use proptest::prelude::*;
 
@@ -134,7 +134,7 @@ proptest! {
     #[test]
     fn solutions_satisfy_their_constraints_at_the_grid(case in cases()) {
         let p = problem(&case, 1.0, 101);
-        let sol = match solve(&p, &settings(SolverChoice::Socp)) {
+        let sol = match solve(&p, &SolveOptions::plain(settings(SolverChoice::Socp))) {
             Ok(s) => s,
             // a start speed beyond what the limits allow at s = 0 is a legitimate refusal
             Err(ctopp::Error::Infeasible(at)) if case.start_speed > 0.0 => {
@@ -143,27 +143,27 @@ proptest! {
             }
             Err(e) => return Err(TestCaseError::fail(format!("{e}"))),
         };
-        let (pr, cons) = (&sol.profile, &sol.constraints);
+        let (pr, cons) = (sol.profile(), sol.constraints());
         for k in 0..cons.intervals() {
-            let b_mid = 0.5 * (pr.b[k] + pr.b[k + 1]);
+            let b_mid = 0.5 * (pr.b()[k] + pr.b()[k + 1]);
             for r in cons.interval_rows(k) {
-                let v = r.alpha * pr.a[k] + r.beta * b_mid;
+                let v = r.alpha * pr.a()[k] + r.beta * b_mid;
                 let tol = 1e-6 * (1.0 + r.lo.abs().max(r.hi.abs()));
                 prop_assert!(v >= r.lo - tol && v <= r.hi + tol, "interval {}: {:?} gives {}", k, r, v);
             }
-            prop_assert!(pr.b[k] <= cons.b_max[k] * (1.0 + 1e-6) + 1e-12);
+            prop_assert!(pr.b()[k] <= cons.b_max()[k] * (1.0 + 1e-6) + 1e-12);
         }
-        prop_assert!((pr.b[0] - case.start_speed.powi(2)).abs() < 1e-12);
+        prop_assert!((pr.b()[0] - case.start_speed.powi(2)).abs() < 1e-12);
     }
 
     #[test]
     fn wider_limits_give_shorter_durations(case in cases()) {
         let case = Case { start_speed: 0.0, ..case };
-        let tight = solve(&problem(&case, 1.0, 101), &settings(SolverChoice::Socp)).unwrap();
-        let wide = solve(&problem(&case, 1.5, 101), &settings(SolverChoice::Socp)).unwrap();
+        let tight = solve(&problem(&case, 1.0, 101), &SolveOptions::plain(settings(SolverChoice::Socp))).unwrap();
+        let wide = solve(&problem(&case, 1.5, 101), &SolveOptions::plain(settings(SolverChoice::Socp))).unwrap();
         prop_assert!(
-            wide.terms.duration < tight.terms.duration,
-            "{} !< {}", wide.terms.duration, tight.terms.duration
+            wide.terms().duration < tight.terms().duration,
+            "{} !< {}", wide.terms().duration, tight.terms().duration
         );
     }
 
@@ -172,16 +172,16 @@ proptest! {
     #[test]
     fn reachability_and_socp_agree(case in cases()) {
         let p = problem(&case, 1.0, 201);
-        let socp = solve(&p, &settings(SolverChoice::Socp));
-        let reach = solve(&p, &settings(SolverChoice::Reachability));
+        let socp = solve(&p, &SolveOptions::plain(settings(SolverChoice::Socp)));
+        let reach = solve(&p, &SolveOptions::plain(settings(SolverChoice::Reachability)));
         let (socp, reach) = match (socp, reach) {
             (Ok(a), Ok(b)) => (a, b),
             // both refuse, or neither: a start speed too fast to brake is the one refusal here
             (Err(_), Err(_)) if case.start_speed > 0.0 => return Ok(()),
             (a, b) => return Err(TestCaseError::fail(format!("one solver failed: socp {:?} / reach {:?}", a.err(), b.err()))),
         };
-        let (ts, tr) = (socp.terms.duration, reach.terms.duration);
-        let lower = reach.report.certificate.map(|c| c.dual_objective).unwrap_or(tr);
+        let (ts, tr) = (socp.terms().duration, reach.terms().duration);
+        let lower = reach.report().certificate.map(|c| c.dual_objective).unwrap_or(tr);
         prop_assert!(tr >= ts * (1.0 - 1e-6), "reachability {} below the SOCP optimum {}", tr, ts);
         prop_assert!(ts >= lower * (1.0 - 1e-6), "SOCP {} below the certified bound {}", ts, lower);
         prop_assert!((tr - ts) / ts < 2e-3, "gap {}", (tr - ts) / ts);

@@ -3,32 +3,43 @@
 
 use std::sync::Arc;
 
-use ctopp::solve::{reach, socp, solve_profile};
+use ctopp::solve::{reach, Socp, Solver, SolverReport};
 use ctopp::{
-    demo_problem, Boundary, Constraints, EllipticArc, Error, IkPath, LimitKind, Limits, Objective,
-    PathSamples, Problem, Profile, Robot, Scara, SolverChoice, SolverSettings,
+    demo_problem, Boundary, Constraints, DiscreteProblem, EllipticArc, Error, IkPath, LimitKind,
+    Limits, Objective, Problem, Profile, Robot, Scara, SolverChoice, SolverSettings,
 };
 
-fn built(problem: &Problem) -> (PathSamples, Constraints) {
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-            .expect("path evaluates");
-    let cons =
-        Constraints::build(&samples, &problem.limits, &problem.boundary).expect("rows build");
-    (samples, cons)
+fn built(problem: &Problem) -> (DiscreteProblem, Constraints) {
+    let discrete = problem.discretize().expect("path evaluates, rows build");
+    let cons = discrete.constraints().clone();
+    (discrete, cons)
 }
 
-fn socp_profile(problem: &Problem, samples: &PathSamples, cons: &Constraints) -> Profile {
-    let settings = SolverSettings::default();
-    socp::solve(
-        samples,
-        cons,
-        &problem.objective,
-        &problem.limits,
-        &settings,
-    )
-    .expect("socp solves")
-    .0
+/// The SOCP on `discrete` under `objective`.
+fn socp_solve(
+    discrete: &DiscreteProblem,
+    objective: &Objective,
+    settings: &SolverSettings,
+) -> ctopp::Result<(Profile, SolverReport)> {
+    Socp::new(settings.clone()).solve(&discrete.with_objective(objective.clone())?, None)
+}
+
+fn socp_profile(discrete: &DiscreteProblem) -> Profile {
+    let objective = &discrete.problem().objective;
+    socp_solve(discrete, objective, &SolverSettings::default())
+        .expect("socp solves")
+        .0
+}
+
+/// The solver `settings` choose, on `discrete` under `objective`.
+fn dispatch(
+    discrete: &DiscreteProblem,
+    objective: &Objective,
+    settings: &SolverSettings,
+) -> ctopp::Result<(Profile, SolverReport)> {
+    settings
+        .solver()
+        .solve(&discrete.with_objective(objective.clone())?, None)
 }
 
 fn rel(a: f64, b: f64) -> f64 {
@@ -37,9 +48,10 @@ fn rel(a: f64, b: f64) -> f64 {
 
 /// Largest |b_reach − b_socp| / max(b) over the grid.
 fn profile_gap(a: &Profile, b: &Profile) -> (f64, usize) {
-    let scale = b.b.iter().fold(0.0f64, |m, v| m.max(*v));
-    a.b.iter()
-        .zip(&b.b)
+    let scale = b.b().iter().fold(0.0f64, |m, v| m.max(*v));
+    a.b()
+        .iter()
+        .zip(b.b())
         .enumerate()
         .map(|(k, (x, y))| ((x - y).abs() / scale, k))
         .fold((0.0, 0), |m, v| if v.0 > m.0 { v } else { m })
@@ -48,9 +60,9 @@ fn profile_gap(a: &Profile, b: &Profile) -> (f64, usize) {
 #[test]
 fn demo_1001_agrees_with_socp() {
     let problem = demo_problem(1001).unwrap();
-    let (samples, cons) = built(&problem);
+    let (discrete, cons) = built(&problem);
     let (rp, report) = reach::solve(&cons).unwrap();
-    let sp = socp_profile(&problem, &samples, &cons);
+    let sp = socp_profile(&discrete);
     let (tr, ts) = (rp.duration().unwrap(), sp.duration().unwrap());
     let cert = report.certificate.unwrap();
     println!(
@@ -65,9 +77,12 @@ fn demo_1001_agrees_with_socp() {
     // Profiles: within 1e-4 of max b away from s = 0.5, where joints 1–2 stop (q'₁ = q'₂ = 0) and
     // the step map is decreasing (see the tests below); there the greedy pass zig-zags.
     let (gap, k) = profile_gap(&rp, &sp);
-    println!("demo 1001: max profile gap {gap:.3e} at s = {}", cons.s[k]);
+    println!(
+        "demo 1001: max profile gap {gap:.3e} at s = {}",
+        cons.s()[k]
+    );
     for k in (0..=1000).filter(|k| (*k as i64 - 500).abs() > 30) {
-        assert!((rp.b[k] - sp.b[k]).abs() < 1e-4 * 4.2, "k = {k}");
+        assert!((rp.b()[k] - sp.b()[k]).abs() < 1e-4 * 4.2, "k = {k}");
     }
 }
 
@@ -85,9 +100,9 @@ fn monotone_problem_is_certified_optimal() {
         boundary: Boundary::default(),
         grid: ctopp::Grid::uniform(501).unwrap(),
     };
-    let (samples, cons) = built(&problem);
+    let (discrete, cons) = built(&problem);
     let (rp, report) = reach::solve(&cons).unwrap();
-    let sp = socp_profile(&problem, &samples, &cons);
+    let sp = socp_profile(&discrete);
     let cert = report.certificate.unwrap();
     println!(
         "line: gap {:.3e}, T reach {} socp {}",
@@ -103,13 +118,13 @@ fn monotone_problem_is_certified_optimal() {
 fn dispatch_follows_the_choice() {
     // At 1001 points the demo's certified gap (9.2e-5) is below AUTO_MAX_GAP; at 101 it is not.
     let mut problem = demo_problem(1001).unwrap();
-    let (samples, cons) = built(&problem);
+    let (discrete, _) = built(&problem);
     let run = |choice, objective: &Objective| {
         let settings = SolverSettings {
             solver: choice,
             ..Default::default()
         };
-        solve_profile(&samples, &cons, objective, &problem.limits, &settings)
+        dispatch(&discrete, objective, &settings)
     };
     let time = Objective::time_only();
     assert_eq!(
@@ -206,14 +221,8 @@ fn random_problems_agree_with_socp() {
         let Some(problem) = random_problem(&mut rng, 301) else {
             continue;
         };
-        let (samples, cons) = built(&problem);
-        let socp = socp::solve(
-            &samples,
-            &cons,
-            &problem.objective,
-            &problem.limits,
-            &SolverSettings::default(),
-        );
+        let (discrete, cons) = built(&problem);
+        let socp = socp_solve(&discrete, &problem.objective, &SolverSettings::default());
         let reach = reach::solve(&cons);
         let (sp, (rp, report)) = match (socp, reach) {
             (Ok((sp, _)), Ok(r)) => (sp, r),
@@ -267,7 +276,7 @@ fn gravity_above_the_torque_limit_is_located() {
         Limits::symmetric(&[8.0, 4.0, 1.0, 4.0]),
         Boundary::default(),
     );
-    let (samples, cons) = built(&problem);
+    let (discrete, cons) = built(&problem);
     let Err(Error::Infeasible(at)) = reach::solve(&cons) else {
         panic!("must be infeasible")
     };
@@ -279,14 +288,7 @@ fn gravity_above_the_torque_limit_is_located() {
         solver: SolverChoice::Socp,
         ..Default::default()
     };
-    let err = solve_profile(
-        &samples,
-        &cons,
-        &problem.objective,
-        &problem.limits,
-        &settings,
-    )
-    .unwrap_err();
+    let err = dispatch(&discrete, &problem.objective, &settings).unwrap_err();
     let Error::Infeasible(from_socp) = err else {
         panic!("socp infeasibility not located: {err}")
     };
@@ -342,19 +344,12 @@ fn tiny_motion_scales() {
     let mut problem = demo_problem(201).unwrap();
     problem.robot = robot;
     problem.path = Arc::new(path);
-    let (samples, cons) = built(&problem);
+    let (discrete, cons) = built(&problem);
     let (rp, report) = reach::solve(&cons).unwrap();
     let tr = rp.duration().unwrap();
     let cert = report.certificate.unwrap();
     let settings = SolverSettings::default();
-    let (sp, sr) = socp::solve(
-        &samples,
-        &cons,
-        &problem.objective,
-        &problem.limits,
-        &settings,
-    )
-    .unwrap();
+    let (sp, sr) = socp_solve(&discrete, &problem.objective, &settings).unwrap();
     let ts = sp.duration().unwrap();
     println!(
         "tiny: reach {tr:.6e} (gap {:.1e}, violation {:.1e}) socp {ts:.6e} {:?} violation {:.1e}",

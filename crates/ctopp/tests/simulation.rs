@@ -2,17 +2,17 @@
 //! on the path; open loop it drifts, and the drift shrinks with the integration step.
 
 use ctopp::simulate::{simulate, Controller, SimulationSettings};
-use ctopp::{demo_problem, solve, SolverSettings};
+use ctopp::{demo_problem, solve, SolveOptions, SolverSettings};
 
 fn run(controller: Controller, step: f64) -> ctopp::simulate::SimulationReport {
     let problem = demo_problem(1001).unwrap();
-    let solution = solve(&problem, &SolverSettings::default()).unwrap();
+    let solution = solve(&problem, &SolveOptions::plain(SolverSettings::default())).unwrap();
     let settings = SimulationSettings {
         step,
         record_every: 1e-3,
         controller,
     };
-    simulate(&problem, &solution.profile, &settings).unwrap()
+    simulate(&problem, solution.profile(), &settings).unwrap()
 }
 
 #[test]

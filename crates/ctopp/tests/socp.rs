@@ -2,7 +2,8 @@
 //! discretization), its certificate, and the sampled trajectory against the limits.
 
 use ctopp::{
-    demo_problem, solve, Limits, Objective, Problem, Solution, SolverChoice, SolverSettings,
+    demo_problem, solve, LimitKind, Limits, Objective, Problem, Solution, SolveOptions,
+    SolverChoice, SolverSettings,
 };
 use serde_json::Value;
 
@@ -24,7 +25,7 @@ fn solve_with(points: usize, objective: Objective, limits: Option<Limits>) -> (P
     if let Some(l) = limits {
         problem.limits = l;
     }
-    let solution = solve(&problem, &socp()).unwrap();
+    let solution = solve(&problem, &SolveOptions::plain(socp())).unwrap();
     (problem, solution)
 }
 
@@ -61,11 +62,11 @@ fn demo_duration_agrees_with_toppra_within_half_a_percent() {
         .unwrap();
     let peer = case["duration_recomputed"].as_f64().unwrap();
     assert!(
-        rel(sol.terms.duration, peer) < 0.005,
+        rel(sol.terms().duration, peer) < 0.005,
         "{} vs toppra {peer}",
-        sol.terms.duration
+        sol.terms().duration
     );
-    assert!(rel(sol.terms.duration, 1.0955) < 0.005);
+    assert!(rel(sol.terms().duration, 1.0955) < 0.005);
 }
 
 /// cvxpy solved the same discretized SOCP (SPEC §2): objectives recomputed from its profile
@@ -83,19 +84,22 @@ fn objectives_agree_with_cvxpy_on_the_same_discretization() {
         let peer = &case["recomputed"];
         let objective = peer["objective"].as_f64().unwrap();
         assert!(
-            rel(sol.terms.total, objective) < 2e-6,
+            rel(sol.terms().total, objective) < 2e-6,
             "N+1={points} γ=({g1},{g2}): objective {} vs cvxpy {objective}",
-            sol.terms.total
+            sol.terms().total
         );
         assert!(
-            sol.terms.total <= objective * (1.0 + 1e-7),
+            sol.terms().total <= objective * (1.0 + 1e-7),
             "ctopp must not be worse than cvxpy"
         );
-        assert!(rel(sol.terms.duration, peer["T"].as_f64().unwrap()) < 1e-4);
+        assert!(rel(sol.terms().duration, peer["T"].as_f64().unwrap()) < 1e-4);
         if let Some(b) = case["profile"]["b"].as_array() {
             for (k, bk) in b.iter().enumerate() {
                 let bk = bk.as_f64().unwrap();
-                assert!((sol.profile.b[k] - bk).abs() < 1e-4 * (1.0 + bk), "b[{k}]");
+                assert!(
+                    (sol.profile().b()[k] - bk).abs() < 1e-4 * (1.0 + bk),
+                    "b[{k}]"
+                );
             }
         }
     }
@@ -106,16 +110,16 @@ fn certificate_shows_a_small_duality_gap() {
     for objective in [weights(0.0, 0.0), weights(0.1, 0.0), weights(0.1, 0.01)] {
         let (_, sol) = solve_with(1001, objective, None);
         let c = sol
-            .report
+            .report()
             .certificate
             .expect("the SOCP reports a certificate");
         assert!(c.relative_gap < 1e-6, "gap {c:?}");
         assert!(c.primal_residual < 1e-7 && c.dual_residual < 1e-7, "{c:?}");
         // the profile's objective (exact formula) is the solver's primal objective
         assert!(
-            rel(sol.terms.total, c.primal_objective) < 1e-6,
+            rel(sol.terms().total, c.primal_objective) < 1e-6,
             "{} vs {c:?}",
-            sol.terms.total
+            sol.terms().total
         );
     }
 }
@@ -123,11 +127,11 @@ fn certificate_shows_a_small_duality_gap() {
 #[test]
 fn profile_satisfies_every_row_at_the_grid() {
     let (_, sol) = solve_with(1001, Objective::time_only(), Some(vel_acc_limits()));
-    let (p, cons) = (&sol.profile, &sol.constraints);
+    let (p, cons) = (sol.profile(), sol.constraints());
     for k in 0..cons.intervals() {
-        let b_mid = 0.5 * (p.b[k] + p.b[k + 1]);
+        let b_mid = 0.5 * (p.b()[k] + p.b()[k + 1]);
         for r in cons.interval_rows(k) {
-            let v = r.alpha * p.a[k] + r.beta * b_mid;
+            let v = r.alpha * p.a()[k] + r.beta * b_mid;
             let tol = 1e-7 * (1.0 + r.lo.abs().max(r.hi.abs()));
             assert!(
                 v >= r.lo - tol && v <= r.hi + tol,
@@ -135,24 +139,21 @@ fn profile_satisfies_every_row_at_the_grid() {
             );
         }
         assert!(
-            p.b[k] <= cons.b_max[k] * (1.0 + 1e-7),
+            p.b()[k] <= cons.b_max()[k] * (1.0 + 1e-7),
             "b[{k}] = {} > {}",
-            p.b[k],
-            cons.b_max[k]
+            p.b()[k],
+            cons.b_max()[k]
         );
     }
-    assert_eq!(p.b[0], 0.0);
-    assert_eq!(p.b[p.b.len() - 1], 0.0);
+    assert_eq!(p.b()[0], 0.0);
+    assert_eq!(p.b()[p.b().len() - 1], 0.0);
 }
 
 #[test]
 fn joint_three_torque_is_zero_on_the_demo() {
-    let (problem, sol) = solve_with(1001, Objective::time_only(), None);
-    let tr = sol.trajectory(&problem, 1000.0).unwrap();
-    let worst = tr
-        .column(&tr.tau, 2)
-        .iter()
-        .fold(0.0f64, |m, t| m.max(t.abs()));
+    let (_, sol) = solve_with(1001, Objective::time_only(), None);
+    let tr = sol.trajectory(1000.0).unwrap();
+    let worst = tr.tau.joint(2).iter().fold(0.0f64, |m, t| m.max(t.abs()));
     assert!(worst < 1e-12, "τ₃ reaches {worst}");
 }
 
@@ -170,24 +171,26 @@ fn sampled_trajectory_respects_velocity_and_acceleration_limits() {
         .as_f64()
         .unwrap();
     assert!(
-        rel(sol.terms.duration, peer) < 1e-5,
+        rel(sol.terms().duration, peer) < 1e-5,
         "{} vs cvxpy {peer}",
-        sol.terms.duration
+        sol.terms().duration
     );
-    let r = sol
-        .trajectory(&problem, 1000.0)
-        .unwrap()
-        .limit_ratios(&limits);
+    assert_eq!(problem.limits, limits);
+    let r = sol.limit_ratios(&sol.trajectory(1000.0).unwrap());
     println!("sampled ratios: {r:?}");
-    let (v, a) = (r.velocity.unwrap(), r.acceleration.unwrap());
+    let (v, a) = (
+        r.get(LimitKind::Velocity).unwrap(),
+        r.get(LimitKind::Acceleration).unwrap(),
+    );
+    let torque = r.get(LimitKind::Torque).unwrap();
     for i in 0..4 {
         assert!(v[i] <= 1.001, "joint {} velocity ratio {}", i + 1, v[i]);
         assert!(a[i] <= 1.05, "joint {} acceleration ratio {}", i + 1, a[i]);
         assert!(
-            r.torque[i] <= 1.02,
+            torque[i] <= 1.02,
             "joint {} torque ratio {}",
             i + 1,
-            r.torque[i]
+            torque[i]
         );
     }
     // the limits bind: the ratios are close to 1 on the joints the fixture names
@@ -198,7 +201,7 @@ fn sampled_trajectory_respects_velocity_and_acceleration_limits() {
 fn energy_weight_trades_time_for_energy_monotonically() {
     let runs: Vec<_> = [0.0, 0.1, 1.0, 10.0]
         .iter()
-        .map(|&g| solve_with(201, weights(g, 0.0), None).1.terms)
+        .map(|&g| solve_with(201, weights(g, 0.0), None).1.terms())
         .collect();
     for w in runs.windows(2) {
         assert!(w[1].duration > w[0].duration, "{runs:?}");
@@ -210,7 +213,7 @@ fn energy_weight_trades_time_for_energy_monotonically() {
 fn variation_weight_trades_time_for_smoothness_monotonically() {
     let runs: Vec<_> = [0.0, 0.01, 0.1, 1.0]
         .iter()
-        .map(|&g| solve_with(201, weights(0.0, g), None).1.terms)
+        .map(|&g| solve_with(201, weights(0.0, g), None).1.terms())
         .collect();
     for w in runs.windows(2) {
         assert!(w[1].duration > w[0].duration, "{runs:?}");
@@ -223,22 +226,22 @@ fn nonzero_boundary_speeds_are_met() {
     let mut problem = demo_problem(501).unwrap();
     problem.boundary.start_speed = 0.3;
     problem.boundary.end_speed = 0.2;
-    let sol = solve(&problem, &socp()).unwrap();
-    assert!((sol.profile.b[0] - 0.09).abs() < 1e-12);
-    assert!((sol.profile.b[500] - 0.04).abs() < 1e-12);
+    let sol = solve(&problem, &SolveOptions::plain(socp())).unwrap();
+    assert!((sol.profile().b()[0] - 0.09).abs() < 1e-12);
+    assert!((sol.profile().b()[500] - 0.04).abs() < 1e-12);
     let (_, rest) = solve_with(501, Objective::time_only(), None);
-    assert!(sol.terms.duration < rest.terms.duration);
+    assert!(sol.terms().duration < rest.terms().duration);
 }
 
 #[test]
 fn sampling_is_uniform_and_ends_at_the_end() {
-    let (problem, sol) = solve_with(501, Objective::time_only(), None);
-    let tr = sol.trajectory(&problem, 1000.0).unwrap();
+    let (_, sol) = solve_with(501, Objective::time_only(), None);
+    let tr = sol.trajectory(1000.0).unwrap();
     let n = tr.len();
     for j in 1..n - 1 {
         assert!((tr.t[j] - tr.t[j - 1] - 1e-3).abs() < 1e-12);
     }
-    assert!((tr.t[n - 1] - sol.terms.duration).abs() < 1e-12);
+    assert!((tr.t[n - 1] - sol.terms().duration).abs() < 1e-12);
     assert!((tr.s[n - 1] - 1.0).abs() < 1e-9 && tr.sd[n - 1].abs() < 1e-6);
     assert!(tr.s.windows(2).all(|w| w[1] >= w[0]));
 }
@@ -247,7 +250,7 @@ fn sampling_is_uniform_and_ends_at_the_end() {
 fn gravity_beyond_the_force_limit_is_infeasible_and_located() {
     let mut problem = demo_problem(201).unwrap();
     problem.limits = Limits::symmetric(&[8.0, 4.0, 1.0, 4.0]);
-    let err = solve(&problem, &socp()).unwrap_err();
+    let err = solve(&problem, &SolveOptions::plain(socp())).unwrap_err();
     let msg = err.to_string();
     assert!(msg.contains("infeasible"), "{msg}");
 }

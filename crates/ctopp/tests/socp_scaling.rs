@@ -4,19 +4,25 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use ctopp::solve::{reach, socp};
+use ctopp::solve::{reach, Socp, Solver, SolverReport};
 use ctopp::{
-    demo_problem, Constraints, EllipticArc, IkPath, Objective, PathSamples, Problem, Robot, Scara,
-    SolverSettings,
+    demo_problem, Constraints, DiscreteProblem, EllipticArc, IkPath, Objective, Problem, Profile,
+    Robot, Scara, SolverSettings,
 };
 
-fn built(problem: &Problem) -> (PathSamples, Constraints) {
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-            .expect("path evaluates");
-    let cons =
-        Constraints::build(&samples, &problem.limits, &problem.boundary).expect("rows build");
-    (samples, cons)
+fn built(problem: &Problem) -> (DiscreteProblem, Constraints) {
+    let discrete = problem.discretize().expect("path evaluates, rows build");
+    let cons = discrete.constraints().clone();
+    (discrete, cons)
+}
+
+/// The SOCP on `discrete` under `objective`.
+fn socp_solve(
+    discrete: &DiscreteProblem,
+    objective: &Objective,
+    settings: &SolverSettings,
+) -> ctopp::Result<(Profile, SolverReport)> {
+    Socp::new(settings.clone()).solve(&discrete.with_objective(objective.clone())?, None)
 }
 
 fn energy(weight: f64) -> Objective {
@@ -31,15 +37,14 @@ fn energy(weight: f64) -> Objective {
 fn print_objectives_and_timings() {
     for points in [101, 1001] {
         let problem = demo_problem(points).unwrap();
-        let (samples, cons) = built(&problem);
+        let (discrete, _) = built(&problem);
         for objective in [Objective::time_only(), energy(0.1)] {
             let settings = SolverSettings::default();
             let mut times = Vec::new();
             let mut last = None;
             for _ in 0..5 {
                 let t = Instant::now();
-                let r =
-                    socp::solve(&samples, &cons, &objective, &problem.limits, &settings).unwrap();
+                let r = socp_solve(&discrete, &objective, &settings).unwrap();
                 times.push(t.elapsed().as_secs_f64());
                 last = Some(r);
             }
@@ -72,11 +77,10 @@ fn demo_objectives_match_the_unscaled_formulation() {
         (1001, 0.1, 1.225875480259),
     ] {
         let problem = demo_problem(points).unwrap();
-        let (samples, cons) = built(&problem);
+        let (discrete, _) = built(&problem);
         let objective = energy(weight);
         let settings = SolverSettings::default();
-        let (_, report) =
-            socp::solve(&samples, &cons, &objective, &problem.limits, &settings).unwrap();
+        let (_, report) = socp_solve(&discrete, &objective, &settings).unwrap();
         let c = report.certificate.unwrap();
         let rel = (c.primal_objective - expected).abs() / expected;
         println!("{points} {weight}: {:?}", c);
@@ -100,21 +104,14 @@ fn tiny_ellipse_matches_reachability() {
     let mut problem = demo_problem(201).unwrap();
     problem.robot = robot;
     problem.path = Arc::new(path);
-    let (samples, cons) = built(&problem);
+    let (discrete, cons) = built(&problem);
     let (rp, _) = reach::solve(&cons).unwrap();
     let tr = rp.duration().unwrap();
     let settings = SolverSettings::default();
-    let (sp, report) = socp::solve(
-        &samples,
-        &cons,
-        &Objective::time_only(),
-        &problem.limits,
-        &settings,
-    )
-    .unwrap();
+    let (sp, report) = socp_solve(&discrete, &Objective::time_only(), &settings).unwrap();
     let ts = sp.duration().unwrap();
     let c = report.certificate.unwrap();
-    let top = sp.b.iter().fold(0.0f64, |m, v| m.max(*v));
+    let top = sp.b().iter().fold(0.0f64, |m, v| m.max(*v));
     println!("tiny: reach {tr:.9e} socp {ts:.9e} max b {top:.3e} {c:?}");
     assert!(top > 1e3, "the motion is not tiny: max b {top}");
     assert!((ts - tr).abs() / tr < 1e-4, "socp {ts} reach {tr}");

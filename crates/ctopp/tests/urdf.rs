@@ -6,8 +6,8 @@ use std::sync::Arc;
 
 use ctopp::robot::PathCoefficients;
 use ctopp::{
-    demo_problem, solve, Error, Grid, Limits, Problem, Robot, Scara, SolverSettings, UrdfOptions,
-    UrdfRobot,
+    demo_problem, solve, Error, Grid, Limits, Problem, Robot, Scara, SolveOptions, SolverSettings,
+    UrdfOptions, UrdfRobot,
 };
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -178,10 +178,10 @@ fn scara_urdf_gives_the_demo_duration() {
         ..SolverSettings::default()
     };
     let (a, b) = (
-        solve(&demo, &settings).unwrap(),
-        solve(&problem, &settings).unwrap(),
+        solve(&demo, &SolveOptions::plain(settings.clone())).unwrap(),
+        solve(&problem, &SolveOptions::plain(settings.clone())).unwrap(),
     );
-    let (ta, tb) = (a.terms.duration, b.terms.duration);
+    let (ta, tb) = (a.terms().duration, b.terms().duration);
     println!("demo T: analytic {ta:.9} s, URDF {tb:.9} s");
     assert!((ta - tb).abs() < 1e-7 * ta, "{ta} vs {tb}");
     assert!((tb - 1.0955256).abs() < 1e-6);
@@ -446,12 +446,13 @@ fn the_same_joint_path_gives_the_same_samples() {
     let grid = Grid::uniform(11).unwrap();
     let a = ctopp::PathSamples::evaluate(demo.robot.as_ref(), demo.path.as_ref(), &grid).unwrap();
     let b = ctopp::PathSamples::evaluate(&urdf, demo.path.as_ref(), &grid).unwrap();
-    for (x, y) in
-        a.m.iter()
-            .chain(&a.c)
-            .chain(&a.g)
-            .zip(b.m.iter().chain(&b.c).chain(&b.g))
-    {
+    let all = |s: &ctopp::PathSamples| -> Vec<f64> {
+        [&s.m, &s.c, &s.g]
+            .iter()
+            .flat_map(|v| v.as_slice().to_vec())
+            .collect()
+    };
+    for (x, y) in all(&a).into_iter().zip(all(&b)) {
         assert!((x - y).abs() < 1e-10);
     }
 }
@@ -486,9 +487,9 @@ fn panda_spline_duration_matches_toppra_with_pinocchio() {
         boundary: ctopp::Boundary::default(),
         grid: Grid::uniform(1001).unwrap(),
     };
-    let t = solve(&problem, &SolverSettings::default())
+    let t = solve(&problem, &SolveOptions::plain(SolverSettings::default()))
         .unwrap()
-        .terms
+        .terms()
         .duration;
     let peer = fx["cases"][0]["duration_toppra"].as_f64().unwrap();
     println!(

@@ -26,8 +26,9 @@ mod diagnose;
 
 use std::time::Instant;
 
-use super::{Certificate, SolveStatus, SolverReport};
+use super::{Certificate, SolveStatus, Solver, SolverReport};
 use crate::constraints::{Constraints, Row};
+use crate::discrete::DiscreteProblem;
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
 use crate::profile::Profile;
 
@@ -100,7 +101,7 @@ impl Scratch {
     /// Loads interval k's rows and `0 ≤ x ≤ b̄_k` (not the continuation), relaxed by `eps`.
     fn load(&mut self, cons: &Constraints, k: usize, eps: f64) {
         self.planes.clear();
-        let half_inv = 0.5 / cons.ds[k];
+        let half_inv = 0.5 / cons.ds()[k];
         for (index, row) in cons.interval_rows(k).iter().enumerate() {
             let (p, q) = row_in_xy(row, half_inv);
             for (upper, sign, bound) in [(true, 1.0, row.hi), (false, -1.0, -row.lo)] {
@@ -123,8 +124,8 @@ impl Scratch {
             r: 0.0,
             origin,
         });
-        if cons.b_max[k].is_finite() {
-            let r = cons.b_max[k] * (1.0 + eps);
+        if cons.b_max()[k].is_finite() {
+            let r = cons.b_max()[k] * (1.0 + eps);
             self.planes.push(HalfPlane {
                 nx: 1.0,
                 ny: 0.0,
@@ -278,7 +279,7 @@ impl Planes {
         let n = cons.intervals();
         let eps = EPS_BACKWARD;
         let mut out = Planes {
-            planes: Vec::with_capacity(2 * cons.rows.len()),
+            planes: Vec::with_capacity(2 * cons.rows().len()),
             forward: Vec::new(),
             lower: Vec::with_capacity(n + 1),
             upper: Vec::with_capacity(n),
@@ -286,11 +287,11 @@ impl Planes {
         };
         let mut uppers: Vec<Plane> = Vec::new();
         for k in 0..n {
-            let half_inv = 0.5 / cons.ds[k];
+            let half_inv = 0.5 / cons.ds()[k];
             let mut x_only = Bounds::default();
             x_only.tighten(-1.0, 0.0);
-            if cons.b_max[k].is_finite() {
-                x_only.tighten(1.0, cons.b_max[k] * (1.0 + eps));
+            if cons.b_max()[k].is_finite() {
+                x_only.tighten(1.0, cons.b_max()[k] * (1.0 + eps));
             }
             out.lower.push(out.planes.len());
             uppers.clear();
@@ -477,8 +478,8 @@ fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
     let n = cons.intervals();
     let mut sets = vec![Interval { lo: 0.0, hi: 0.0 }; n + 1];
     sets[n] = Interval {
-        lo: cons.b_end,
-        hi: cons.b_end,
+        lo: cons.b_end(),
+        hi: cons.b_end(),
     };
     for k in (0..n).rev() {
         let set = planes.project_x(k, sets[k + 1]);
@@ -502,7 +503,7 @@ fn forward(cons: &Constraints, planes: &Planes, sets: &[Interval]) -> Result<(Ve
     let n = cons.intervals();
     let mut b = vec![0.0; n + 1];
     let mut bound = vec![0.0; n + 1];
-    b[0] = cons.b_start.clamp(sets[0].lo, sets[0].hi);
+    b[0] = cons.b_start().clamp(sets[0].lo, sets[0].hi);
     bound[0] = b[0];
     for k in 0..n {
         let next = sets[k + 1];
@@ -514,8 +515,8 @@ fn forward(cons: &Constraints, planes: &Planes, sets: &[Interval]) -> Result<(Ve
             bound_step(planes, k, sets[k], bound[k], b[k + 1], next)
         };
     }
-    b[n] = cons.b_end;
-    bound[n] = cons.b_end;
+    b[n] = cons.b_end();
+    bound[n] = cons.b_end();
     Ok((b, bound))
 }
 
@@ -532,7 +533,7 @@ fn greedy_step(
             solver: "reachability".into(),
             status: format!(
                 "forward pass: no admissible speed at s = {} from b = {x} (step range [{}, {}]); please report this problem",
-                cons.s[k + 1], range.lo, range.hi
+                cons.s()[k + 1], range.lo, range.hi
             ),
             iterations: 0,
         });
@@ -596,7 +597,7 @@ fn lower_bound(
                 .map_or(plain, |m| (m * (1.0 + 1e-12)).min(plain));
             tight.max(greedy)
         };
-        total += 2.0 * (cons.s[k + 1] - cons.s[k]) / sum;
+        total += 2.0 * (cons.s()[k + 1] - cons.s()[k]) / sum;
     }
     total
 }
@@ -607,8 +608,8 @@ fn unbounded_speed(cons: &Constraints, k: usize) -> Error {
         "path",
         format!(
             "no limit bounds the speed between s = {:.6} and s = {:.6}: the path does not move there (every joint's q' and q'' vanish); remove the standstill from the path",
-            cons.s[k],
-            cons.s[k + 1]
+            cons.s()[k],
+            cons.s()[k + 1]
         ),
     )
 }
@@ -617,10 +618,45 @@ fn unbounded_speed(cons: &Constraints, k: usize) -> Error {
 fn check_start(cons: &Constraints, sets: &[Interval]) -> Result<()> {
     let k0 = sets[0];
     let slack = 1e-9 * (1.0 + k0.hi);
-    if cons.b_start > k0.hi + slack || cons.b_start < k0.lo - slack {
+    if cons.b_start() > k0.hi + slack || cons.b_start() < k0.lo - slack {
         return Err(Error::Infeasible(diagnose::start_speed(cons, sets)));
     }
     Ok(())
+}
+
+/// The reachability solver as a [`Solver`]: time-only objectives, linear rows only.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Reachability;
+
+impl Solver for Reachability {
+    fn name(&self) -> &'static str {
+        "reachability"
+    }
+
+    fn check(&self, problem: &DiscreteProblem) -> Result<()> {
+        if !problem.problem().objective.is_time_only() {
+            return Err(Error::invalid(
+                "solver",
+                "the reachability solver minimises time only; use the SOCP (or auto) for energy or torque-variation weights",
+            ));
+        }
+        if problem.constraints().has_cones() {
+            return Err(Error::invalid(
+                "solver",
+                "the reachability solver takes linear rows only, and this problem has second-order-cone limits; use the SOCP (or auto)",
+            ));
+        }
+        Ok(())
+    }
+
+    fn solve(
+        &self,
+        problem: &DiscreteProblem,
+        _reference: Option<&Profile>,
+    ) -> Result<(Profile, SolverReport)> {
+        self.check(problem)?;
+        solve(problem.constraints())
+    }
 }
 
 /// Solves the time-optimal problem by reachability (see the module doc).
@@ -630,10 +666,10 @@ pub fn solve(cons: &Constraints) -> Result<(Profile, SolverReport)> {
     let sets = backward(cons, &planes)?;
     let (b, bound) = forward(cons, &planes, &sets)?;
     check_traversable(cons, &b)?;
-    let profile = Profile::from_b(cons.s.clone(), b);
+    let profile = Profile::from_b(cons.s().to_vec(), b)?;
     let duration = profile.duration()?;
     let bound: Vec<f64> = bound.into_iter().map(|v| v.max(0.0)).collect();
-    let lower = lower_bound(cons, &planes, &sets, &profile.b, &bound);
+    let lower = lower_bound(cons, &planes, &sets, profile.b(), &bound);
     let solve_time = started.elapsed();
     let gap = (duration - lower).max(0.0) / duration;
     let certificate = Certificate {
@@ -673,13 +709,13 @@ fn check_traversable(cons: &Constraints, b: &[f64]) -> Result<()> {
     match b.windows(2).position(|w| w[0] <= 0.0 && w[1] <= 0.0) {
         None => Ok(()),
         Some(k) => Err(Error::Infeasible(InfeasibleAt {
-            s: cons.s[k],
+            s: cons.s()[k],
             joint: None,
             limit: LimitKind::Torque,
             detail: format!(
                 "only zero speed is feasible on [{:.6}, {:.6}], so it is never traversed; relax the limits there",
-                cons.s[k],
-                cons.s[k + 1]
+                cons.s()[k],
+                cons.s()[k + 1]
             ),
         })),
     }
@@ -689,16 +725,16 @@ fn check_traversable(cons: &Constraints, b: &[f64]) -> Result<()> {
 pub fn max_violation(cons: &Constraints, profile: &Profile) -> f64 {
     let mut worst = 0.0f64;
     for k in 0..cons.intervals() {
-        let b_mid = 0.5 * (profile.b[k] + profile.b[k + 1]);
+        let b_mid = profile.b_mid(k);
         for row in cons.interval_rows(k) {
-            let v = row.alpha * profile.a[k] + row.beta * b_mid;
+            let v = row.alpha * profile.a()[k] + row.beta * b_mid;
             let excess = (v - row.hi).max(row.lo - v);
             if excess > 0.0 {
                 worst = worst.max(excess / (1.0 + row.lo.abs().max(row.hi.abs())));
             }
         }
     }
-    for (b, max) in profile.b.iter().zip(&cons.b_max) {
+    for (b, max) in profile.b().iter().zip(cons.b_max()) {
         if max.is_finite() {
             worst = worst.max((b - max) / (1.0 + max));
         }

@@ -19,12 +19,11 @@ use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
-use super::{Certificate, SolveStatus, SolverReport, SolverSettings};
+use super::{locate_infeasibility, Certificate, SolveStatus, Solver, SolverReport, SolverSettings};
 use crate::constraints::Constraints;
+use crate::discrete::DiscreteProblem;
 use crate::error::{Error, Result};
-use crate::problem::{Limits, Objective};
 use crate::profile::Profile;
-use crate::samples::PathSamples;
 
 /// Interior reference speeds² are at least this fraction of the largest one.
 const SCALE_FLOOR: f64 = 1e-4;
@@ -83,8 +82,8 @@ impl ConicProgram {
         )
     }
 
-    /// `b_k` at every grid point, from a solution `x`.
-    pub fn speeds(&self, x: &[f64]) -> Vec<f64> {
+    /// `b_k = ṡ²` (squared path speed) at every grid point, from a solution `x`.
+    pub fn squared_speeds(&self, x: &[f64]) -> Vec<f64> {
         let n = self.speed_scale.len() - 1;
         let mut b = Vec::with_capacity(n + 1);
         b.push(self.b_start);
@@ -180,12 +179,16 @@ impl Affine {
     }
 }
 
-/// Reference speeds² `σ_k`: the reachability profile, floored, or 1 where it fails.
-fn speed_scale(cons: &Constraints) -> Vec<f64> {
+/// Reference speeds² `σ_k`: the reference profile's `b` (by default the reachability solver's
+/// time-optimal profile), floored, or 1 where there is none.
+fn speed_scale(cons: &Constraints, reference: Option<&Profile>) -> Vec<f64> {
     let n = cons.intervals();
-    let mut sigma = match super::reach::solve(cons) {
-        Ok((profile, _)) => profile.b,
-        Err(_) => vec![1.0; n + 1],
+    let mut sigma = match reference {
+        Some(profile) if profile.b().len() == n + 1 => profile.b().to_vec(),
+        _ => match super::reach::solve(cons) {
+            Ok((profile, _)) => profile.b().to_vec(),
+            Err(_) => vec![1.0; n + 1],
+        },
     };
     let top = sigma[1..n].iter().fold(0.0f64, |m, v| m.max(*v));
     let floor = if top > 0.0 && top.is_finite() {
@@ -198,18 +201,16 @@ fn speed_scale(cons: &Constraints) -> Vec<f64> {
             *v = floor;
         }
     }
-    sigma[0] = cons.b_start;
-    sigma[n] = cons.b_end;
+    sigma[0] = cons.b_start();
+    sigma[n] = cons.b_end();
     sigma
 }
 
-/// Builds the SOCP of SPEC §2 for the given samples, constraints and objective.
-pub fn build(
-    samples: &PathSamples,
-    cons: &Constraints,
-    objective: &Objective,
-    limits: &Limits,
-) -> ConicProgram {
+/// Builds the SOCP of SPEC §2 for `problem`, its variables scaled by `reference` (see
+/// the module doc; the reachability profile when `None`).
+pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicProgram {
+    let (samples, cons) = (problem.samples(), problem.constraints());
+    let (objective, limits) = (&problem.problem().objective, &problem.problem().limits);
     let n = cons.intervals();
     let dof = samples.dof;
     let lay = Layout {
@@ -219,13 +220,13 @@ pub fn build(
     };
     let energy = objective.energy > 0.0;
     let scale = objective.scale(limits);
-    let sigma = speed_scale(cons);
+    let sigma = speed_scale(cons, reference);
     let root: Vec<f64> = sigma.iter().map(|v| v.sqrt()).collect();
     let mut p = ConicProgram {
         n_vars: lay.n_vars(),
         q: vec![0.0; lay.n_vars()],
-        b_start: cons.b_start,
-        b_end: cons.b_end,
+        b_start: cons.b_start(),
+        b_end: cons.b_end(),
         equilibrate: lay.variation,
         ..Default::default()
     };
@@ -240,7 +241,7 @@ pub fn build(
             }
         })
         .collect();
-    for (k, (ds, e)) in cons.ds.iter().zip(&e_ref).enumerate() {
+    for (k, (ds, e)) in cons.ds().iter().zip(&e_ref).enumerate() {
         p.q[lay.nu(k)] = 2.0 * ds / e;
     }
     if lay.variation {
@@ -264,15 +265,15 @@ pub fn build(
             constant,
             ..Default::default()
         };
-        let h = alpha / (2.0 * cons.ds[k]);
+        let h = alpha / (2.0 * cons.ds()[k]);
         b_term(&mut e, k, 0.5 * beta - h);
         b_term(&mut e, k + 1, 0.5 * beta + h);
         e
     };
     // Scaled midpoint torque τ̃_ik = (m a + c b̂ + g)/τ̄.
     let torque = |k: usize, i: usize| -> Affine {
-        let j = k * dof + i;
-        row_expr(k, samples.m[j], samples.c[j], samples.g[j]).scaled(1.0 / scale[i])
+        let (m, c, g) = (samples.m.at(k)[i], samples.c.at(k)[i], samples.g.at(k)[i]);
+        row_expr(k, m, c, g).scaled(1.0 / scale[i])
     };
     // ε_k = (c_k + c_{k+1})/ē_k.
     let eps = |k: usize, sign: f64| -> Affine {
@@ -306,7 +307,7 @@ pub fn build(
             }
         }
     }
-    for (k, (b_max, sigma)) in cons.b_max.iter().zip(&sigma).enumerate().take(n).skip(1) {
+    for (k, (b_max, sigma)) in cons.b_max().iter().zip(&sigma).enumerate().take(n).skip(1) {
         if b_max.is_finite() {
             p.push(&[(lay.beta(k), -1.0)], b_max / sigma);
         }
@@ -342,6 +343,19 @@ pub fn build(
         p.push(&[(lay.gamma(k), 2.0)], 0.0);
         p.push_cone(SupportedConeT::SecondOrderConeT(3), start);
     }
+    // Cone rows of the limits: ‖P a_k + R b̂_k‖ ≤ L, scaled by L.
+    for k in 0..n {
+        for cone in cons.interval_cones(k) {
+            let start = p.b.len();
+            let f = 1.0 / cone.limit.max(f64::MIN_POSITIVE);
+            p.push(&[], 1.0);
+            for (&pa, &rb) in cone.p.iter().zip(&cone.r) {
+                let e = row_expr(k, pa, rb, 0.0).scaled(f);
+                p.push(e.terms(), e.constant);
+            }
+            p.push_cone(SupportedConeT::SecondOrderConeT(p.b.len() - start), start);
+        }
+    }
     // ν_k ε_k ≥ 1 + γ₁‖τ̃_k‖² as ‖(ν − ε, 2, 2√γ₁ τ̃)‖ ≤ ν + ε.
     for k in 0..n {
         let start = p.b.len();
@@ -366,16 +380,39 @@ pub fn build(
     p
 }
 
-/// Builds and solves the SOCP; infeasible or failed solves are errors.
-pub fn solve(
-    samples: &PathSamples,
-    cons: &Constraints,
-    objective: &Objective,
-    limits: &Limits,
-    settings: &SolverSettings,
-) -> Result<(Profile, SolverReport)> {
-    let program = build(samples, cons, objective, limits);
-    solve_program(&program, cons, settings)
+/// The SOCP of SPEC §2 solved by Clarabel, as a [`Solver`]: any objective, cone rows too.
+#[derive(Debug, Clone)]
+pub struct Socp {
+    settings: SolverSettings,
+}
+
+impl Socp {
+    /// The SOCP with these settings (iterations, tolerance, log).
+    pub fn new(settings: SolverSettings) -> Self {
+        Socp { settings }
+    }
+}
+
+impl Solver for Socp {
+    fn name(&self) -> &'static str {
+        "socp"
+    }
+
+    fn check(&self, _problem: &DiscreteProblem) -> Result<()> {
+        Ok(())
+    }
+
+    /// Builds and solves the SOCP, scaled by `reference` (the reachability profile when
+    /// `None`); infeasibility is located by the reachability backward pass where it can be.
+    fn solve(
+        &self,
+        problem: &DiscreteProblem,
+        reference: Option<&Profile>,
+    ) -> Result<(Profile, SolverReport)> {
+        let program = build(problem, reference);
+        let cons = problem.constraints();
+        solve_program(&program, cons, &self.settings).map_err(|e| locate_infeasibility(e, cons))
+    }
 }
 
 /// Solves a built program (split out so the build can be timed apart).
@@ -435,7 +472,7 @@ pub fn solve_program(
         }
     };
     let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
-    let profile = Profile::from_b(cons.s.clone(), program.speeds(&sol.x));
+    let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
     Ok((
         profile,
         SolverReport {

@@ -17,7 +17,7 @@ struct Culprit {
 
 /// `K_k` is empty although `K_{k+1} = next` is not: name the limit that binds at interval k.
 pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> InfeasibleAt {
-    if k + 1 == cons.intervals() && cons.b_end > 0.0 {
+    if k + 1 == cons.intervals() && cons.b_end() > 0.0 {
         return end_speed(cons, k);
     }
     let mut scratch = Scratch::new(cons);
@@ -25,7 +25,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
     scratch.push_continuation(next);
     let planes = scratch.planes.clone();
     let rows = cons.interval_rows(k);
-    let half_inv = 0.5 / cons.ds[k];
+    let half_inv = 0.5 / cons.ds()[k];
     let mut culprits: Vec<Culprit> = (0..rows.len())
         .filter_map(|i| row_culprit(&planes, &rows[i], i, half_inv))
         .collect();
@@ -35,7 +35,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
     } else {
         format!(
             "none of the speeds at s = {:.6} from which the rest of the path can still be followed (ṡ ∈ [{:.6}, {:.6}]) can be reached",
-            cons.s[k + 1],
+            cons.s()[k + 1],
             next.lo.max(0.0).sqrt(),
             next.hi.max(0.0).sqrt()
         )
@@ -45,24 +45,24 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
         .min_by(|a, b| a.relative.total_cmp(&b.relative));
     match best {
         Some(c) => InfeasibleAt {
-            s: cons.s[k],
+            s: cons.s()[k],
             joint: c.joint,
             limit: c.kind,
             detail: format!(
                 "on [{:.6}, {:.6}] {reason}; {}",
-                cons.s[k],
-                cons.s[k + 1],
+                cons.s()[k],
+                cons.s()[k + 1],
                 c.advice
             ),
         },
         None => InfeasibleAt {
-            s: cons.s[k],
-            joint: rows.first().map(|r| r.joint),
+            s: cons.s()[k],
+            joint: rows.first().map(|r| r.component),
             limit: rows.first().map_or(LimitKind::Torque, |r| r.kind),
             detail: format!(
                 "on [{:.6}, {:.6}] {reason}; several limits conflict there, relaxing any one of them alone does not help",
-                cons.s[k],
-                cons.s[k + 1]
+                cons.s()[k],
+                cons.s()[k + 1]
             ),
         },
     }
@@ -71,12 +71,12 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
 /// The last interval cannot end at the requested end speed.
 fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
     InfeasibleAt {
-        s: cons.s[k],
+        s: cons.s()[k],
         joint: None,
         limit: LimitKind::Boundary,
         detail: format!(
             "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower boundary.end_speed (0 stops at the end)",
-            cons.b_end.sqrt()
+            cons.b_end().sqrt()
         ),
     }
 }
@@ -84,24 +84,24 @@ fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
 /// The start speed lies outside `K_0 = k0`: say which bound and which row limits it.
 pub(super) fn start_speed(cons: &Constraints, sets: &[Interval]) -> InfeasibleAt {
     let k0 = sets[0];
-    let too_fast = cons.b_start > k0.hi;
+    let too_fast = cons.b_start() > k0.hi;
     let bound = if too_fast { k0.hi } else { k0.lo };
     let binding = binding_row(cons, sets[1], too_fast);
     let by = match binding {
         Some(row) => format!(
             " (bound by joint {}'s {} limit on the first interval)",
-            row.joint + 1,
+            row.component + 1,
             row.kind
         ),
         None => String::new(),
     };
     InfeasibleAt {
-        s: cons.s[0],
-        joint: binding.map(|r| r.joint),
+        s: cons.s()[0],
+        joint: binding.map(|r| r.component),
         limit: LimitKind::Boundary,
         detail: format!(
             "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set boundary.start_speed accordingly",
-            cons.b_start.sqrt(),
+            cons.b_start().sqrt(),
             if too_fast { "high" } else { "low" },
             if too_fast { "≤" } else { "≥" },
             bound.max(0.0).sqrt()
@@ -165,11 +165,11 @@ fn row_culprit(planes: &[HalfPlane], row: &Row, index: usize, half_inv: f64) -> 
         _ => "",
     };
     Some(Culprit {
-        joint: Some(row.joint),
+        joint: Some(row.component),
         kind: row.kind,
         advice: format!(
             "joint {}'s {} limit binds: its {side} bound would have to move outwards by at least {change:.6} {unit} there",
-            row.joint + 1,
+            row.component + 1,
             row.kind
         ),
         relative: change / scale,
@@ -178,7 +178,7 @@ fn row_culprit(planes: &[HalfPlane], row: &Row, index: usize, half_inv: f64) -> 
 
 /// If dropping `b_k ≤ b̄_k` makes the interval feasible, the velocity-limit factor needed.
 fn velocity_culprit(cons: &Constraints, planes: &[HalfPlane], k: usize) -> Option<Culprit> {
-    let max = cons.b_max[k];
+    let max = cons.b_max()[k];
     if !max.is_finite() {
         return None;
     }
@@ -188,14 +188,15 @@ fn velocity_culprit(cons: &Constraints, planes: &[HalfPlane], k: usize) -> Optio
         return None;
     }
     let factor = (reach.lo / max).sqrt();
-    let joint = cons.b_max_joint[k];
+    let source = cons.b_max_source(k);
+    let joint = source.map(|c| c.component);
     Some(Culprit {
         joint,
-        kind: LimitKind::Velocity,
+        kind: source.map_or(LimitKind::Velocity, |c| c.kind),
         advice: format!(
             "the velocity limit{} binds at s = {:.6}: it would have to be at least {factor:.6} times larger",
             joint.map_or(String::new(), |j| format!(" of joint {}", j + 1)),
-            cons.s[k]
+            cons.s()[k]
         ),
         relative: factor - 1.0,
     })

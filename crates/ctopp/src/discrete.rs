@@ -1,0 +1,116 @@
+//! The discretized problem: the problem, its path samples on the grid, its list of limits and
+//! the rows they give — everything a [`Solver`](crate::solve::Solver) reads.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use crate::constraints::{Constraints, LimitSet};
+use crate::error::Result;
+use crate::problem::{Objective, Problem};
+use crate::profile::Profile;
+use crate::samples::PathSamples;
+
+/// A problem sampled on its grid, with the rows of its limits.
+///
+/// The guaranteed mode makes variants with tightened rows ([`DiscreteProblem::with_constraints`])
+/// that share the problem and the samples.
+#[derive(Debug, Clone)]
+pub struct DiscreteProblem {
+    problem: Arc<Problem>,
+    samples: Arc<PathSamples>,
+    limits: LimitSet,
+    constraints: Constraints,
+    build_time: Duration,
+}
+
+impl DiscreteProblem {
+    /// Validates `problem`, samples its path on its grid and builds the rows of its limits.
+    pub fn new(problem: Arc<Problem>) -> Result<Self> {
+        let limits = problem.limit_set();
+        Self::with_limit_set(problem, limits)
+    }
+
+    /// As [`DiscreteProblem::new`] but with the given list of limits instead of the one
+    /// `problem.limits` registers (e.g. with extra kinds pushed onto it).
+    pub fn with_limit_set(problem: Arc<Problem>, limits: LimitSet) -> Result<Self> {
+        problem.validate()?;
+        let started = Instant::now();
+        let samples =
+            PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
+        let constraints = Constraints::build(&samples, &limits, &problem.boundary, None)?;
+        Ok(DiscreteProblem {
+            problem,
+            samples: Arc::new(samples),
+            limits,
+            constraints,
+            build_time: started.elapsed(),
+        })
+    }
+
+    /// The same problem and samples with other rows (tightened, or re-linearized).
+    pub fn with_constraints(&self, constraints: Constraints) -> Self {
+        DiscreteProblem {
+            problem: self.problem.clone(),
+            samples: self.samples.clone(),
+            limits: self.limits.clone(),
+            constraints,
+            build_time: self.build_time,
+        }
+    }
+
+    /// The rows rebuilt about `reference` (for kinds linearized about a profile, see
+    /// [`Constraint::rows`](crate::constraints::Constraint::rows)); samples are shared.
+    pub fn relinearized(&self, reference: &Profile) -> Result<Self> {
+        let constraints = Constraints::build(
+            &self.samples,
+            &self.limits,
+            &self.problem.boundary,
+            Some(reference.b()),
+        )?;
+        Ok(self.with_constraints(constraints))
+    }
+
+    /// The same samples and rows under another objective (the rows do not depend on it).
+    pub fn with_objective(&self, objective: Objective) -> Result<Self> {
+        let dof = self.problem.robot.dof();
+        objective.validate(dof)?;
+        let problem = Problem {
+            objective,
+            ..self.problem.as_ref().clone()
+        };
+        Ok(DiscreteProblem {
+            problem: Arc::new(problem),
+            ..self.clone()
+        })
+    }
+
+    /// The continuous problem.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The continuous problem, shared.
+    pub fn problem_arc(&self) -> &Arc<Problem> {
+        &self.problem
+    }
+
+    /// Path and model samples on the grid.
+    pub fn samples(&self) -> &PathSamples {
+        &self.samples
+    }
+
+    /// The problem's limits, as the one list every stage loops over.
+    pub fn limits(&self) -> &LimitSet {
+        &self.limits
+    }
+
+    /// The rows and caps the solvers see.
+    pub fn constraints(&self) -> &Constraints {
+        &self.constraints
+    }
+
+    /// Time spent on path evaluation and the first build of the rows.
+    pub fn build_time(&self) -> Duration {
+        self.build_time
+    }
+}

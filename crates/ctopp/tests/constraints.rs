@@ -1,0 +1,173 @@
+//! The constraint abstraction from outside the crate: a limit kind written as a second-order
+//! cone (the joint acceleration limit `|q' a + q'' b̂| ≤ α` as a 1-dimensional cone) gives the
+//! optimum of the built-in linear rows; reachability refuses cones, `auto` picks the SOCP, and
+//! the guaranteed mode tightens the cone until the sampled trajectory keeps it.
+
+use std::sync::Arc;
+
+use ctopp::constraints::{ConeRow, Constraint, LimitSet, State, Tightening};
+use ctopp::solve::{Reachability, Socp};
+use ctopp::{
+    demo_problem, solve_within_limits, DiscreteProblem, Error, LimitGuarantee, LimitKind, Limits,
+    PathSamples, Problem, Solution, Solver, SolverChoice, SolverSettings,
+};
+
+const TORQUE: [f64; 4] = [8.0, 4.0, 1.0, 15.0];
+const ACCELERATION: [f64; 4] = [33.0, 60.0, 1000.0, 26.0];
+
+/// `|q̈ᵢ| ≤ αᵢ` as cone rows.
+#[derive(Debug)]
+struct ConeAcceleration {
+    max: Vec<f64>,
+}
+
+impl Constraint for ConeAcceleration {
+    fn kind(&self) -> LimitKind {
+        LimitKind::Acceleration
+    }
+
+    fn components(&self) -> usize {
+        self.max.len()
+    }
+
+    fn tightening(&self) -> Tightening {
+        Tightening::Cone
+    }
+
+    fn cones(&self, samples: &PathSamples, k: usize, out: &mut Vec<ConeRow>) -> ctopp::Result<()> {
+        let (dq, ddq) = (samples.mid_dq.at(k), samples.mid_ddq.at(k));
+        for (i, &limit) in self.max.iter().enumerate() {
+            out.push(ConeRow {
+                p: vec![dq[i]],
+                r: vec![ddq[i]],
+                limit,
+                kind: LimitKind::Acceleration,
+                component: i,
+                source: 0,
+            });
+        }
+        Ok(())
+    }
+
+    fn has_cones(&self) -> bool {
+        true
+    }
+
+    fn values(&self, state: &State<'_>, out: &mut [f64]) {
+        for (o, q) in out.iter_mut().zip(state.qdd) {
+            *o = q.abs();
+        }
+    }
+
+    fn bounds(&self, i: usize) -> (f64, f64) {
+        (-self.max[i], self.max[i])
+    }
+}
+
+fn problem(limits: Limits) -> Arc<Problem> {
+    let mut p = demo_problem(201).unwrap();
+    p.limits = limits;
+    Arc::new(p)
+}
+
+fn with_cone() -> DiscreteProblem {
+    let problem = problem(Limits::symmetric(&TORQUE));
+    let mut set = problem.limit_set();
+    set.push(Arc::new(ConeAcceleration {
+        max: ACCELERATION.to_vec(),
+    }));
+    DiscreteProblem::with_limit_set(problem, set).unwrap()
+}
+
+fn socp() -> Socp {
+    Socp::new(SolverSettings::default())
+}
+
+fn duration(problem: DiscreteProblem, solver: &dyn Solver) -> f64 {
+    Solution::solve(Arc::new(problem), solver, None)
+        .unwrap()
+        .terms()
+        .duration
+}
+
+#[test]
+fn a_cone_kind_gives_the_optimum_of_the_linear_rows() {
+    let linear = problem(Limits::symmetric(&TORQUE).with_acceleration(&ACCELERATION));
+    let t_linear = duration(DiscreteProblem::new(linear).unwrap(), &socp());
+    let t_torque = duration(
+        DiscreteProblem::new(problem(Limits::symmetric(&TORQUE))).unwrap(),
+        &socp(),
+    );
+    let cone = with_cone();
+    assert!(cone.constraints().has_cones() && cone.limits().has_cones());
+    let t_cone = duration(cone, &socp());
+    println!("torque only {t_torque:.9}, linear acc {t_linear:.9}, cone acc {t_cone:.9}");
+    assert!(
+        t_linear > t_torque * 1.001,
+        "the acceleration limit must bind"
+    );
+    assert!((t_cone - t_linear).abs() < 1e-6 * t_linear);
+}
+
+#[test]
+fn reachability_refuses_cones_and_auto_picks_the_socp() {
+    let cone = Arc::new(with_cone());
+    let err = Solution::solve(cone.clone(), &Reachability, None).unwrap_err();
+    assert!(matches!(err, Error::InvalidInput { .. }), "{err}");
+    let auto = SolverSettings {
+        solver: SolverChoice::Auto,
+        ..SolverSettings::default()
+    }
+    .solver();
+    let solution = Solution::solve(cone, auto.as_ref(), None).unwrap();
+    assert_eq!(solution.report().solver, "socp");
+}
+
+#[test]
+fn the_guaranteed_mode_tightens_cones_too() {
+    let cone = Arc::new(with_cone());
+    let plain = Solution::solve(cone.clone(), &socp(), None).unwrap();
+    let plain_ratios = plain.limit_ratios(&plain.trajectory(1000.0).unwrap());
+    let (solution, trajectory) =
+        solve_within_limits(cone, &socp(), &LimitGuarantee::default()).unwrap();
+    let ratios = solution.limit_ratios(&trajectory);
+    let acc = |r: &ctopp::LimitRatios| {
+        r.get(LimitKind::Acceleration)
+            .unwrap()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(*v))
+    };
+    println!(
+        "plain acc ratio {}, guaranteed {}",
+        acc(&plain_ratios),
+        acc(&ratios)
+    );
+    assert!(
+        acc(&plain_ratios) > 1.001,
+        "the plain solution must violate"
+    );
+    assert!(solution.guarantee().unwrap().satisfied);
+    assert!(ratios.max() <= 1.001, "{ratios:?}");
+}
+
+#[test]
+fn one_list_drives_rows_and_ratios() {
+    // velocity limits given only through the set, not through `problem.limits`
+    let velocity = [1.0, 1.0, 10.0, 1.0];
+    let set = LimitSet::from_limits(&Limits::symmetric(&TORQUE).with_velocity(&velocity));
+    let kinds: Vec<LimitKind> = set.iter().map(|c| c.kind()).collect();
+    assert_eq!(kinds, [LimitKind::Torque, LimitKind::Velocity]);
+    let discrete =
+        DiscreteProblem::with_limit_set(problem(Limits::symmetric(&TORQUE)), set).unwrap();
+    assert!(discrete.constraints().b_max().iter().any(|b| b.is_finite()));
+    let solution = Solution::solve(Arc::new(discrete), &socp(), None).unwrap();
+    let ratios = solution.limit_ratios(&solution.trajectory(1000.0).unwrap());
+    let v = ratios.get(LimitKind::Velocity).unwrap();
+    let peak = v.iter().fold(0.0f64, |m, x| m.max(*x));
+    println!("velocity ratios {v:?}");
+    // plain mode on 201 points: held at the grid, exceeded in between by O(Δs) (measured 1.03)
+    assert!(
+        peak > 0.99 && peak < 1.05,
+        "the velocity limit binds and holds: {peak}"
+    );
+}
