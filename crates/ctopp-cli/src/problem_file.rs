@@ -95,6 +95,18 @@ struct LimitsSection {
     torque_max: Option<Vec<f64>>,
     velocity: Option<Vec<f64>>,
     acceleration: Option<Vec<f64>>,
+    /// Motor torque–speed lines: `{ stall = [...], no_load_speed = [...] }`.
+    torque_speed: Option<TorqueSpeedSection>,
+    /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
+    power: Option<Vec<f64>>,
+}
+
+/// `[limits] torque_speed`: `|τᵢ| ≤ stallᵢ (1 − |q̇ᵢ|/no_load_speedᵢ)`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TorqueSpeedSection {
+    stall: Vec<f64>,
+    no_load_speed: Vec<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -423,6 +435,7 @@ fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarant
     Ok(g.enabled.then_some(ctopp::LimitGuarantee {
         tolerance: g.tolerance,
         max_rounds: g.max_rounds,
+        ..ctopp::LimitGuarantee::default()
     }))
 }
 
@@ -592,6 +605,8 @@ fn build_limits(
                 torque_max: hi.clone(),
                 velocity: None,
                 acceleration: None,
+                torque_speed: None,
+                power: None,
             }
         }
         (None, None, None) => {
@@ -617,6 +632,14 @@ fn build_limits(
     }
     if l.acceleration.is_some() {
         sources.push(("acceleration".into(), "problem file".into()));
+    }
+    if let Some(line) = &l.torque_speed {
+        limits = limits.with_torque_speed(&line.stall, &line.no_load_speed);
+        sources.push(("torque_speed".into(), "problem file".into()));
+    }
+    if let Some(power) = &l.power {
+        limits = limits.with_power(power);
+        sources.push(("power".into(), "problem file".into()));
     }
     Ok((limits, sources))
 }

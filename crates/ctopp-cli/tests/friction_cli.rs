@@ -68,7 +68,7 @@ fn damped_ur5_example_solves_and_verifies_as_it_is() {
     }
     // the simulation integrates the damped model: open loop it stays on the path
     let open = &s["simulation"][0];
-    assert_eq!(open["controller"], "open_loop");
+    assert_eq!(open["controller"], "open loop");
     assert!(open["max_joint_error"].as_f64().unwrap() < 1e-6, "{open}");
 }
 

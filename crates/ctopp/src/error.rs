@@ -11,6 +11,10 @@ pub enum LimitKind {
     Velocity,
     Acceleration,
     Boundary,
+    /// A motor's torque–speed line `|τ| ≤ S (1 − |q̇|/ω₀)`.
+    TorqueSpeed,
+    /// A drive's power limit `|τ q̇| ≤ P`.
+    Power,
 }
 
 impl fmt::Display for LimitKind {
@@ -20,6 +24,8 @@ impl fmt::Display for LimitKind {
             LimitKind::Velocity => "velocity",
             LimitKind::Acceleration => "acceleration",
             LimitKind::Boundary => "boundary speed",
+            LimitKind::TorqueSpeed => "torque–speed",
+            LimitKind::Power => "power",
         })
     }
 }

@@ -2,6 +2,8 @@
 
 use std::sync::Arc;
 
+use crate::constraints::LimitSet;
+use crate::discrete::DiscreteProblem;
 use crate::error::{check_finite, check_len, check_positive, Error, Result};
 use crate::path::JointPath;
 use crate::robot::Robot;
@@ -20,6 +22,20 @@ pub struct Limits {
     pub velocity: Option<Vec<f64>>,
     /// Joint acceleration limit `|q̈ᵢ| ≤ αᵢ`.
     pub acceleration: Option<Vec<f64>>,
+    /// Motor torque–speed lines `|τᵢ| ≤ Sᵢ (1 − |q̇ᵢ|/ωᵢ)`.
+    pub torque_speed: Option<TorqueSpeedLine>,
+    /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
+    pub power: Option<Vec<f64>>,
+}
+
+/// A motor's torque–speed line per joint: stall torque `Sᵢ` at rest, falling linearly to zero
+/// at the no-load speed `ωᵢ`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueSpeedLine {
+    /// Stall torques `Sᵢ > 0` (N·m, N).
+    pub stall: Vec<f64>,
+    /// No-load speeds `ωᵢ > 0` (rad/s, m/s).
+    pub no_load_speed: Vec<f64>,
 }
 
 impl Limits {
@@ -30,7 +46,24 @@ impl Limits {
             torque_max: torque.to_vec(),
             velocity: None,
             acceleration: None,
+            torque_speed: None,
+            power: None,
         }
+    }
+
+    /// Adds motor torque–speed lines (stall torques and no-load speeds, one per joint).
+    pub fn with_torque_speed(mut self, stall: &[f64], no_load_speed: &[f64]) -> Self {
+        self.torque_speed = Some(TorqueSpeedLine {
+            stall: stall.to_vec(),
+            no_load_speed: no_load_speed.to_vec(),
+        });
+        self
+    }
+
+    /// Adds drive power limits (W, one per joint).
+    pub fn with_power(mut self, power: &[f64]) -> Self {
+        self.power = Some(power.to_vec());
+        self
     }
 
     /// Adds joint velocity limits.
@@ -71,6 +104,20 @@ impl Limits {
         if let Some(a) = &self.acceleration {
             check_len("limits.acceleration", a, dof)?;
             check_positive("limits.acceleration", a)?;
+        }
+        if let Some(line) = &self.torque_speed {
+            check_len("limits.torque_speed.stall", &line.stall, dof)?;
+            check_positive("limits.torque_speed.stall", &line.stall)?;
+            check_len(
+                "limits.torque_speed.no_load_speed",
+                &line.no_load_speed,
+                dof,
+            )?;
+            check_positive("limits.torque_speed.no_load_speed", &line.no_load_speed)?;
+        }
+        if let Some(p) = &self.power {
+            check_len("limits.power", p, dof)?;
+            check_positive("limits.power", p)?;
         }
         Ok(())
     }
@@ -227,12 +274,30 @@ fn check_grid_size(n_points: usize) -> Result<()> {
 /// Everything needed to compute a trajectory.
 #[derive(Clone)]
 pub struct Problem {
+    /// The robot model.
     pub robot: Arc<dyn Robot>,
+    /// The path in joint space, `q(s)` for `s ∈ [0, 1]`.
     pub path: Arc<dyn JointPath>,
+    /// Actuator and joint limits.
     pub limits: Limits,
+    /// Objective weights.
     pub objective: Objective,
+    /// Path speeds at the ends.
     pub boundary: Boundary,
+    /// The discretization grid.
     pub grid: Grid,
+}
+
+impl std::fmt::Debug for Problem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Problem")
+            .field("dof", &self.robot.dof())
+            .field("limits", &self.limits)
+            .field("objective", &self.objective)
+            .field("boundary", &self.boundary)
+            .field("grid_points", &self.grid.points().len())
+            .finish()
+    }
 }
 
 impl Problem {
@@ -248,5 +313,15 @@ impl Problem {
         self.limits.validate(dof)?;
         self.objective.validate(dof)?;
         self.boundary.validate()
+    }
+
+    /// The problem's limits as the one list of constraints every stage loops over.
+    pub fn limit_set(&self) -> LimitSet {
+        LimitSet::for_robot(&self.limits, self.robot.viscous_friction().is_some())
+    }
+
+    /// Validates, samples the path on the grid and builds the rows: the input of every solver.
+    pub fn discretize(&self) -> Result<DiscreteProblem> {
+        DiscreteProblem::new(Arc::new(self.clone()))
     }
 }

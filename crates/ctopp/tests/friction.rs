@@ -240,14 +240,10 @@ const SCARA_VISCOUS: [f64; 4] = [0.4, 0.2, 0.01, 5.0];
 #[test]
 fn guaranteed_mode_keeps_the_sampled_torques_with_friction_within_the_limits() {
     let problem = damped_scara_problem(SCARA_VISCOUS);
-    let settings = ctopp::SolverSettings::default();
-    let (solution, trajectory, report) = ctopp::solve_within_limits(
-        &problem,
-        &settings,
-        &ctopp::LimitGuarantee::default(),
-        1000.0,
-    )
-    .unwrap();
+    let solution = ctopp::solve(&problem, &ctopp::SolveOptions::default()).unwrap();
+    let report = solution.guarantee().unwrap().clone();
+    let trajectory = solution.trajectory(1000.0).unwrap();
+    assert!(solution.scp().is_some_and(|s| s.converged));
     assert!(report.satisfied, "{report:?}");
     // the sampled torques are the full model's, D q̇ included: recompute them without friction
     // and add D q̇ by hand
@@ -255,23 +251,19 @@ fn guaranteed_mode_keeps_the_sampled_torques_with_friction_within_the_limits() {
     let n = 4;
     let mut worst_ratio = 0.0f64;
     for j in 0..trajectory.len() {
-        let r = j * n..(j + 1) * n;
         let mut rigid = [0.0; 4];
-        plain.inverse_dynamics(
-            &trajectory.q[r.clone()],
-            &trajectory.qd[r.clone()],
-            &trajectory.qdd[r.clone()],
-            &mut rigid,
-        );
+        let qd = trajectory.qd.at(j);
+        plain.inverse_dynamics(trajectory.q.at(j), qd, trajectory.qdd.at(j), &mut rigid);
         for i in 0..n {
-            let expected = rigid[i] + SCARA_VISCOUS[i] * trajectory.qd[j * n + i];
-            assert!((trajectory.tau[j * n + i] - expected).abs() < 1e-12);
+            let expected = rigid[i] + SCARA_VISCOUS[i] * qd[i];
+            assert!((trajectory.tau.at(j)[i] - expected).abs() < 1e-12);
             worst_ratio = worst_ratio.max(expected.abs() / problem.limits.torque_max[i]);
         }
     }
     println!(
         "damped SCARA: {} s, {} re-solves, worst sampled |τ|/limit {worst_ratio:.5}",
-        solution.terms.duration, report.rounds
+        solution.terms().duration,
+        report.rounds
     );
     assert!(worst_ratio <= 1.0 + 1e-3, "{worst_ratio}");
     // and the limits with friction bind (a time-optimal timing touches them)
@@ -290,13 +282,13 @@ fn simulation_uses_the_full_model_with_friction() {
     }
     assert_eq!(damped.robot.mass_matrix(&q), Scara::seed().mass_matrix(&q));
     // ... and the damped robot driven open loop by its own torques stays on the path
-    let solution = ctopp::solve(&damped, &ctopp::SolverSettings::default()).unwrap();
+    let solution = ctopp::solve(&damped, &ctopp::SolveOptions::default()).unwrap();
     let settings = SimulationSettings {
         step: 1e-4,
         record_every: 1e-3,
         controller: Controller::OpenLoop,
     };
-    let report = simulate(&damped, &solution.profile, &settings).unwrap();
+    let report = simulate(&damped, solution.profile(), &settings).unwrap();
     println!(
         "open loop tool error {:.2e} m",
         report.max_tool_error.unwrap()
@@ -325,13 +317,13 @@ fn stiff_damping_on_light_links_shortens_the_simulation_step() {
         boundary: ctopp::Boundary::default(),
         grid: ctopp::Grid::uniform(201).unwrap(),
     };
-    let solution = ctopp::solve(&problem, &ctopp::SolverSettings::default()).unwrap();
+    let solution = ctopp::solve(&problem, &ctopp::SolveOptions::default()).unwrap();
     let settings = SimulationSettings {
         step: 1e-4,
         record_every: 1e-3,
         controller: Controller::OpenLoop,
     };
-    let report = simulate(&problem, &solution.profile, &settings).unwrap();
+    let report = simulate(&problem, solution.profile(), &settings).unwrap();
     println!(
         "damped UR5 open loop: step {:.2e} s, max joint error {:.2e}",
         report.step, report.max_joint_error

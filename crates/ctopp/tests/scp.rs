@@ -6,10 +6,10 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use ctopp::scp::{self, ScpOutcome, ScpSettings, SpeedDependentLimits, UR5_WAYPOINTS};
+use ctopp::scp::{self, ScpOutcome, ScpSettings, UR5_WAYPOINTS};
 use ctopp::{
-    Boundary, Constraints, Grid, JointSplinePath, Limits, Objective, PathSamples, Problem, Profile,
-    Robot, SolverChoice, SolverSettings, SplineEnds, UrdfOptions, UrdfRobot,
+    Boundary, Grid, JointSplinePath, Limits, Objective, Problem, Profile, Robot, SolveOptions,
+    SolverChoice, SolverSettings, SplineEnds, UrdfOptions, UrdfRobot,
 };
 use serde_json::Value;
 
@@ -86,61 +86,40 @@ fn settings(solver: SolverChoice) -> SolverSettings {
 }
 
 /// Runs the SCP directly, keeping every iterate.
-fn run_scp(
-    problem: &Problem,
-    extra: &SpeedDependentLimits,
-    solver: SolverChoice,
-) -> (PathSamples, ScpOutcome) {
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-            .unwrap();
-    let plain = Constraints::build(&samples, &problem.limits, &problem.boundary).unwrap();
-    let rows = scp::sqrt_rows(&samples, &problem.limits, extra);
-    let outcome = scp::solve_scp(
-        &samples,
-        &plain,
-        &rows,
-        &problem.objective,
-        &problem.limits,
-        &settings(solver),
+fn run_scp(problem: &Problem, solver: SolverChoice) -> ScpOutcome {
+    let discrete = problem.discretize().unwrap();
+    scp::solve_scp(
+        &discrete,
+        settings(solver).solver().as_ref(),
         &ScpSettings::default(),
     )
-    .unwrap();
-    (samples, outcome)
+    .unwrap()
 }
 
 /// Largest relative excess of the true limits on `profile`, from inverse dynamics at the
 /// midpoints (`q̇ = q'√b̂`, `q̈ = q'a + q''b̂`), independent of the rows the SCP builds.
-fn true_excess(
-    problem: &Problem,
-    samples: &PathSamples,
-    profile: &Profile,
-    extra: &SpeedDependentLimits,
-) -> f64 {
-    let n = samples.dof;
+fn true_excess(problem: &Problem, profile: &Profile) -> f64 {
+    let n = problem.robot.dof();
     let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let limits = &problem.limits;
     let mut worst = f64::NEG_INFINITY;
-    for k in 0..samples.intervals() {
-        problem
-            .path
-            .eval(samples.s_mid[k], &mut q, &mut dq, &mut ddq)
-            .unwrap();
-        let b = 0.5 * (profile.b[k] + profile.b[k + 1]);
-        let a = profile.a[k];
+    for k in 0..profile.intervals() {
+        let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
+        problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
+        let (b, a) = (profile.b_mid(k), profile.a()[k]);
         for i in 0..n {
             qd[i] = dq[i] * b.sqrt();
             qdd[i] = dq[i] * a + ddq[i] * b;
         }
         problem.robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
         for i in 0..n {
-            let limit = problem.limits.torque_max[i];
-            worst = worst.max(tau[i].abs() / limit - 1.0);
-            if let Some((stall, no_load)) = &extra.torque_speed {
-                let bound = stall[i] * (1.0 - qd[i].abs() / no_load[i]);
-                worst = worst.max((tau[i].abs() - bound) / stall[i]);
+            worst = worst.max(tau[i].abs() / limits.torque_max[i] - 1.0);
+            if let Some(line) = &limits.torque_speed {
+                let bound = line.stall[i] * (1.0 - qd[i].abs() / line.no_load_speed[i]);
+                worst = worst.max((tau[i].abs() - bound) / line.stall[i]);
             }
-            if let Some(power) = &extra.power {
+            if let Some(power) = &limits.power {
                 worst = worst.max((tau[i] * qd[i]).abs() / power[i] - 1.0);
             }
         }
@@ -148,68 +127,65 @@ fn true_excess(
     worst
 }
 
-fn check_iterates(
-    problem: &Problem,
-    samples: &PathSamples,
-    out: &ScpOutcome,
-    extra: &SpeedDependentLimits,
-) {
+fn check_iterates(problem: &Problem, out: &ScpOutcome) {
     let durations: Vec<f64> = out.iterates.iter().map(|p| p.duration().unwrap()).collect();
     assert_eq!(durations, out.scp.durations);
     for w in durations.windows(2) {
         assert!(w[1] <= w[0], "duration rose: {durations:?}");
     }
+    // feasible within the subproblem solver's tolerance (reachability relaxes its rows by
+    // 1e-10 relative; Clarabel's feasibility tolerance is 1e-8 on the scaled problem)
     for (j, p) in out.iterates.iter().enumerate() {
-        let excess = true_excess(problem, samples, p, extra);
+        let excess = true_excess(problem, p);
         assert!(
-            excess < 1e-7,
+            excess < 1e-6,
             "iterate {j} exceeds a true limit by {excess:e}"
         );
     }
     assert!(out.scp.converged, "{:?}", out.scp);
-    assert!(out.scp.final_change <= 1e-7);
+    assert!(out.scp.final_change.abs() <= 1e-7);
+    assert!(out.scp.max_violation < 1e-6, "{}", out.scp.max_violation);
+}
+
+fn last_duration(out: &ScpOutcome) -> f64 {
+    out.scp.durations[out.scp.iterations - 1]
 }
 
 #[test]
 fn damped_ur5_matches_the_peer_scp_and_every_iterate_is_feasible() {
     let peer = peer_case("ur5_damping");
     let problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
-    let extra = SpeedDependentLimits::default();
-    let (samples, out) = run_scp(&problem, &extra, SolverChoice::Reachability);
-    check_iterates(&problem, &samples, &out, &extra);
-    let (t, t_peer) = (
-        out.scp.durations[out.scp.iterations - 1],
-        peer["best_duration"].as_f64().unwrap(),
-    );
+    let out = run_scp(&problem, SolverChoice::Reachability);
+    check_iterates(&problem, &out);
+    let (t, t_peer) = (last_duration(&out), peer["best_duration"].as_f64().unwrap());
     println!(
         "ur5 damping: {} iterations {:?}, peer {t_peer}",
         out.scp.iterations, out.scp.durations
     );
     assert!(out.scp.iterations <= 8);
     assert!((t - t_peer).abs() / t_peer < 1e-5, "{t} vs peer {t_peer}");
-    // through the public solve: the same SCP, and its sampled torques include D q̇
-    let solution = ctopp::solve(&problem, &settings(SolverChoice::Reachability)).unwrap();
-    assert!((solution.terms.duration - t).abs() < 1e-12);
-    assert_eq!(
-        solution.scp.as_ref().unwrap().iterations,
-        out.scp.iterations
-    );
+    // the public solve runs the same SCP, then solves its last subproblem once more
+    let options = SolveOptions::plain(settings(SolverChoice::Reachability));
+    let solution = ctopp::solve(&problem, &options).unwrap();
+    assert!((solution.terms().duration - t).abs() < 1e-6 * t);
+    assert_eq!(solution.scp().unwrap().iterations, out.scp.iterations);
+    assert!(true_excess(&problem, solution.profile()) < 1e-7);
 }
 
 #[test]
 fn torque_speed_and_power_match_the_peer_scp_within_the_certificate() {
     let peer = peer_case("ur5_damping_torque_speed_power");
-    let problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
-    let extra = SpeedDependentLimits {
-        torque_speed: Some((
-            floats(&peer["torque_speed"]["stall"]),
-            floats(&peer["torque_speed"]["no_load_speed"]),
-        )),
-        power: Some(floats(&peer["power"])),
-    };
-    let (samples, out) = run_scp(&problem, &extra, SolverChoice::Auto);
-    check_iterates(&problem, &samples, &out, &extra);
-    let t = out.scp.durations[out.scp.iterations - 1];
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
+    problem.limits = problem
+        .limits
+        .with_torque_speed(
+            &floats(&peer["torque_speed"]["stall"]),
+            &floats(&peer["torque_speed"]["no_load_speed"]),
+        )
+        .with_power(&floats(&peer["power"]));
+    let out = run_scp(&problem, SolverChoice::Auto);
+    check_iterates(&problem, &out);
+    let t = last_duration(&out);
     let t_peer = peer["best_duration"].as_f64().unwrap();
     let gap = out.report.certificate.unwrap().relative_gap;
     println!(
@@ -230,12 +206,11 @@ fn damped_scara_matches_the_peer_scp_with_both_solvers() {
     let peer = peer_case("scara_damping");
     let viscous: Vec<f64> = floats(&peer["viscous"]);
     let problem = damped_scara_problem(viscous.clone().try_into().unwrap(), 1001);
-    let extra = SpeedDependentLimits::default();
     let t_peer = peer["best_duration"].as_f64().unwrap();
     for solver in [SolverChoice::Reachability, SolverChoice::Socp] {
-        let (samples, out) = run_scp(&problem, &extra, solver);
-        check_iterates(&problem, &samples, &out, &extra);
-        let t = out.scp.durations[out.scp.iterations - 1];
+        let out = run_scp(&problem, solver);
+        check_iterates(&problem, &out);
+        let t = last_duration(&out);
         println!(
             "scara damping {solver:?}: {:?}, peer {t_peer}",
             out.scp.durations
@@ -249,17 +224,15 @@ fn damped_scara_matches_the_peer_scp_with_both_solvers() {
 
 #[test]
 fn vanishing_damping_recovers_the_frictionless_optimum() {
-    let frictionless = ctopp::solve(
-        &ctopp::demo_problem(501).unwrap(),
-        &settings(SolverChoice::Reachability),
-    )
-    .unwrap();
+    let options = SolveOptions::plain(settings(SolverChoice::Reachability));
+    let frictionless = ctopp::solve(&ctopp::demo_problem(501).unwrap(), &options).unwrap();
+    let t0 = frictionless.terms().duration;
     let mut previous_gap = f64::INFINITY;
     for scale in [1e-1, 1e-3, 1e-6] {
         let problem =
             damped_scara_problem([0.4 * scale, 0.2 * scale, 0.01 * scale, 5.0 * scale], 501);
-        let damped = ctopp::solve(&problem, &settings(SolverChoice::Reachability)).unwrap();
-        let gap = damped.terms.duration - frictionless.terms.duration;
+        let damped = ctopp::solve(&problem, &options).unwrap();
+        let gap = damped.terms().duration - t0;
         println!("damping × {scale}: T − T₀ = {gap:e}");
         // friction on this path costs time, and less the smaller it is
         assert!(
@@ -268,7 +241,7 @@ fn vanishing_damping_recovers_the_frictionless_optimum() {
         );
         previous_gap = gap;
     }
-    assert!(previous_gap / frictionless.terms.duration < 1e-6);
+    assert!(previous_gap / t0 < 1e-6);
 }
 
 #[test]
@@ -290,7 +263,7 @@ fn vendor_style_panda_with_damping_solves_within_its_limits() {
         vec![0.8, -0.3, 0.2, -1.9, 0.3, 1.9, 1.2],
         vec![1.4, 0.2, -0.2, -1.5, -0.3, 2.3, 0.4],
     ];
-    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Clamped).unwrap();
+    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Natural).unwrap();
     let problem = Problem {
         robot: Arc::new(robot),
         path: Arc::new(path),
@@ -299,7 +272,10 @@ fn vendor_style_panda_with_damping_solves_within_its_limits() {
         boundary: Boundary::default(),
         grid: Grid::uniform(401).unwrap(),
     };
-    let extra = SpeedDependentLimits::default();
-    let (samples, out) = run_scp(&problem, &extra, SolverChoice::Reachability);
-    check_iterates(&problem, &samples, &out, &extra);
+    let out = run_scp(&problem, SolverChoice::Reachability);
+    check_iterates(&problem, &out);
+    // and the default solve (guaranteed limits) keeps the sampled torques within 0.1 %
+    let solution = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+    let guarantee = solution.guarantee().unwrap();
+    assert!(guarantee.satisfied, "{guarantee:?}");
 }

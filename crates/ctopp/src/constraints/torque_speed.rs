@@ -1,0 +1,104 @@
+//! A motor's torque–speed line per joint, `|τᵢ| ≤ Sᵢ (1 − |q̇ᵢ|/ωᵢ)` (stall torque `Sᵢ` at rest,
+//! zero at the no-load speed `ωᵢ`), at the interval midpoints, `τ` with viscous friction.
+//!
+//! With `q̇ = q'√b̂` both sides read `±τ + (Sᵢ/ωᵢ)|q'ᵢ| √b̂ ≤ Sᵢ`: the `√b̂` term is concave on
+//! both sides as long as the line is steeper than the damping (`Sᵢ/ωᵢ > Dᵢ`), and is linearized
+//! by its tangent (otherwise bounded by chords, see [`crate::scp`]). Their sum implies
+//! `|q̇ᵢ| ≤ ωᵢ`. The limited value is `τ ± (Sᵢ/ωᵢ)|q̇ᵢ|` with the sign of `τ`, bounded by `±Sᵢ`
+//! (its ratio: the share of the line used). Without a reference: `|τᵢ| ≤ Sᵢ`.
+
+use super::{Constraint, Row, State, Tightening};
+use crate::error::{LimitKind, Result};
+use crate::problem::TorqueSpeedLine;
+use crate::samples::PathSamples;
+use crate::scp::SqrtSide;
+
+/// The torque–speed line of every joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueSpeed {
+    stall: Vec<f64>,
+    no_load: Vec<f64>,
+}
+
+impl TorqueSpeed {
+    /// The line of `limits.torque_speed` (checked by [`Limits::validate`](crate::problem::Limits::validate)).
+    pub fn new(line: &TorqueSpeedLine) -> Self {
+        TorqueSpeed {
+            stall: line.stall.clone(),
+            no_load: line.no_load_speed.clone(),
+        }
+    }
+
+    /// The largest `|τᵢ|` the line allows (at rest).
+    pub fn stall(&self) -> &[f64] {
+        &self.stall
+    }
+
+    /// The no-load speeds `ωᵢ`.
+    pub fn no_load_speed(&self) -> &[f64] {
+        &self.no_load
+    }
+
+    fn slope(&self, i: usize) -> f64 {
+        self.stall[i] / self.no_load[i]
+    }
+}
+
+impl Constraint for TorqueSpeed {
+    fn kind(&self) -> LimitKind {
+        LimitKind::TorqueSpeed
+    }
+
+    fn components(&self) -> usize {
+        self.stall.len()
+    }
+
+    fn tightening(&self) -> Tightening {
+        Tightening::Rows
+    }
+
+    fn needs_reference(&self) -> bool {
+        true
+    }
+
+    fn rows(
+        &self,
+        samples: &PathSamples,
+        k: usize,
+        reference: Option<&[f64]>,
+        out: &mut Vec<Row>,
+    ) -> Result<()> {
+        let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
+        let d = samples.d.as_ref().map(|d| d.at(k));
+        let dq = samples.mid_dq.at(k);
+        for i in 0..self.stall.len() {
+            let d = d.map_or(0.0, |d| d[i]);
+            let speed_term = self.slope(i) * dq[i].abs();
+            let side = |sign: f64| SqrtSide {
+                alpha: sign * m[i],
+                beta: sign * c[i],
+                e: sign * d + speed_term,
+                h: 0.0,
+                r: self.stall[i] - sign * g[i],
+                sign,
+                bound: sign * self.stall[i],
+                power_speed: None,
+            };
+            for sign in [1.0, -1.0] {
+                side(sign).push_rows(LimitKind::TorqueSpeed, i, k, reference, out);
+            }
+        }
+        Ok(())
+    }
+
+    fn values(&self, state: &State<'_>, out: &mut [f64]) {
+        for (i, v) in out.iter_mut().enumerate() {
+            let tau = state.tau[i];
+            *v = tau + tau.signum() * self.slope(i) * state.qd[i].abs();
+        }
+    }
+
+    fn bounds(&self, i: usize) -> (f64, f64) {
+        (-self.stall[i], self.stall[i])
+    }
+}
