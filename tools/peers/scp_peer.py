@@ -264,13 +264,13 @@ def main():
     n = 1001
     ur5 = ur5_data(n)
     ts = (np.array([150.0, 150.0, 150.0, 28.0, 28.0, 28.0]), np.array([6.0, 6.0, 6.0, 6.4, 6.4, 6.4]))
-    pw = np.array([300.0, 300.0, 300.0, 60.0, 60.0, 60.0])
+    pw = np.array([200.0, 200.0, 200.0, 40.0, 40.0, 40.0])
     scara = scara_data(n, SCARA_VISCOUS)
     for name, P, kw, desc in [
         ("ur5_damping", ur5, {}, "UR5 damping 40,40,40,8,8,8; URDF effort and velocity limits"),
         ("ur5_damping_torque_speed_power", ur5, {"torque_speed": ts, "power": pw},
          "as ur5_damping plus torque_speed stall = effort, no_load_speed = 6, 6, 6, 6.4, 6.4, "
-         "6.4 rad/s and power 300, 300, 300, 60, 60, 60 W"),
+         "6.4 rad/s and power 200, 200, 200, 40, 40, 40 W"),
         ("scara_damping", scara, {}, "demo SCARA + ellipse, viscous 0.4, 0.2, 0.01, 5.0, "
          "torque limits 8, 4, 1, 15"),
     ]:

@@ -126,3 +126,40 @@ fn urdf_viscous_override_and_ignore_damping() {
     let err = run(&["solve", "p.toml"], &[("p.toml", text)]).unwrap_err();
     assert!(err.contains("robot.viscous"), "{err}");
 }
+
+#[test]
+fn torque_speed_and_power_keys_run_the_scp() {
+    let urdf = examples().join("urdf/ur5_damping.urdf");
+    let text = std::fs::read_to_string(examples().join("ur5_damping.toml"))
+        .unwrap()
+        .replace("urdf/ur5_damping.urdf", urdf.to_str().unwrap())
+        .replace("points = 1001", "points = 401")
+        .replacen(
+            "[limits]\n",
+            "[limits]\ntorque_speed = { stall = [150, 150, 150, 28, 28, 28], no_load_speed = [6, 6, 6, 6.4, 6.4, 6.4] }\npower = [200, 200, 200, 40, 40, 40]\n",
+            1,
+        );
+    // the plain grid solution: the true (nonlinear) limits hold at the midpoints, where the
+    // rows impose them, and bind there (the guaranteed mode does not yet reach 0.1 % on the
+    // samples with these limits within its rounds: see the README)
+    let s = run(&["solve", "p.toml", "--plain"], &[("p.toml", text)]).unwrap();
+    check_scp_block(&s);
+    assert!(s["scp"]["max_violation"].as_f64().unwrap() > -1e-3);
+    let ratios = &s["max_ratio"];
+    for kind in ["torque_speed", "power"] {
+        let r = floats(&ratios[kind]);
+        assert_eq!(r.len(), 6, "{kind}: {ratios}");
+        assert!(r.iter().any(|x| *x > 0.99), "{kind} never binds: {r:?}");
+    }
+    assert_eq!(s["limits"]["sources"]["power"], "problem file");
+    let bad = std::fs::read_to_string(examples().join("ur5_damping.toml"))
+        .unwrap()
+        .replace("urdf/ur5_damping.urdf", urdf.to_str().unwrap())
+        .replacen(
+            "[limits]\n",
+            "[limits]\npower = [300, 300, 300, 60, 60, -1]\n",
+            1,
+        );
+    let err = run(&["solve", "p.toml"], &[("p.toml", bad)]).unwrap_err();
+    assert!(err.contains("limits.power[5]"), "{err}");
+}
