@@ -24,6 +24,33 @@ impl fmt::Display for LimitKind {
     }
 }
 
+/// How the inverse kinematics of a tool pose path failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IkFailure {
+    /// No joint position reaches the pose (the closest one found is named).
+    Unreachable,
+    /// Newton's method did not reach the pose within its iteration budget.
+    NotConverged,
+    /// The task Jacobian is (nearly) rank deficient there.
+    Singular,
+    /// A joint leaves its position limits.
+    PositionLimit,
+    /// The joint solution jumped to another IK branch between neighbouring samples.
+    BranchJump,
+}
+
+impl fmt::Display for IkFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            IkFailure::Unreachable => "is unreachable",
+            IkFailure::NotConverged => "was not reached: the inverse kinematics did not converge",
+            IkFailure::Singular => "is at a singular configuration",
+            IkFailure::PositionLimit => "takes a joint beyond its position limits",
+            IkFailure::BranchJump => "makes the inverse kinematics jump to another branch",
+        })
+    }
+}
+
 /// Where on the path and on which joint an infeasibility was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InfeasibleAt {
@@ -57,6 +84,16 @@ pub enum Error {
     Singular {
         s: f64,
         point: [f64; 4],
+        why: String,
+    },
+
+    /// The inverse kinematics of a tool pose path (URDF arms) fails at `s`.
+    #[error("the tool pose at s = {s:.6} (position [{:.4}, {:.4}, {:.4}] m, rpy [{:.4}, {:.4}, {:.4}] rad) {failure}: {why}", position[0], position[1], position[2], rpy[0], rpy[1], rpy[2])]
+    ToolPose {
+        s: f64,
+        position: [f64; 3],
+        rpy: [f64; 3],
+        failure: IkFailure,
         why: String,
     },
 

@@ -1,13 +1,18 @@
 //! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` for `s ∈ [0, 1]`.
 //!
 //! A [`JointPath`] is what the solver consumes. A tool path ([`ToolPath`]: position and yaw)
-//! becomes a joint path through the robot's inverse kinematics ([`IkPath`]).
+//! becomes a joint path through the robot's inverse kinematics ([`IkPath`]); a tool pose path
+//! with orientation ([`PosePath`]) through a URDF chain's numerical IK ([`ChainIkPath`]).
 
+mod chain_ik;
 mod ik;
+mod pose;
 mod spline;
 mod tool;
 
+pub use chain_ik::{ChainIkOptions, ChainIkPath, IkTask, LimitExcursion};
 pub use ik::IkPath;
+pub use pose::{rotation_rpy, rpy_rotation, CartesianPath, PosePath, PoseSample, Slerp};
 pub use spline::{chord_knots, JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
 pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
 
@@ -24,6 +29,11 @@ pub trait JointPath: Send + Sync {
 
     /// The tool path behind this joint path, if any (for plots of tool pose).
     fn tool_path(&self) -> Option<&dyn ToolPath> {
+        None
+    }
+
+    /// The tool pose path behind this joint path, if any (URDF Cartesian paths).
+    fn pose_path(&self) -> Option<&dyn PosePath> {
         None
     }
 }

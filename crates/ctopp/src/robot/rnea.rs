@@ -319,6 +319,81 @@ impl Chain {
     }
 }
 
+impl Chain {
+    /// Tip pose, geometric Jacobian `J(q)` (rows `(v, ω)` as [`Chain::jacobian`]) and its rate
+    /// `J̇ = Σᵢ ∂J/∂qᵢ q̇ᵢ` for the chain moving at `qd`; `J̇ q̇` is the velocity-product part of
+    /// the tip's spatial acceleration `(p̈, ω̇) = J q̈ + J̇ q̇`.
+    ///
+    /// Column `i` of `J` is `(zᵢ × (p − oᵢ), zᵢ)` (revolute) or `(zᵢ, 0)` (prismatic) with `zᵢ`,
+    /// `oᵢ` the joint's world axis and origin; its rate follows from `żᵢ = ωᵢ × zᵢ` and the
+    /// velocities `ṗ`, `ȯᵢ` of the points, with `ωᵢ` the angular velocity of joint `i`'s frame.
+    pub fn jacobian_rate(
+        &self,
+        q: &[f64],
+        qd: &[f64],
+    ) -> (Isometry3<f64>, Matrix6xX<f64>, Matrix6xX<f64>) {
+        let n = self.dof();
+        let z3 = Vector3::zeros();
+        let mut axes = [(z3, z3); MAX_DOF];
+        let mut pose = Isometry3::identity();
+        for (i, joint) in self.joints.iter().enumerate() {
+            pose *= joint_pose(joint, q[i]);
+            axes[i] = (
+                pose.rotation * joint.axis.into_inner(),
+                pose.translation.vector,
+            );
+        }
+        let tip_pose = pose * self.tip;
+        let tip = tip_pose.translation.vector;
+        let revolute = |i: usize| self.joints[i].kind == JointKind::Revolute;
+        // Velocity of the world point `x` due to joints `0..upto`.
+        let point_velocity = |x: &Vector3<f64>, upto: usize| {
+            (0..upto).fold(z3, |v, j| {
+                let (z, o) = &axes[j];
+                if revolute(j) {
+                    v + z.cross(&(x - o)) * qd[j]
+                } else {
+                    v + z * qd[j]
+                }
+            })
+        };
+        let tip_velocity = point_velocity(&tip, n);
+        let mut jac = Matrix6xX::zeros(n);
+        let mut rate = Matrix6xX::zeros(n);
+        let mut omega = z3;
+        for i in 0..n {
+            let (z, o) = &axes[i];
+            let dz = omega.cross(z);
+            let (lin, ang, dlin, dang) = if revolute(i) {
+                let r = tip - o;
+                let dr = tip_velocity - point_velocity(o, i);
+                (z.cross(&r), *z, dz.cross(&r) + z.cross(&dr), dz)
+            } else {
+                (*z, z3, dz, z3)
+            };
+            jac.fixed_view_mut::<3, 1>(0, i).copy_from(&lin);
+            jac.fixed_view_mut::<3, 1>(3, i).copy_from(&ang);
+            rate.fixed_view_mut::<3, 1>(0, i).copy_from(&dlin);
+            rate.fixed_view_mut::<3, 1>(3, i).copy_from(&dang);
+            if revolute(i) {
+                omega += z * qd[i];
+            }
+        }
+        (tip_pose, jac, rate)
+    }
+
+    /// A length scale of the chain: the summed lengths of its joint offsets and the tip offset,
+    /// an upper bound of its reach from the first joint (at least 1 mm).
+    pub fn reach(&self) -> f64 {
+        let offsets: f64 = self
+            .joints
+            .iter()
+            .map(|j| j.origin.translation.vector.norm())
+            .sum();
+        (offsets + self.tip.translation.vector.norm()).max(1e-3)
+    }
+}
+
 impl Link {
     /// `I a` for the body at rest with acceleration `(dw, dv)`.
     #[inline(always)]
