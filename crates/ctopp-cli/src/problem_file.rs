@@ -7,6 +7,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
+use ctopp::path::{CartesianPath, ChainIkOptions, ChainIkPath, IkTask, Slerp};
 use ctopp::robot::JointInfo;
 use ctopp::{
     Boundary, EllipticArc, Grid, IkPath, JointPath, JointSplinePath, LimitPolicy, Limits, Line,
@@ -83,6 +84,11 @@ struct PathSection {
     ends: Option<String>,
     file: Option<String>,
     position_limits: Option<String>,
+    /// URDF Cartesian paths (see [`build_pose_path`]).
+    rpy: Option<[f64; 3]>,
+    end_rpy: Option<[f64; 3]>,
+    ik_seed: Option<Vec<f64>>,
+    task: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -243,7 +249,7 @@ pub fn parse(text: &str, base: &Path) -> Result<LoadedProblem> {
 }
 
 fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
-    let (robot, model_label) = build_robot(&file.robot, base)?;
+    let (robot, model_label, urdf) = build_robot(&file.robot, base)?;
     let mut warnings = Vec::new();
     let path: Arc<dyn JointPath> = if file.path.kind == "waypoints" {
         Arc::new(build_spline(
@@ -252,6 +258,8 @@ fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
             base,
             &mut warnings,
         )?)
+    } else if let Some(urdf) = &urdf {
+        Arc::new(build_pose_path(&file.path, urdf, &mut warnings)?)
     } else {
         Arc::new(IkPath::new(robot.clone(), build_tool_path(&file.path)?)?)
     };
@@ -296,8 +304,12 @@ fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
     })
 }
 
-/// The built-in SCARA or a URDF robot, with the label its model limits get in the summary.
-fn build_robot(r: &RobotSection, base: &Path) -> Result<(Arc<dyn Robot>, &'static str)> {
+/// The built-in SCARA or a URDF robot, with the label its model limits get in the summary (and
+/// the URDF robot itself, for Cartesian paths).
+fn build_robot(
+    r: &RobotSection,
+    base: &Path,
+) -> Result<(Arc<dyn Robot>, &'static str, Option<UrdfRobot>)> {
     match (&r.model, &r.urdf) {
         (Some(_), Some(_)) => bail!(ctopp::Error::invalid(
             "robot.urdf",
@@ -307,8 +319,11 @@ fn build_robot(r: &RobotSection, base: &Path) -> Result<(Arc<dyn Robot>, &'stati
             "robot.model",
             "is required: `model = \"scara\"`, or `urdf = \"arm.urdf\"` for a URDF robot"
         )),
-        (Some(_), None) => Ok((Arc::new(build_scara(r)?), "robot model")),
-        (None, Some(file)) => Ok((Arc::new(build_urdf(r, file, base)?), "URDF")),
+        (Some(_), None) => Ok((Arc::new(build_scara(r)?), "robot model", None)),
+        (None, Some(file)) => {
+            let urdf = build_urdf(r, file, base)?;
+            Ok((Arc::new(urdf.clone()), "URDF", Some(urdf)))
+        }
     }
 }
 
@@ -517,6 +532,120 @@ fn build_tool_path(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
     })
 }
 
+/// A Cartesian path for a URDF arm: the SCARA's geometry keys for the tip origin, the
+/// orientation (`rpy`, optionally slerped to `end_rpy`; or `yaw`/`end_yaw` with
+/// `task = "position_yaw"`; none with `task = "position"`), `ik_seed` (required: picks the IK
+/// branch) and `position_limits`.
+fn build_pose_path(
+    p: &PathSection,
+    robot: &UrdfRobot,
+    warnings: &mut Vec<String>,
+) -> Result<ChainIkPath> {
+    let task = p.task.as_deref().map(IkTask::parse).transpose()?;
+    let task = IkTask::for_arm(task, robot.dof())?;
+    let geometry: &[&str] = match p.kind.as_str() {
+        "ellipse" => &["center", "u", "v"],
+        "arc" => &["center", "u", "v", "start_angle", "end_angle"],
+        "line" => &["start", "end"],
+        other => bail!(ctopp::Error::invalid(
+            "path.kind",
+            format!("unknown path kind \"{other}\"; use \"line\", \"arc\", \"ellipse\" or \"waypoints\"")
+        )),
+    };
+    let orientation_keys: &[&str] = match task {
+        IkTask::Pose => &["rpy", "end_rpy"],
+        IkTask::PositionYaw => &["yaw", "end_yaw"],
+        IkTask::Position => &[],
+    };
+    let mut allowed = geometry.to_vec();
+    allowed.extend(orientation_keys);
+    allowed.extend(["ik_seed", "task", "position_limits"]);
+    refuse_keys_of_other_kinds(p, &allowed)?;
+    let orientation = match task {
+        IkTask::Pose => {
+            let rpy = p.rpy.ok_or_else(|| {
+                ctopp::Error::invalid(
+                    "path.rpy",
+                    "is required: the tool orientation as URDF roll-pitch-yaw (rad) in the base frame (or set task = \"position\" to leave it free)",
+                )
+            })?;
+            CartesianPath::orientation_from_rpy(rpy, p.end_rpy)?
+        }
+        IkTask::PositionYaw => {
+            let yaw = p.yaw.unwrap_or(0.0);
+            ctopp::error::check_finite("path.yaw", &[yaw, p.end_yaw.unwrap_or(yaw)])?;
+            Slerp::yaw(yaw, p.end_yaw.unwrap_or(yaw))
+        }
+        IkTask::Position => Slerp::fixed(ctopp::path::rpy_rotation([0.0; 3])),
+    };
+    let seed = p.ik_seed.clone().ok_or_else(|| {
+        ctopp::Error::invalid(
+            "path.ik_seed",
+            format!("is required for a Cartesian path on a URDF arm: {} joint positions at (or near) the start pose; they pick the IK branch", robot.dof()),
+        )
+    })?;
+    let mut options = ChainIkOptions::new(seed);
+    options.task = Some(task);
+    options.position_limits = position_policy(p)?;
+    let poses = CartesianPath::new(position_curve(p)?, orientation);
+    let path = ChainIkPath::new(robot, Arc::new(poses), options)?;
+    for e in path.limit_excursions() {
+        warnings.push(format!("the path leaves the position limits: {e}"));
+    }
+    Ok(path)
+}
+
+/// The tip-origin curve of a URDF Cartesian path (its yaw unused).
+fn position_curve(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
+    let need = |v: Option<[f64; 3]>, key: &str| {
+        v.ok_or_else(|| {
+            ctopp::Error::invalid(
+                format!("path.{key}"),
+                format!("is required for kind = \"{}\"", p.kind),
+            )
+        })
+    };
+    let angle = |v: Option<f64>, key: &str| {
+        v.ok_or_else(|| {
+            ctopp::Error::invalid(format!("path.{key}"), "is required for kind = \"arc\"")
+        })
+    };
+    Ok(match p.kind.as_str() {
+        "ellipse" => Arc::new(EllipticArc::ellipse(
+            need(p.center, "center")?,
+            need(p.u, "u")?,
+            need(p.v, "v")?,
+            0.0,
+        )?),
+        "arc" => Arc::new(EllipticArc::circle_arc(
+            need(p.center, "center")?,
+            need(p.u, "u")?,
+            need(p.v, "v")?,
+            angle(p.start_angle, "start_angle")?,
+            angle(p.end_angle, "end_angle")?,
+            0.0,
+        )?),
+        _ => Arc::new(Line::new(
+            need(p.start, "start")?,
+            need(p.end, "end")?,
+            0.0,
+            0.0,
+        )?),
+    })
+}
+
+/// `position_limits`: `"error"` (default) or `"warn"`.
+fn position_policy(p: &PathSection) -> Result<LimitPolicy> {
+    match p.position_limits.as_deref().unwrap_or("error") {
+        "error" => Ok(LimitPolicy::Error),
+        "warn" => Ok(LimitPolicy::Warn),
+        other => bail!(ctopp::Error::invalid(
+            "path.position_limits",
+            format!("must be \"error\" or \"warn\", got \"{other}\"")
+        )),
+    }
+}
+
 fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> Result<()> {
     let present = [
         ("center", p.center.is_some()),
@@ -533,6 +662,10 @@ fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> Result<()> {
         ("ends", p.ends.is_some()),
         ("file", p.file.is_some()),
         ("position_limits", p.position_limits.is_some()),
+        ("rpy", p.rpy.is_some()),
+        ("end_rpy", p.end_rpy.is_some()),
+        ("ik_seed", p.ik_seed.is_some()),
+        ("task", p.task.is_some()),
     ];
     for (key, is_set) in present {
         if is_set && !allowed.contains(&key) {

@@ -9,7 +9,7 @@ use ctopp::error::IkFailure;
 use ctopp::path::{
     rpy_rotation, CartesianPath, ChainIkOptions, ChainIkPath, IkTask, LimitPolicy, PosePath, Slerp,
 };
-use ctopp::{EllipticArc, Error, JointPath, Line, UrdfOptions, UrdfRobot};
+use ctopp::{EllipticArc, Error, JointPath, Line, Robot, UrdfOptions, UrdfRobot};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -212,6 +212,7 @@ fn ur5_line_stays_on_the_path() {
 fn ur5_circle_stays_on_the_path() {
     let robot = ur5();
     let path = ik(&robot, ur5_circle(), &UR5_SEED);
+    assert_tool_motion_matches(&robot, &path);
     let (lin, ang) = worst_pose_error(&robot, &path);
     assert!(lin < 1e-9 && ang < 1e-9, "{lin:e} m, {ang:e} rad");
     let (e1, e2) = worst_derivative_error(&path);
@@ -220,6 +221,32 @@ fn ur5_circle_stays_on_the_path() {
     let (q0, _, _) = eval(&path, 0.0);
     let (q1, _, _) = eval(&path, 1.0);
     assert!((q1 - q0).amax() < 1e-9);
+}
+
+/// The robot's tool motion at `(q, q', q'')` of the IK path reproduces the pose path's
+/// derivatives: an independent check of `q'`, `q''` through `J` and `J̇`.
+fn assert_tool_motion_matches(robot: &UrdfRobot, path: &ChainIkPath) {
+    for k in 0..=50 {
+        let s = k as f64 / 50.0;
+        let (q, dq, ddq) = eval(path, s);
+        let got = robot
+            .tool_motion(q.as_slice(), dq.as_slice(), ddq.as_slice())
+            .unwrap();
+        let want = path.pose_path().sample(s);
+        let scale = 1.0 + want.ddp.norm() + want.dp.norm();
+        assert!((got.dp - want.dp).norm() < 1e-9 * scale, "p' at {s}");
+        assert!(
+            (got.ddp - want.ddp).norm() < 1e-8 * scale,
+            "p'' at {s}: {} vs {}",
+            got.ddp,
+            want.ddp
+        );
+        assert!((got.omega - want.omega).norm() < 1e-9 * scale, "ω' at {s}");
+        assert!(
+            (got.domega - want.domega).norm() < 1e-8 * scale,
+            "ω'' at {s}"
+        );
+    }
 }
 
 #[test]
@@ -231,6 +258,7 @@ fn turning_orientation_is_followed() {
         Slerp::between(rpy_rotation(UR5_RPY), rpy_rotation([-2.8, 0.3, -1.2])),
     ));
     let path = ik(&robot, poses, &UR5_SEED);
+    assert_tool_motion_matches(&robot, &path);
     let (lin, ang) = worst_pose_error(&robot, &path);
     assert!(lin < 1e-9 && ang < 1e-9, "{lin:e} m, {ang:e} rad");
     let (e1, e2) = worst_derivative_error(&path);
@@ -242,6 +270,7 @@ fn panda_circle_minimum_joint_speed() {
     let robot = panda();
     let path = ik(&robot, panda_circle(), &PANDA_SEED);
     assert!(path.is_redundant());
+    assert_tool_motion_matches(&robot, &path);
     let (lin, ang) = worst_pose_error(&robot, &path);
     assert!(lin < 1e-9 && ang < 1e-9, "{lin:e} m, {ang:e} rad");
     let (e1, e2) = worst_derivative_error(&path);
@@ -454,4 +483,24 @@ fn bad_options_are_refused() {
     assert!(
         matches!(nan, Err(Error::InvalidInput { ref field, .. }) if field == "path.ik_seed[2]")
     );
+}
+
+#[test]
+fn scara_tool_motion_matches_its_tool_path() {
+    let problem = ctopp::demo_problem(11).unwrap();
+    let tool = problem.path.tool_path().unwrap();
+    for k in 0..=40 {
+        let s = k as f64 / 40.0;
+        let (q, dq, ddq) = eval(problem.path.as_ref(), s);
+        let got = problem
+            .robot
+            .tool_motion(q.as_slice(), dq.as_slice(), ddq.as_slice())
+            .unwrap();
+        let want = tool.sample(s);
+        assert!((got.position - want.pose.xyz()).norm() < 1e-12);
+        assert!((got.dp - want.d.xyz()).norm() < 1e-10);
+        assert!((got.ddp - want.dd.xyz()).norm() < 1e-9);
+        assert!((got.omega.z - want.d[3]).abs() < 1e-10 && got.omega.xy().norm() == 0.0);
+        assert!((got.rotation.angle() - want.pose[3].abs()).abs() < 1e-12);
+    }
 }

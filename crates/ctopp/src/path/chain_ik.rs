@@ -42,6 +42,12 @@ impl IkTask {
         }
     }
 
+    /// The task for an arm of `dof` joints: `task`, or the full pose when not given — an error
+    /// naming `path.task` when the arm has fewer joints than the task has rows.
+    pub fn for_arm(task: Option<IkTask>, dof: usize) -> Result<Self> {
+        resolve_task(task, dof)
+    }
+
     /// `"pose"`, `"position"` or `"position_yaw"`.
     pub fn parse(text: &str) -> Result<Self> {
         match text {

@@ -11,7 +11,9 @@ mod urdf;
 pub use scara::{Scara, ScaraParams};
 pub use urdf::{UrdfOptions, UrdfRobot};
 
-use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix4, UnitQuaternion, Vector3, Vector4};
+
+use crate::path::PoseSample;
 
 /// Whether a joint rotates (units rad, N·m) or slides (m, N).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -120,6 +122,31 @@ pub trait Robot: Send + Sync {
     /// The robot's tool kinematics in position + yaw, for models that have them.
     fn tool_kinematics(&self) -> Option<&dyn ToolKinematics> {
         None
+    }
+
+    /// Tool pose and its `s`-derivatives at a path point `(q, q', q'')`: position, `p'`, `p''`,
+    /// orientation, angular velocity per unit `s` `ω'` and `ω''` (base frame), for robots with
+    /// tool kinematics (tool-space limits and outputs). The default uses
+    /// [`Robot::tool_kinematics`] (position + yaw, the tool turning about the base z axis).
+    fn tool_motion(&self, q: &[f64], dq: &[f64], ddq: &[f64]) -> Option<PoseSample> {
+        let kin = self.tool_kinematics()?;
+        let (q, dq, ddq) = (
+            Vector4::from_column_slice(q),
+            Vector4::from_column_slice(dq),
+            Vector4::from_column_slice(ddq),
+        );
+        let pose = kin.forward_kinematics(&q);
+        let jac = kin.jacobian(&q);
+        let d = jac * dq;
+        let dd = jac * ddq + kin.jacobian_dot_qdot(&q, &dq);
+        Some(PoseSample {
+            position: pose.xyz(),
+            rotation: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose[3]),
+            dp: d.xyz(),
+            ddp: dd.xyz(),
+            omega: Vector3::z() * d[3],
+            domega: Vector3::z() * dd[3],
+        })
     }
 }
 

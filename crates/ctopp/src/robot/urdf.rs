@@ -16,6 +16,7 @@ use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion
 use super::rnea::{BodyInertia, Chain, ChainJoint, MAX_DOF};
 use super::{sign, JointInfo, JointKind, PathCoefficients, Robot};
 use crate::error::{Error, Result};
+use crate::path::PoseSample;
 
 /// How to cut a chain out of a URDF tree, and the gravity it moves in.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,6 +162,23 @@ impl Robot for UrdfRobot {
 
     fn coulomb_friction(&self) -> Option<&[f64]> {
         self.friction.as_deref()
+    }
+
+    /// The tip frame's motion from the geometric Jacobian: `(p', ω') = J q'`,
+    /// `(p'', ω'') = J q'' + J̇ q'`.
+    fn tool_motion(&self, q: &[f64], dq: &[f64], ddq: &[f64]) -> Option<PoseSample> {
+        let (pose, jac, rate) = self.chain.jacobian_rate(q, dq);
+        let dq = nalgebra::DVector::from_column_slice(dq);
+        let d = &jac * &dq;
+        let dd = &jac * nalgebra::DVector::from_column_slice(ddq) + &rate * &dq;
+        Some(PoseSample {
+            position: pose.translation.vector,
+            rotation: pose.rotation,
+            dp: d.fixed_rows::<3>(0).into(),
+            ddp: dd.fixed_rows::<3>(0).into(),
+            omega: d.fixed_rows::<3>(3).into(),
+            domega: dd.fixed_rows::<3>(3).into(),
+        })
     }
 
     /// One placement evaluation shared by the three sweeps; friction goes into `g` as in the
