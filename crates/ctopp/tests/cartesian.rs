@@ -504,3 +504,134 @@ fn scara_tool_motion_matches_its_tool_path() {
         assert!((got.rotation.angle() - want.pose[3].abs()).abs() < 1e-12);
     }
 }
+
+/// A case of `fixtures/cartesian_peer.json` (made by tools/peers/cartesian_peer.py).
+struct PeerCase {
+    robot: UrdfRobot,
+    path: ChainIkPath,
+    record: serde_json::Value,
+}
+
+fn peer_fixture() -> serde_json::Value {
+    let text =
+        std::fs::read_to_string(repo().join("crates/ctopp/tests/fixtures/cartesian_peer.json"))
+            .unwrap();
+    serde_json::from_str(&text).unwrap()
+}
+
+fn vec3(v: &serde_json::Value) -> [f64; 3] {
+    let f: Vec<f64> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    [f[0], f[1], f[2]]
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn peer_case(fixture: &serde_json::Value, name: &str) -> PeerCase {
+    let case = &fixture["cases"][name];
+    let base = if case["urdf"] == "panda.urdf" {
+        "panda_link0"
+    } else {
+        "base_link"
+    };
+    let robot = load(
+        case["urdf"].as_str().unwrap().trim_end_matches(".urdf"),
+        base,
+        case["tip"].as_str().unwrap(),
+    );
+    let orientation = Slerp::fixed(rpy_rotation(vec3(&case["rpy"])));
+    let poses = if case["kind"] == "line" {
+        line(vec3(&case["start"]), vec3(&case["end"]), orientation)
+    } else {
+        circle(
+            vec3(&case["center"]),
+            vec3(&case["u"]),
+            vec3(&case["v"]),
+            orientation,
+        )
+    };
+    let path = ik(&robot, poses, &floats(&case["seed"]));
+    PeerCase {
+        robot,
+        path,
+        record: fixture["results"][name].clone(),
+    }
+}
+
+#[test]
+fn ik_matches_pinocchio_along_the_path() {
+    let fixture = peer_fixture();
+    for name in ["ur5_line", "ur5_circle", "panda_circle"] {
+        let case = peer_case(&fixture, name);
+        let expected = ["q_every_100", "dq_every_100", "ddq_every_100"].map(|key| {
+            case.record[key]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(floats)
+                .collect::<Vec<_>>()
+        });
+        for (i, k) in (0..=1000).step_by(100).enumerate() {
+            let (q, dq, ddq) = eval(&case.path, k as f64 / 1000.0);
+            for (got, (want, tol)) in [q, dq, ddq]
+                .iter()
+                .zip(expected.iter().zip([1e-9, 1e-8, 1e-7]))
+            {
+                let want = DVector::from_column_slice(&want[i]);
+                let err = (got - &want).amax() / (1.0 + want.amax());
+                assert!(
+                    err < tol,
+                    "{name} at s = {}: {got} vs {want}",
+                    k as f64 / 1000.0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn durations_match_the_cvxpy_socp_on_pinocchio_coefficients() {
+    let fixture = peer_fixture();
+    for name in ["ur5_line", "ur5_circle", "panda_circle"] {
+        let PeerCase {
+            robot,
+            path,
+            record,
+        } = peer_case(&fixture, name);
+        let joints = robot.joints();
+        let mut limits =
+            ctopp::Limits::symmetric(&joints.iter().map(|j| j.effort.unwrap()).collect::<Vec<_>>());
+        limits.velocity = Some(joints.iter().map(|j| j.velocity.unwrap()).collect());
+        let problem = ctopp::Problem {
+            robot: Arc::new(robot),
+            path: Arc::new(path),
+            limits,
+            objective: ctopp::Objective::time_only(),
+            boundary: ctopp::Boundary::default(),
+            grid: ctopp::Grid::uniform(1001).unwrap(),
+        };
+        let solution = ctopp::solve(&problem, &ctopp::SolverSettings::default()).unwrap();
+        let peer = record["solves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["tool_speed"].is_null())
+            .unwrap();
+        let want = peer["duration"].as_f64().unwrap();
+        let got = solution.terms.duration;
+        assert!(
+            (got - want).abs() < 1e-3 * want,
+            "{name}: ctopp {got} s, peer {want} s"
+        );
+    }
+}
