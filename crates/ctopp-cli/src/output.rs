@@ -251,6 +251,69 @@ pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
         .map_err(|e| anyhow!("writing trajectory.csv: {e}"))
 }
 
+/// The tool's pose and speeds at one trajectory sample.
+#[derive(Debug, Clone, Copy)]
+pub struct ToolRecord {
+    /// Tip position (m, base frame).
+    pub position: [f64; 3],
+    /// Tip orientation as a unit quaternion `(w, x, y, z)`.
+    pub quaternion: [f64; 4],
+    /// `‖ṗ‖` (m/s), `‖ω‖` (rad/s), `‖p̈‖` (m/s²).
+    pub speed: f64,
+    pub angular_speed: f64,
+    pub acceleration: f64,
+}
+
+/// The tool motion at every trajectory sample, for robots with tool kinematics: the robot's
+/// [`ctopp::Robot::tool_motion`] at `(q, q̇, q̈)` gives `(p, ṗ, p̈, ω, ω̇)` directly.
+pub fn tool_samples(problem: &Problem, tr: &Trajectory) -> Option<Vec<ToolRecord>> {
+    let n = tr.dof;
+    (0..tr.len())
+        .map(|j| {
+            let r = j * n..(j + 1) * n;
+            let m = problem
+                .robot
+                .tool_motion(&tr.q[r.clone()], &tr.qd[r.clone()], &tr.qdd[r])?;
+            let q = m.rotation.quaternion();
+            Some(ToolRecord {
+                position: m.position.into(),
+                quaternion: [q.w, q.i, q.j, q.k],
+                speed: m.dp.norm(),
+                angular_speed: m.omega.norm(),
+                acceleration: m.ddp.norm(),
+            })
+        })
+        .collect()
+}
+
+/// `t,x,y,z,qw,qx,qy,qz,speed,angular_speed,acceleration`: the tip pose (base frame, unit
+/// quaternion) and its linear speed, angular speed and linear acceleration magnitude.
+pub fn tool_csv(tr: &Trajectory, tool: &[ToolRecord]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "t",
+        "x",
+        "y",
+        "z",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "speed",
+        "angular_speed",
+        "acceleration",
+    ])?;
+    for (t, r) in tr.t.iter().zip(tool) {
+        let values = [*t]
+            .into_iter()
+            .chain(r.position)
+            .chain(r.quaternion)
+            .chain([r.speed, r.angular_speed, r.acceleration]);
+        w.write_record(values.map(|v| v.to_string()))?;
+    }
+    w.into_inner().map_err(|e| anyhow!("writing tool.csv: {e}"))
+}
+
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
 /// (empty on the last point).
 pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
@@ -347,6 +410,9 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
     )?;
     if !out.simulations.is_empty() {
         put("tracking.csv", &tracking_csv(out.simulations)?)?;
+    }
+    if let Some(tool) = tool_samples(out.problem, out.trajectory) {
+        put("tool.csv", &tool_csv(out.trajectory, &tool)?)?;
     }
     if out.plots {
         match plots::write_all(

@@ -222,30 +222,46 @@ fn phase_panel(solution: &Solution, tr: &Trajectory) -> Panel {
     }
 }
 
+/// Tool position, the SCARA's yaw, and the tool speed (against its limit when one is set), for
+/// robots with tool kinematics.
 fn tool_panels(problem: &Problem, tr: &Trajectory) -> Option<Vec<Panel>> {
-    let poses = tool_pose_series(problem, tr)?;
-    let axis = |i: usize, label: &str| Series {
+    let tool = crate::output::tool_samples(problem, tr)?;
+    let line = |label: &str, y: Vec<f64>, i: usize| Series {
         label: label.to_string(),
         x: tr.t.clone(),
-        y: poses.iter().map(|p| p[i]).collect(),
+        y,
         style: Style::Line(i),
     };
-    Some(vec![
-        Panel {
-            title: "tool position".into(),
-            x_label: "time (s)",
-            y_label: "m".into(),
-            series: vec![axis(0, "x"), axis(1, "y"), axis(2, "z")],
-            log_y: false,
-        },
-        Panel {
+    let axis = |i: usize| tool.iter().map(|r| r.position[i]).collect::<Vec<_>>();
+    let mut panels = vec![Panel {
+        title: "tool position".into(),
+        x_label: "time (s)",
+        y_label: "m".into(),
+        series: vec![
+            line("x", axis(0), 0),
+            line("y", axis(1), 1),
+            line("z", axis(2), 2),
+        ],
+        log_y: false,
+    }];
+    if let Some(poses) = tool_pose_series(problem, tr) {
+        panels.push(Panel {
             title: "tool yaw".into(),
             x_label: "time (s)",
             y_label: "rad".into(),
-            series: vec![axis(3, "yaw")],
+            series: vec![line("yaw", poses.iter().map(|p| p[3]).collect(), 3)],
             log_y: false,
-        },
-    ])
+        });
+    }
+    let speed = line("‖ṗ‖", tool.iter().map(|r| r.speed).collect(), 0);
+    panels.push(Panel {
+        title: "tool speed".into(),
+        x_label: "time (s)",
+        y_label: "m/s".into(),
+        series: vec![speed],
+        log_y: false,
+    });
+    Some(panels)
 }
 
 fn tracking_panels(sims: &[SimulationReport]) -> Vec<Panel> {

@@ -93,6 +93,7 @@ fn demo_writes_every_file_with_the_documented_header() {
         "phase.png",
         "tool.svg",
         "tool.png",
+        "tool.csv",
     ] {
         let meta = std::fs::metadata(res.join(f)).unwrap_or_else(|_| panic!("{f} missing"));
         assert!(meta.len() > 100, "{f} is empty");
@@ -122,6 +123,12 @@ fn demo_writes_every_file_with_the_documented_header() {
     assert!((duration - 1.0955).abs() / 1.0955 < 0.005, "{duration}");
     assert_eq!(s["grid_points"], 1001);
     assert_eq!(s["max_torque_ratio"].as_array().unwrap().len(), 4);
+    let tool = std::fs::read_to_string(res.join("tool.csv")).unwrap();
+    assert_eq!(
+        tool.lines().next().unwrap(),
+        "t,x,y,z,qw,qx,qy,qz,speed,angular_speed,acceleration"
+    );
+    assert_eq!(tool.lines().count(), rows.len());
     let profile = std::fs::read_to_string(res.join("profile.csv")).unwrap();
     assert!(profile.starts_with("k,s,t,b,sd,a\n"));
     assert_eq!(profile.lines().count(), 1002);
@@ -438,7 +445,7 @@ fn urdf_problem_errors_are_clear() {
     let cases: Vec<(String, Vec<&str>)> = vec![
         (
             format!("{robot}[path]\nkind = \"ellipse\"\ncenter=[0,0.3,0.2]\nu=[0.3,0,0]\nv=[0,0,0.1]\n"),
-            vec!["tool kinematics", "joint-space path"],
+            vec!["path.rpy", "roll-pitch-yaw"],
         ),
         (
             format!("{robot}model = \"scara\"\n[path]\nkind = \"waypoints\"\nwaypoints = {wp7}\n"),

@@ -1,0 +1,131 @@
+//! Cartesian paths on URDF arms through the `ctopp` binary: the examples as they are, and the
+//! problem-file errors of the new keys.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn examples() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
+}
+
+fn ctopp(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ctopp"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("the binary runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs `ctopp solve` on an example as it is; returns the summary and the tool.csv text.
+fn solve_example(name: &str) -> (Value, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let file = examples().join(name);
+    let out = ctopp(
+        &[
+            "solve",
+            file.to_str().unwrap(),
+            "--out",
+            "out",
+            "--no-plots",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{name}: {}", stderr(&out));
+    let read = |f: &str| std::fs::read_to_string(dir.path().join("out").join(f)).unwrap();
+    (
+        serde_json::from_str(&read("summary.json")).unwrap(),
+        read("tool.csv"),
+    )
+}
+
+/// The `i`-th column of a CSV text (header skipped).
+fn column(csv: &str, i: usize) -> Vec<f64> {
+    csv.lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(i).unwrap().parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn cartesian_examples_run_and_write_the_tool_motion() {
+    for name in ["ur5_line_seam.toml", "ur5_circle.toml", "panda_circle.toml"] {
+        let (summary, tool) = solve_example(name);
+        assert_eq!(summary["status"], "optimal", "{name}");
+        assert!(summary["duration"].as_f64().unwrap() > 0.1, "{name}");
+        // Unit quaternions, and a tool that starts and ends at rest.
+        let norms: Vec<f64> = (4..8)
+            .map(|i| column(&tool, i))
+            .fold(vec![0.0; tool.lines().count() - 1], |acc, c| {
+                acc.iter().zip(&c).map(|(a, v)| a + v * v).collect()
+            });
+        assert!(norms.iter().all(|n| (n - 1.0).abs() < 1e-12), "{name}");
+        let speed = column(&tool, 8);
+        assert!(
+            speed[0] < 1e-9 && speed.iter().cloned().fold(0.0, f64::max) > 0.1,
+            "{name}"
+        );
+    }
+}
+
+fn solve_text(problem: &str) -> Output {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = examples().join("urdf");
+    let text = problem.replace("URDF_DIR", urdf.to_str().unwrap());
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    )
+}
+
+#[test]
+fn cartesian_problem_errors_are_clear() {
+    let ur5 =
+        "[robot]\nurdf = \"URDF_DIR/ur5.urdf\"\nbase_link = \"base_link\"\ntip_link = \"tool0\"\n";
+    let scara = "[robot]\nurdf = \"URDF_DIR/scara.urdf\"\ntip_link = \"tool0\"\n";
+    let line = "[path]\nkind = \"line\"\nstart = [0.635446, 0.109216, 0.327846]\nend = [0.385, 0.459, 0.178]\n";
+    let rpy = "rpy = [-3.112389, 0.000796, -1.570773]\n";
+    let seed = "ik_seed = [0.0, -1.2, 1.4, -1.8, -1.57, 0.0]\n";
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (format!("{ur5}{line}{rpy}"), vec!["path.ik_seed", "6 joint positions", "branch"]),
+        (format!("{ur5}{line}{seed}"), vec!["path.rpy", "roll-pitch-yaw"]),
+        (
+            format!("{ur5}{line}{rpy}{seed}yaw = 0.3\n"),
+            vec!["path.yaw", "does not apply"],
+        ),
+        (
+            format!("{ur5}{line}{rpy}ik_seed = [0.0, 1.0]\n"),
+            vec!["path.ik_seed", "2 values", "6 joints"],
+        ),
+        (
+            format!("{ur5}{line}{rpy}{seed}task = \"full\"\n"),
+            vec!["path.task", "\"position_yaw\""],
+        ),
+        (
+            format!("{ur5}[path]\nkind = \"line\"\nstart = [0.635446, 0.109216, 0.327846]\nend = [1.9, 0.1, 0.3]\n{rpy}{seed}"),
+            vec!["tool pose at s = ", "position ["],
+        ),
+        (
+            format!("{scara}[path]\nkind = \"line\"\nstart = [0.3, 0.2, 0.1]\nend = [0.2, 0.3, 0.1]\nik_seed = [0.3, 1.2, 0.2, 0.05]\n"),
+            vec!["path.task", "4 joints", "\"position_yaw\""],
+        ),
+        (
+            format!("{scara}[path]\nkind = \"line\"\nstart = [0.3, 0.2, 0.1]\nend = [0.2, 0.3, 0.1]\nik_seed = [0.3, 1.2, 0.2, 0.05]\ntask = \"position_yaw\"\n{rpy}"),
+            vec!["path.rpy", "does not apply"],
+        ),
+    ];
+    for (text, needles) in cases {
+        let out = solve_text(&text);
+        let msg = stderr(&out);
+        assert!(!out.status.success(), "expected failure for:\n{text}");
+        for n in needles {
+            assert!(msg.contains(n), "message lacks {n:?}:\n{msg}");
+        }
+    }
+}
