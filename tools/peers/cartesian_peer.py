@@ -8,7 +8,8 @@ Writes crates/ctopp/tests/fixtures/cartesian_peer.json.  Developer tool; CI neve
 Cases (the numbers of examples/ur5_line_seam.toml, examples/ur5_circle.toml and
 examples/panda_circle.toml): a UR5 straight line and circle and a Panda circle, each at a fixed
 tool orientation, under the URDF effort and velocity limits, without and with a 0.5 m/s limit on
-the tip speed ||p'|| sdot.
+the tip speed ||p'|| sdot, and with that speed limit and a 3 m/s^2 limit on the tip
+acceleration ||p' sddot + p'' sdot^2|| (a second-order cone per interval midpoint).
 
 What is independent of ctopp: the kinematics and dynamics (Pinocchio 4 from the same URDF), the
 IK (Newton on Pinocchio's frame placement and LOCAL_WORLD_ALIGNED frame Jacobian, continued
@@ -68,6 +69,9 @@ CASES = {
         seed=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]),
 }
 TOOL_SPEEDS = [None, 0.5]
+# An extra solve per case with the tool speed and a tool acceleration limit ||p''|| <= A,
+# the second-order cone ||p'(s_k+1/2) a_k + p''(s_k+1/2) bhat_k|| <= A at the midpoints.
+TOOL_ACCELERATION = 3.0
 POINTS = 1001
 SOLVER_OPTS = dict(tol_gap_abs=1e-8, tol_gap_rel=1e-8, tol_feas=1e-8, max_iter=500)
 # Caps above this b (sdot = 1000 /unit s) are dropped: never binding, and huge values (a joint
@@ -196,7 +200,7 @@ def joint_path(arm, case, s_all):
     return out
 
 
-def solve_socp(arm, grid, mids, tool_speed):
+def solve_socp(arm, grid, mids, tool_speed, tool_acceleration=None):
     n_int = len(mids)
     ds = 1.0 / n_int
     m = np.array([arm.rnea(q, np.zeros(arm.n), dq) for q, dq, _ in mids])
@@ -222,6 +226,13 @@ def solve_socp(arm, grid, mids, tool_speed):
     cons = [b[1:] - b[:-1] == 2 * ds * a, b[0] == 0, b[-1] == 0, b >= 0, b <= caps,
             tau <= lim, tau >= -lim, root <= cp.sqrt(b), root[0] <= 0, root[-1] <= 0,
             d >= cp.inv_pos(root[1:] + root[:-1])]
+    if tool_acceleration is not None:
+        dp = np.array([arm.jacobian(q)[:3] @ dq for q, dq, _ in mids])
+        ddp = np.array([arm.jacobian(q)[:3] @ ddq + arm.jdot_qdot(q, dq)[:3]
+                        for q, dq, ddq in mids])
+        acc = cp.multiply(dp, cp.reshape(a, (n_int, 1), order="C")) \
+            + cp.multiply(ddp, cp.reshape(bmid, (n_int, 1), order="C"))
+        cons.append(cp.norm(acc, 2, axis=1) <= tool_acceleration)
     prob = cp.Problem(cp.Minimize(cp.sum(2 * ds * d)), cons)
     t0 = time.time()
     prob.solve(solver="CLARABEL", **SOLVER_OPTS)
@@ -276,6 +287,14 @@ def main():
                                      "solver_objective": objective, "status": status,
                                      "wall_time_s": wall})
             print(f"{name:13s} tool_speed={v}: T = {duration:.9f} s ({status}, {wall:.1f} s)")
+        duration, objective, status, wall = solve_socp(arm, grid, mids, TOOL_SPEEDS[-1],
+                                                       TOOL_ACCELERATION)
+        record["solves"].append({"tool_speed": TOOL_SPEEDS[-1],
+                                 "tool_acceleration": TOOL_ACCELERATION, "duration": duration,
+                                 "solver_objective": objective, "status": status,
+                                 "wall_time_s": wall})
+        print(f"{name:13s} tool_speed={TOOL_SPEEDS[-1]}, tool_acceleration={TOOL_ACCELERATION}: "
+              f"T = {duration:.9f} s ({status}, {wall:.1f} s)")
         if args.ctopp:
             record["ctopp_fk_check"] = ctopp_fk_check(args.ctopp, arm, case)
             print(f"{name:13s} ctopp samples through Pinocchio FK: {record['ctopp_fk_check']}")
