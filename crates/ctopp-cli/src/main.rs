@@ -185,6 +185,7 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         &options.limit_sources,
     );
     summary.guarantee = solution.guarantee().map(output::GuaranteeSummary::from);
+    summary.solver_reason = output::solver_reason(options.solver, &problem, &solution);
     let simulations = match flags.verify {
         Some((step, omega)) => simulate_both(&problem, &solution, step, omega)?,
         None => Vec::new(),
@@ -256,7 +257,15 @@ fn print_summary(
         "  time          solve {:.2} ms, build {:.2} ms, {} grid points",
         s.solve_time_ms, s.build_time_ms, s.grid_points
     );
-    let ratios = |r: &[f64]| {
+    println!("  solver        {}", s.solver_reason);
+    let ratios = |kind: ctopp::LimitKind, r: &[f64]| {
+        if output::is_tool_kind(kind) {
+            return r
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+        }
         r.iter()
             .zip(&s.joint_names)
             .map(|(v, n)| format!("{n} {v:.4}"))
@@ -272,7 +281,7 @@ fn print_summary(
         println!(
             "  {:<13} {}{}",
             output::ratio_label(kind),
-            ratios(values),
+            ratios(kind, values),
             if i == 0 { sampled.as_str() } else { "" }
         );
     }

@@ -23,6 +23,8 @@ pub struct Summary {
     pub objective_weights: Weights,
     pub status: String,
     pub solver: String,
+    /// Why this solver ran (the `auto` choice explained; see [`solver_reason`]).
+    pub solver_reason: String,
     pub iterations: u32,
     pub certificate: Option<ctopp::solve::Certificate>,
     pub solve_time_ms: f64,
@@ -162,6 +164,8 @@ pub struct LimitsUsed {
     pub torque_max: Vec<f64>,
     pub velocity: Option<Vec<f64>>,
     pub acceleration: Option<Vec<f64>>,
+    /// Tool-space limits (`null` where not set).
+    pub tool: ctopp::ToolLimits,
     /// Where each kind of limit came from: the problem file or the robot model.
     pub sources: std::collections::BTreeMap<String, String>,
 }
@@ -190,6 +194,7 @@ impl Summary {
             },
             status: report.status.to_string(),
             solver: report.solver.to_string(),
+            solver_reason: String::new(),
             iterations: report.iterations,
             certificate: report.certificate,
             solve_time_ms: report.solve_time.as_secs_f64() * 1e3,
@@ -208,6 +213,7 @@ impl Summary {
                 torque_max: l.torque_max.clone(),
                 velocity: l.velocity.clone(),
                 acceleration: l.acceleration.clone(),
+                tool: l.tool,
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,
@@ -272,13 +278,11 @@ pub struct ToolRecord {
 /// The tool motion at every trajectory sample, for robots with tool kinematics: the robot's
 /// [`ctopp::Robot::tool_motion`] at `(q, q̇, q̈)` gives `(p, ṗ, p̈, ω, ω̇)` directly.
 pub fn tool_samples(problem: &Problem, tr: &Trajectory) -> Option<Vec<ToolRecord>> {
-    let n = tr.dof;
     (0..tr.len())
         .map(|j| {
-            let r = j * n..(j + 1) * n;
             let m = problem
                 .robot
-                .tool_motion(&tr.q[r.clone()], &tr.qd[r.clone()], &tr.qdd[r])?;
+                .tool_motion(tr.q.at(j), tr.qd.at(j), tr.qdd.at(j))?;
             let q = m.rotation.quaternion();
             Some(ToolRecord {
                 position: m.position.into(),
@@ -438,12 +442,56 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
     Ok(names)
 }
 
+/// Why the solver that produced `solution` ran: the problem file's choice, or what made `auto`
+/// pick it (a cone limit and a non-time objective need the SOCP; otherwise reachability, kept
+/// when its certified gap is small).
+pub fn solver_reason(
+    choice: ctopp::SolverChoice,
+    problem: &Problem,
+    solution: &Solution,
+) -> String {
+    let ran = solution.report().solver;
+    if choice != ctopp::SolverChoice::Auto {
+        return format!("{ran}: chosen in the problem file");
+    }
+    let cones: Vec<String> = solution
+        .limits()
+        .iter()
+        .filter(|c| c.has_cones())
+        .map(|c| c.kind().to_string())
+        .collect();
+    let time_only = problem.objective.energy == 0.0 && problem.objective.torque_variation == 0.0;
+    if !cones.is_empty() {
+        format!(
+            "auto chose the SOCP: the {} limit is a second-order cone in (s̈, ṡ²), which the reachability solver cannot take",
+            cones.join(" and ")
+        )
+    } else if !time_only {
+        "auto chose the SOCP: the objective has energy or torque-variation terms, which the reachability solver cannot take".into()
+    } else if ran == "reachability" {
+        "auto chose reachability: a time-only objective with linear rows and speed caps, solved exactly (certified gap within 0.1 %)".into()
+    } else {
+        "auto chose the SOCP: the reachability profile's certified gap exceeded 0.1 %".into()
+    }
+}
+
+/// Whether a limit kind bounds the tool (one component) rather than each joint.
+pub fn is_tool_kind(kind: LimitKind) -> bool {
+    matches!(
+        kind,
+        LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration
+    )
+}
+
 /// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
 pub fn ratio_label(kind: LimitKind) -> String {
     match kind {
         LimitKind::Torque => "max |τ|/limit".into(),
         LimitKind::Velocity => "max |q̇|/limit".into(),
         LimitKind::Acceleration => "max |q̈|/limit".into(),
+        LimitKind::ToolSpeed => "max ‖ṗ‖/limit".into(),
+        LimitKind::ToolAngularSpeed => "max ‖ω‖/limit".into(),
+        LimitKind::ToolAcceleration => "max ‖p̈‖/limit".into(),
         other => format!("max {other}/limit"),
     }
 }

@@ -253,14 +253,61 @@ fn tool_panels(problem: &Problem, tr: &Trajectory) -> Option<Vec<Panel>> {
             log_y: false,
         });
     }
-    let speed = line("‖ṗ‖", tool.iter().map(|r| r.speed).collect(), 0);
+    let duration = tr.t.last().copied().unwrap_or(0.0);
+    let with_limit = |mut series: Vec<Series>, limit: Option<f64>| {
+        if let Some(v) = limit {
+            series.push(Series {
+                label: "limit".into(),
+                x: vec![0.0, duration],
+                y: vec![v, v],
+                style: Style::Limit,
+            });
+        }
+        series
+    };
+    let limits = &problem.limits.tool;
     panels.push(Panel {
         title: "tool speed".into(),
         x_label: "time (s)",
         y_label: "m/s".into(),
-        series: vec![speed],
+        series: with_limit(
+            vec![line("‖ṗ‖", tool.iter().map(|r| r.speed).collect(), 0)],
+            limits.speed,
+        ),
         log_y: false,
     });
+    if limits.angular_speed.is_some() {
+        panels.push(Panel {
+            title: "tool angular speed".into(),
+            x_label: "time (s)",
+            y_label: "rad/s".into(),
+            series: with_limit(
+                vec![line(
+                    "‖ω‖",
+                    tool.iter().map(|r| r.angular_speed).collect(),
+                    1,
+                )],
+                limits.angular_speed,
+            ),
+            log_y: false,
+        });
+    }
+    if limits.acceleration.is_some() {
+        panels.push(Panel {
+            title: "tool acceleration".into(),
+            x_label: "time (s)",
+            y_label: "m/s²".into(),
+            series: with_limit(
+                vec![line(
+                    "‖p̈‖",
+                    tool.iter().map(|r| r.acceleration).collect(),
+                    2,
+                )],
+                limits.acceleration,
+            ),
+            log_y: false,
+        });
+    }
     Some(panels)
 }
 

@@ -99,6 +99,10 @@ struct LimitsSection {
     torque_max: Option<Vec<f64>>,
     velocity: Option<Vec<f64>>,
     acceleration: Option<Vec<f64>>,
+    /// Tool-space limits (see [`tool_limits`]).
+    tool_speed: Option<f64>,
+    tool_angular_speed: Option<f64>,
+    tool_acceleration: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -712,6 +716,7 @@ fn build_limits(
                 torque_max: hi.clone(),
                 velocity: None,
                 acceleration: None,
+                tool: ctopp::ToolLimits::default(),
             }
         }
         (None, None, None) => {
@@ -738,7 +743,25 @@ fn build_limits(
     if l.acceleration.is_some() {
         sources.push(("acceleration".into(), "problem file".into()));
     }
+    limits.tool = tool_limits(l, &mut sources);
     Ok((limits, sources))
+}
+
+/// `tool_speed` (m/s), `tool_angular_speed` (rad/s), `tool_acceleration` (m/s²): norm bounds on
+/// the tool's motion for robots with tool kinematics (checked by the library's validation).
+fn tool_limits(l: &LimitsSection, sources: &mut Vec<(String, String)>) -> ctopp::ToolLimits {
+    let tool = ctopp::ToolLimits {
+        speed: l.tool_speed,
+        angular_speed: l.tool_angular_speed,
+        acceleration: l.tool_acceleration,
+    };
+    for (field, v) in tool.named() {
+        if v.is_some() {
+            let key = field.trim_start_matches("limits.");
+            sources.push((key.into(), "problem file".into()));
+        }
+    }
+    tool
 }
 
 /// `"robot model"` for a built-in model, `"URDF effort"` / `"URDF velocity"` for a URDF.

@@ -22,20 +22,20 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// Runs `ctopp solve` on an example as it is; returns the summary and the tool.csv text.
-fn solve_example(name: &str) -> (Value, String) {
+/// Runs `ctopp solve` on an example as it is (plus `extra` flags); returns the summary and the
+/// tool.csv text.
+fn solve_example(name: &str, extra: &[&str]) -> (Value, String) {
     let dir = tempfile::tempdir().unwrap();
     let file = examples().join(name);
-    let out = ctopp(
-        &[
-            "solve",
-            file.to_str().unwrap(),
-            "--out",
-            "out",
-            "--no-plots",
-        ],
-        dir.path(),
-    );
+    let mut args = vec![
+        "solve",
+        file.to_str().unwrap(),
+        "--out",
+        "out",
+        "--no-plots",
+    ];
+    args.extend(extra);
+    let out = ctopp(&args, dir.path());
     assert!(out.status.success(), "{name}: {}", stderr(&out));
     let read = |f: &str| std::fs::read_to_string(dir.path().join("out").join(f)).unwrap();
     (
@@ -54,10 +54,51 @@ fn column(csv: &str, i: usize) -> Vec<f64> {
 
 #[test]
 fn cartesian_examples_run_and_write_the_tool_motion() {
-    for name in ["ur5_line_seam.toml", "ur5_circle.toml", "panda_circle.toml"] {
-        let (summary, tool) = solve_example(name);
+    let fixture: Value = serde_json::from_str(
+        &std::fs::read_to_string(
+            examples().join("../crates/ctopp/tests/fixtures/cartesian_peer.json"),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    for (name, case, tool_speed) in [
+        ("ur5_line_seam.toml", "ur5_line", Some(0.5)),
+        ("ur5_circle.toml", "ur5_circle", Some(0.5)),
+        ("panda_circle.toml", "panda_circle", None),
+    ] {
+        // The plain grid solution is the peer's discretization: durations agree to 0.1 %.
+        let (plain, _) = solve_example(name, &["--plain"]);
+        let peer = fixture["results"][case]["solves"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| {
+                r["tool_speed"].as_f64() == tool_speed && r.get("tool_acceleration").is_none()
+            })
+            .unwrap()["duration"]
+            .as_f64()
+            .unwrap();
+        let got = plain["duration"].as_f64().unwrap();
+        assert!(
+            (got - peer).abs() < 1e-3 * peer,
+            "{name}: {got} vs peer {peer}"
+        );
+        let (summary, tool) = solve_example(name, &[]);
         assert_eq!(summary["status"], "optimal", "{name}");
-        assert!(summary["duration"].as_f64().unwrap() > 0.1, "{name}");
+        assert!(
+            summary["solver_reason"]
+                .as_str()
+                .unwrap()
+                .contains("reachability"),
+            "{name}"
+        );
+        if let Some(v) = tool_speed {
+            let ratio = summary["max_ratio"]["tool_speed"][0].as_f64().unwrap();
+            assert!(ratio <= 1.0 + 1e-3 && ratio > 0.99, "{name}: {ratio}");
+            assert_eq!(summary["limits"]["tool"]["speed"].as_f64(), Some(v));
+            let speed = column(&tool, 8);
+            assert!(speed.iter().all(|s| *s <= v * (1.0 + 1e-3)), "{name}");
+        }
         // Unit quaternions, and a tool that starts and ends at rest.
         let norms: Vec<f64> = (4..8)
             .map(|i| column(&tool, i))
@@ -85,6 +126,42 @@ fn solve_text(problem: &str) -> Output {
 }
 
 #[test]
+fn a_tool_acceleration_limit_sends_auto_to_the_socp_and_says_why() {
+    let text = std::fs::read_to_string(examples().join("ur5_line_seam.toml"))
+        .unwrap()
+        .replace("urdf/ur5.urdf", "URDF_DIR/ur5.urdf")
+        .replace("# tool_acceleration = 3.0 ", "tool_acceleration = 3.0   ");
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = examples().join("urdf");
+    std::fs::write(
+        dir.path().join("p.toml"),
+        text.replace("URDF_DIR", urdf.to_str().unwrap()),
+    )
+    .unwrap();
+    let out = ctopp(&["solve", "p.toml", "--out", "out"], dir.path());
+    assert!(out.status.success(), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("socp solver") && stdout.contains("second-order cone"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("max ‖p̈‖/limit") && stdout.contains("max ‖ṗ‖/limit"),
+        "{stdout}"
+    );
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(summary["solver"], "socp");
+    let ratio = summary["max_ratio"]["tool_acceleration"][0]
+        .as_f64()
+        .unwrap();
+    assert!(ratio <= 1.0 + 1e-3 && ratio > 0.99, "{ratio}");
+    assert!(dir.path().join("out/tool.svg").exists());
+}
+
+#[test]
 fn cartesian_problem_errors_are_clear() {
     let ur5 =
         "[robot]\nurdf = \"URDF_DIR/ur5.urdf\"\nbase_link = \"base_link\"\ntip_link = \"tool0\"\n";
@@ -93,6 +170,10 @@ fn cartesian_problem_errors_are_clear() {
     let rpy = "rpy = [-3.112389, 0.000796, -1.570773]\n";
     let seed = "ik_seed = [0.0, -1.2, 1.4, -1.8, -1.57, 0.0]\n";
     let cases: Vec<(String, Vec<&str>)> = vec![
+        (
+            format!("{ur5}{line}{rpy}{seed}[limits]\ntool_speed = 0.0\n"),
+            vec!["limits.tool_speed", "greater than zero"],
+        ),
         (format!("{ur5}{line}{rpy}"), vec!["path.ik_seed", "6 joint positions", "branch"]),
         (format!("{ur5}{line}{seed}"), vec!["path.rpy", "roll-pitch-yaw"]),
         (

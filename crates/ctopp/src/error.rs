@@ -11,6 +11,12 @@ pub enum LimitKind {
     Velocity,
     Acceleration,
     Boundary,
+    /// `‖ṗ‖` of the tool (tip origin).
+    ToolSpeed,
+    /// `‖ω‖` of the tool frame.
+    ToolAngularSpeed,
+    /// `‖p̈‖` of the tool (tip origin).
+    ToolAcceleration,
 }
 
 impl fmt::Display for LimitKind {
@@ -20,6 +26,9 @@ impl fmt::Display for LimitKind {
             LimitKind::Velocity => "velocity",
             LimitKind::Acceleration => "acceleration",
             LimitKind::Boundary => "boundary speed",
+            LimitKind::ToolSpeed => "tool speed",
+            LimitKind::ToolAngularSpeed => "tool angular speed",
+            LimitKind::ToolAcceleration => "tool acceleration",
         })
     }
 }

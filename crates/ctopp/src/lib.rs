@@ -41,7 +41,7 @@ pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
 pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use path::{JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
-pub use problem::{Boundary, Grid, Limits, Objective, Problem};
+pub use problem::{Boundary, Grid, Limits, Objective, Problem, ToolLimits};
 pub use profile::Profile;
 pub use robot::{Robot, Scara, ScaraParams};
 pub use robot::{UrdfOptions, UrdfRobot};

@@ -22,6 +22,36 @@ pub struct Limits {
     pub velocity: Option<Vec<f64>>,
     /// Joint acceleration limit `|q̈ᵢ| ≤ αᵢ`.
     pub acceleration: Option<Vec<f64>>,
+    /// Tool-space limits (robots with tool kinematics only).
+    pub tool: ToolLimits,
+}
+
+/// Limits on the tool's motion, for robots with tool kinematics ([`Robot::tool_motion`]): the
+/// tip origin's speed and acceleration and the tip frame's angular speed, each a norm bound.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ToolLimits {
+    /// `‖ṗ‖ ≤ v` (m/s): a cap on `b` at every grid point.
+    pub speed: Option<f64>,
+    /// `‖ω‖ ≤ w` (rad/s): a cap on `b` at every grid point.
+    pub angular_speed: Option<f64>,
+    /// `‖p̈‖ ≤ A` (m/s²): a second-order cone per interval (SOCP only).
+    pub acceleration: Option<f64>,
+}
+
+impl ToolLimits {
+    /// Each set limit with its problem-file key.
+    pub fn named(&self) -> [(&'static str, Option<f64>); 3] {
+        [
+            ("limits.tool_speed", self.speed),
+            ("limits.tool_angular_speed", self.angular_speed),
+            ("limits.tool_acceleration", self.acceleration),
+        ]
+    }
+
+    /// Whether any tool limit is set.
+    pub fn any(&self) -> bool {
+        self.named().iter().any(|(_, v)| v.is_some())
+    }
 }
 
 impl Limits {
@@ -32,6 +62,7 @@ impl Limits {
             torque_max: torque.to_vec(),
             velocity: None,
             acceleration: None,
+            tool: ToolLimits::default(),
         }
     }
 
@@ -73,6 +104,11 @@ impl Limits {
         if let Some(a) = &self.acceleration {
             check_len("limits.acceleration", a, dof)?;
             check_positive("limits.acceleration", a)?;
+        }
+        for (field, v) in self.tool.named() {
+            if let Some(v) = v {
+                check_positive(field, &[v])?;
+            }
         }
         Ok(())
     }
@@ -266,13 +302,30 @@ impl Problem {
             ));
         }
         self.limits.validate(dof)?;
+        if self.limits.tool.any() {
+            let zeros = vec![0.0; dof];
+            if self.robot.tool_motion(&zeros, &zeros, &zeros).is_none() {
+                let field = self
+                    .limits
+                    .tool
+                    .named()
+                    .into_iter()
+                    .find(|(_, v)| v.is_some());
+                return Err(Error::invalid(
+                    field.map_or("limits", |(f, _)| f),
+                    "needs a robot with tool kinematics (a URDF arm or the built-in SCARA)",
+                ));
+            }
+        }
         self.objective.validate(dof)?;
         self.boundary.validate()
     }
 
     /// The problem's limits as the one list of constraints every stage loops over.
     pub fn limit_set(&self) -> LimitSet {
-        LimitSet::from_limits(&self.limits)
+        let mut set = LimitSet::from_limits(&self.limits);
+        set.push_tool_limits(&self.limits.tool, &self.robot);
+        set
     }
 
     /// Validates, samples the path on the grid and builds the rows: the input of every solver.

@@ -9,7 +9,10 @@ use ctopp::error::IkFailure;
 use ctopp::path::{
     rpy_rotation, CartesianPath, ChainIkOptions, ChainIkPath, IkTask, LimitPolicy, PosePath, Slerp,
 };
-use ctopp::{EllipticArc, Error, JointPath, Line, Robot, UrdfOptions, UrdfRobot};
+use ctopp::{
+    EllipticArc, Error, JointPath, Line, Robot, SolveOptions, SolverSettings, ToolLimits,
+    UrdfOptions, UrdfRobot,
+};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -599,39 +602,207 @@ fn ik_matches_pinocchio_along_the_path() {
     }
 }
 
+/// The peer case's problem under the URDF effort and velocity limits plus `tool`.
+fn peer_problem(case: PeerCase, tool: ToolLimits) -> ctopp::Problem {
+    let PeerCase { robot, path, .. } = case;
+    let joints = robot.joints();
+    let effort: Vec<f64> = joints.iter().map(|j| j.effort.unwrap()).collect();
+    let velocity: Vec<f64> = joints.iter().map(|j| j.velocity.unwrap()).collect();
+    let mut limits = ctopp::Limits::symmetric(&effort).with_velocity(&velocity);
+    limits.tool = tool;
+    ctopp::Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits,
+        objective: ctopp::Objective::time_only(),
+        boundary: ctopp::Boundary::default(),
+        grid: ctopp::Grid::uniform(1001).unwrap(),
+    }
+}
+
 #[test]
 fn durations_match_the_cvxpy_socp_on_pinocchio_coefficients() {
     let fixture = peer_fixture();
+    let plain = SolveOptions::plain(SolverSettings::default());
     for name in ["ur5_line", "ur5_circle", "panda_circle"] {
-        let PeerCase {
-            robot,
-            path,
-            record,
-        } = peer_case(&fixture, name);
-        let joints = robot.joints();
-        let mut limits =
-            ctopp::Limits::symmetric(&joints.iter().map(|j| j.effort.unwrap()).collect::<Vec<_>>());
-        limits.velocity = Some(joints.iter().map(|j| j.velocity.unwrap()).collect());
-        let problem = ctopp::Problem {
-            robot: Arc::new(robot),
-            path: Arc::new(path),
-            limits,
-            objective: ctopp::Objective::time_only(),
-            boundary: ctopp::Boundary::default(),
-            grid: ctopp::Grid::uniform(1001).unwrap(),
-        };
-        let solution = ctopp::solve(&problem, &ctopp::SolverSettings::default()).unwrap();
-        let peer = record["solves"]
+        let solves = fixture["results"][name]["solves"]
             .as_array()
             .unwrap()
-            .iter()
-            .find(|r| r["tool_speed"].is_null())
+            .clone();
+        assert_eq!(solves.len(), 3);
+        for peer in solves {
+            let tool = ToolLimits {
+                speed: peer["tool_speed"].as_f64(),
+                angular_speed: None,
+                acceleration: peer.get("tool_acceleration").and_then(|v| v.as_f64()),
+            };
+            let problem = peer_problem(peer_case(&fixture, name), tool);
+            let solution = ctopp::solve(&problem, &plain).unwrap();
+            let want = peer["duration"].as_f64().unwrap();
+            let got = solution.terms().duration;
+            assert!(
+                (got - want).abs() < 1e-3 * want,
+                "{name} {tool:?}: ctopp {got} s, peer {want} s"
+            );
+            // A cone limit sends auto to the SOCP; caps alone stay with reachability.
+            let expected = if tool.acceleration.is_some() {
+                "socp"
+            } else {
+                "reachability"
+            };
+            assert_eq!(solution.report().solver, expected, "{name} {tool:?}");
+        }
+    }
+}
+
+/// Largest `‖ṗ‖`, `‖ω‖`, `‖p̈‖` over a trajectory, from the robot's tool motion.
+fn sampled_tool_extremes(problem: &ctopp::Problem, tr: &ctopp::Trajectory) -> [f64; 3] {
+    (0..tr.len()).fold([0.0; 3], |m, j| {
+        let t = problem
+            .robot
+            .tool_motion(tr.q.at(j), tr.qd.at(j), tr.qdd.at(j))
             .unwrap();
-        let want = peer["duration"].as_f64().unwrap();
-        let got = solution.terms.duration;
+        [
+            m[0].max(t.dp.norm()),
+            m[1].max(t.omega.norm()),
+            m[2].max(t.ddp.norm()),
+        ]
+    })
+}
+
+#[test]
+fn tool_limits_hold_on_the_samples_in_guaranteed_mode() {
+    let fixture = peer_fixture();
+    let cases = [
+        (
+            "ur5_line",
+            ToolLimits {
+                speed: Some(0.5),
+                angular_speed: None,
+                acceleration: Some(3.0),
+            },
+        ),
+        (
+            "ur5_circle",
+            ToolLimits {
+                speed: Some(0.5),
+                angular_speed: None,
+                acceleration: None,
+            },
+        ),
+        (
+            "panda_circle",
+            ToolLimits {
+                speed: Some(0.4),
+                angular_speed: None,
+                acceleration: Some(2.0),
+            },
+        ),
+    ];
+    for (name, tool) in cases {
+        let problem = peer_problem(peer_case(&fixture, name), tool);
+        let solution = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+        let report = solution.guarantee().unwrap();
+        assert!(report.satisfied, "{name}: {report:?}");
+        let tr = solution.trajectory(1000.0).unwrap();
+        let [speed, _, acceleration] = sampled_tool_extremes(&problem, &tr);
+        let tolerance = 1.0 + 1e-3;
         assert!(
-            (got - want).abs() < 1e-3 * want,
-            "{name}: ctopp {got} s, peer {want} s"
+            speed <= tool.speed.unwrap() * tolerance,
+            "{name}: speed {speed}"
         );
+        assert!(
+            speed > 0.98 * tool.speed.unwrap(),
+            "{name}: the speed limit should bind, {speed}"
+        );
+        if let Some(a) = tool.acceleration {
+            assert!(
+                acceleration <= a * tolerance,
+                "{name}: acceleration {acceleration}"
+            );
+        }
+        // The summary's ratios have one entry per tool kind, from the same samples.
+        let ratios = solution.limit_ratios(&tr);
+        let ratio = ratios.get(ctopp::LimitKind::ToolSpeed).unwrap();
+        assert_eq!(ratio.len(), 1);
+        assert!(
+            (ratio[0] - speed / tool.speed.unwrap()).abs() < 1e-12,
+            "{name}"
+        );
+        assert_eq!(
+            ratios.get(ctopp::LimitKind::ToolAcceleration).is_some(),
+            tool.acceleration.is_some()
+        );
+    }
+}
+
+#[test]
+fn tool_angular_speed_caps_a_turning_tool() {
+    let robot = ur5();
+    let start = tip(&robot, &UR5_SEED);
+    let poses = Arc::new(CartesianPath::new(
+        Arc::new(Line::new(start, [0.5, 0.25, 0.3], 0.0, 0.0).unwrap()),
+        Slerp::between(rpy_rotation(UR5_RPY), rpy_rotation([-2.6, 0.4, -1.0])),
+    ));
+    let case = PeerCase {
+        path: ik(&robot, poses, &UR5_SEED),
+        robot,
+        record: serde_json::Value::Null,
+    };
+    let tool = ToolLimits {
+        speed: None,
+        angular_speed: Some(0.8),
+        acceleration: None,
+    };
+    let problem = peer_problem(case, tool);
+    let solution = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+    let tr = solution.trajectory(1000.0).unwrap();
+    let [_, angular, _] = sampled_tool_extremes(&problem, &tr);
+    assert!(angular <= 0.8 * (1.0 + 1e-3) && angular > 0.79, "{angular}");
+}
+
+#[test]
+fn scara_tool_speed_uses_its_closed_form_kinematics() {
+    let mut problem = ctopp::demo_problem(501).unwrap();
+    let free = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+    let tr = free.trajectory(1000.0).unwrap();
+    let fastest = sampled_tool_extremes(&problem, &tr)[0];
+    problem.limits.tool.speed = Some(0.5 * fastest);
+    let capped = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+    let tr = capped.trajectory(1000.0).unwrap();
+    let speed = sampled_tool_extremes(&problem, &tr)[0];
+    assert!(
+        speed <= 0.5 * fastest * (1.0 + 1e-3) && speed > 0.49 * fastest,
+        "{speed} vs {fastest}"
+    );
+    assert!(capped.terms().duration > free.terms().duration * 1.2);
+}
+
+#[test]
+fn reachability_refuses_a_tool_acceleration_cone_and_bad_values_are_named() {
+    let fixture = peer_fixture();
+    let tool = ToolLimits {
+        speed: None,
+        angular_speed: None,
+        acceleration: Some(3.0),
+    };
+    let problem = peer_problem(peer_case(&fixture, "ur5_line"), tool);
+    let reach = SolveOptions::plain(SolverSettings {
+        solver: ctopp::SolverChoice::Reachability,
+        ..SolverSettings::default()
+    });
+    let err = ctopp::solve(&problem, &reach).err().unwrap().to_string();
+    assert!(err.contains("second-order-cone"), "{err}");
+    let tool = ToolLimits {
+        speed: Some(-1.0),
+        angular_speed: None,
+        acceleration: None,
+    };
+    let problem = peer_problem(peer_case(&fixture, "ur5_line"), tool);
+    match ctopp::solve(&problem, &SolveOptions::default()) {
+        Err(Error::InvalidInput { field, .. }) => {
+            assert!(field.starts_with("limits.tool_speed"), "{field}")
+        }
+        other => panic!("expected an invalid tool speed, got {:?}", other.err()),
     }
 }

@@ -15,6 +15,9 @@
 //! guaranteed mode changes them only through [`Constraints::tightened`] with a [`Backoff`].
 
 mod acceleration;
+mod tool_acceleration;
+mod tool_angular_speed;
+mod tool_speed;
 mod torque;
 mod velocity;
 
@@ -22,11 +25,15 @@ use std::fmt;
 use std::sync::Arc;
 
 pub use acceleration::JointAcceleration;
+pub use tool_acceleration::ToolAcceleration;
+pub use tool_angular_speed::ToolAngularSpeed;
+pub use tool_speed::ToolSpeed;
 pub use torque::JointTorque;
 pub use velocity::JointVelocity;
 
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
-use crate::problem::{Boundary, Limits};
+use crate::problem::{Boundary, Limits, ToolLimits};
+use crate::robot::Robot;
 use crate::samples::PathSamples;
 
 /// Coefficients below this size (relative to the row's scale) are treated as zero.
@@ -252,6 +259,19 @@ impl LimitSet {
             set.push(Arc::new(JointAcceleration::new(a)));
         }
         set
+    }
+
+    /// The registration of the tool-space kinds `tool` asks for, on `robot`'s tool.
+    pub fn push_tool_limits(&mut self, tool: &ToolLimits, robot: &Arc<dyn Robot>) {
+        if let Some(v) = tool.speed {
+            self.push(Arc::new(ToolSpeed::new(robot.clone(), v)));
+        }
+        if let Some(w) = tool.angular_speed {
+            self.push(Arc::new(ToolAngularSpeed::new(robot.clone(), w)));
+        }
+        if let Some(a) = tool.acceleration {
+            self.push(Arc::new(ToolAcceleration::new(robot.clone(), a)));
+        }
     }
 
     /// Adds a constraint.
