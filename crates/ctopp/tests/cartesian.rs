@@ -806,3 +806,36 @@ fn reachability_refuses_a_tool_acceleration_cone_and_bad_values_are_named() {
         other => panic!("expected an invalid tool speed, got {:?}", other.err()),
     }
 }
+
+#[test]
+fn urdf_scara_with_the_yaw_task_reproduces_the_built_in_scara() {
+    // The same SCARA as a URDF, its IK numerical (position + heading) instead of closed form.
+    let robot = load("scara", "world", "tool0");
+    let poses: Arc<dyn PosePath> = Arc::new(CartesianPath::new(
+        Arc::new(
+            EllipticArc::ellipse([0.0, 0.3, 0.2], [0.35, 0.0, 0.0], [0.0, 0.0, 0.1], 0.0).unwrap(),
+        ),
+        Slerp::yaw(0.0, 0.0),
+    ));
+    let mut options = ChainIkOptions::new(vec![-0.5, 1.5, 0.0, 0.0]);
+    options.task = Some(IkTask::PositionYaw);
+    let path = ChainIkPath::new(&robot, poses, options).unwrap();
+    let problem = ctopp::Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits: ctopp::Limits::symmetric(&[8.0, 4.0, 1.0, 15.0]),
+        objective: ctopp::Objective::time_only(),
+        boundary: ctopp::Boundary::default(),
+        grid: ctopp::Grid::uniform(1001).unwrap(),
+    };
+    let plain = SolveOptions::plain(SolverSettings::default());
+    let urdf = ctopp::solve(&problem, &plain).unwrap().terms().duration;
+    let built_in = ctopp::solve(&ctopp::demo_problem(1001).unwrap(), &plain)
+        .unwrap()
+        .terms()
+        .duration;
+    assert!(
+        (urdf - built_in).abs() < 1e-9 * built_in,
+        "{urdf} vs {built_in}"
+    );
+}
