@@ -269,9 +269,11 @@ pub struct ToolRecord {
     pub position: [f64; 3],
     /// Tip orientation as a unit quaternion `(w, x, y, z)`.
     pub quaternion: [f64; 4],
-    /// `‖ṗ‖` (m/s), `‖ω‖` (rad/s), `‖p̈‖` (m/s²).
+    /// `‖ṗ‖` (m/s).
     pub speed: f64,
+    /// `‖ω‖` (rad/s).
     pub angular_speed: f64,
+    /// `‖p̈‖` (m/s²).
     pub acceleration: f64,
 }
 

@@ -183,10 +183,13 @@ impl ChainIkPath {
                 ),
             ));
         }
-        if !(2..=1 << 20).contains(&options.reference_intervals) {
+        if !(2..=1 << 16).contains(&options.reference_intervals) {
             return Err(Error::invalid(
                 "path.reference_intervals",
-                format!("must be in 2 ..= 2^20, got {}", options.reference_intervals),
+                format!(
+                    "must be in 2 ..= 65536, got {}",
+                    options.reference_intervals
+                ),
             ));
         }
         let mut path = ChainIkPath {

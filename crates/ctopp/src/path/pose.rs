@@ -14,11 +14,17 @@ use crate::error::{check_finite, Result};
 /// derivative `ω''`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PoseSample {
+    /// Tip origin `p` (m).
     pub position: Vector3<f64>,
+    /// Tip frame orientation `R`.
     pub rotation: UnitQuaternion<f64>,
+    /// `p'`.
     pub dp: Vector3<f64>,
+    /// `p''`.
     pub ddp: Vector3<f64>,
+    /// `ω'`: `R' = [ω']× R`.
     pub omega: Vector3<f64>,
+    /// `ω''`, the derivative of `ω'`.
     pub domega: Vector3<f64>,
 }
 
