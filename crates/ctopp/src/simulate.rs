@@ -128,7 +128,7 @@ pub fn simulate(
         step: settings.step,
         t: Vec::new(),
         joint_error: Vec::new(),
-        tool_error: problem.robot.tool_kinematics().map(|_| Vec::new()),
+        tool_error: tool_position(problem, &state.0).map(|_| Vec::new()),
         max_joint_error: 0.0,
         max_tool_error: None,
         end_position_error: 0.0,
@@ -213,6 +213,15 @@ fn acceleration(
     Ok(chol.solve(&(tau - bias)))
 }
 
+/// The tool position at `q`, for robots with tool kinematics.
+fn tool_position(problem: &Problem, q: &DVector<f64>) -> Option<nalgebra::Vector3<f64>> {
+    let zeros = vec![0.0; q.len()];
+    problem
+        .robot
+        .tool_motion(q.as_slice(), &zeros, &zeros)
+        .map(|m| m.position)
+}
+
 fn record(
     report: &mut SimulationReport,
     problem: &Problem,
@@ -223,13 +232,10 @@ fn record(
     let (q_ref, _, _) = r.at(t)?;
     report.t.push(t);
     report.joint_error.push((q - &q_ref).norm());
-    if let (Some(errors), Some(kin)) = (report.tool_error.as_mut(), problem.robot.tool_kinematics())
-    {
-        if q.len() == 4 {
-            let p = |q: &DVector<f64>| {
-                kin.forward_kinematics(&nalgebra::Vector4::from_column_slice(q.as_slice()))
-            };
-            errors.push((p(q) - p(&q_ref)).fixed_rows::<3>(0).norm());
+    if let Some(errors) = report.tool_error.as_mut() {
+        if let (Some(p), Some(p_ref)) = (tool_position(problem, q), tool_position(problem, &q_ref))
+        {
+            errors.push((p - p_ref).norm());
         }
     }
     Ok(())
