@@ -839,3 +839,75 @@ fn urdf_scara_with_the_yaw_task_reproduces_the_built_in_scara() {
         "{urdf} vs {built_in}"
     );
 }
+
+/// The URDF text with every `xyz` triple multiplied by `factor` (origins; axes get renormalized).
+fn scaled_urdf(text: &str, factor: f64) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(i) = rest.find("xyz=\"") {
+        let (head, tail) = rest.split_at(i + 5);
+        out.push_str(head);
+        let end = tail.find('"').unwrap();
+        let scaled: Vec<String> = tail[..end]
+            .split_whitespace()
+            .map(|v| (v.parse::<f64>().unwrap() * factor).to_string())
+            .collect();
+        out.push_str(&scaled.join(" "));
+        rest = &tail[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+#[test]
+fn tolerances_and_singularity_threshold_are_scale_free() {
+    // A UR5 ten times larger follows the ten times larger line with the same joint motion.
+    let text = std::fs::read_to_string(repo().join("examples/urdf/ur5.urdf")).unwrap();
+    let options = UrdfOptions {
+        base_link: Some("base_link".into()),
+        tip_link: Some("tool0".into()),
+        ..UrdfOptions::default()
+    };
+    let big = UrdfRobot::from_urdf_str(&scaled_urdf(&text, 10.0), &options).unwrap();
+    let small = ur5();
+    let start = tip(&small, &UR5_SEED);
+    let end = [0.385, 0.459, 0.178];
+    let orientation = Slerp::fixed(rpy_rotation(UR5_RPY));
+    let path = ik(&small, line(start, end, orientation), &UR5_SEED);
+    let times10 = |p: [f64; 3]| p.map(|x| 10.0 * x);
+    let big_path = ik(
+        &big,
+        line(times10(start), times10(end), orientation),
+        &UR5_SEED,
+    );
+    for k in 0..=20 {
+        let s = k as f64 / 20.0;
+        let ((q, dq, _), (qb, dqb, _)) = (eval(&path, s), eval(&big_path, s));
+        assert!(
+            (&q - &qb).amax() < 1e-9 && (&dq - &dqb).amax() < 1e-7,
+            "s = {s}"
+        );
+    }
+    let (lin, ang) = worst_pose_error(&big, &big_path);
+    assert!(
+        lin < 1e-8 && ang < 1e-9,
+        "{lin:e} m on a 10× arm, {ang:e} rad"
+    );
+    // The wrist singularity is refused at either size.
+    let seed = [0.0, -1.2, 1.4, -1.8, 0.0, 0.0];
+    for robot in [&small, &big] {
+        let start = robot.forward_kinematics(&seed);
+        let p = start.translation.vector;
+        let poses = line(
+            p.into(),
+            [p.x, p.y + 0.1, p.z],
+            Slerp::fixed(start.rotation),
+        );
+        let (kind, _, _) = failure(ChainIkPath::new(
+            robot,
+            poses,
+            ChainIkOptions::new(seed.to_vec()),
+        ));
+        assert_eq!(kind, IkFailure::Singular);
+    }
+}
