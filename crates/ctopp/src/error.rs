@@ -6,10 +6,15 @@ use std::fmt;
 /// Which kind of limit a constraint row or a bound comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
+#[non_exhaustive]
 pub enum LimitKind {
+    /// Joint torque (force) limits.
     Torque,
+    /// Joint velocity limits.
     Velocity,
+    /// Joint acceleration limits.
     Acceleration,
+    /// The path speeds at the two ends.
     Boundary,
 }
 
@@ -29,7 +34,7 @@ impl fmt::Display for LimitKind {
 pub struct InfeasibleAt {
     /// Path parameter where no speed is feasible (first such point).
     pub s: f64,
-    /// The joint whose limit binds there (0-based), if one can be named.
+    /// The joint (or component) whose limit binds there (0-based), if one can be named.
     pub joint: Option<usize>,
     /// The kind of limit that binds.
     pub limit: LimitKind,
@@ -37,26 +42,116 @@ pub struct InfeasibleAt {
     pub detail: String,
 }
 
+/// How an iterative solver stopped without a certified solution (Clarabel's statuses).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Termination {
+    /// A certificate of primal infeasibility: no profile satisfies the rows.
+    PrimalInfeasible,
+    /// Primal infeasibility to reduced accuracy.
+    AlmostPrimalInfeasible,
+    /// A certificate of dual infeasibility (unbounded objective).
+    DualInfeasible,
+    /// Dual infeasibility to reduced accuracy.
+    AlmostDualInfeasible,
+    /// The iteration limit was reached.
+    MaxIterations,
+    /// The time limit was reached.
+    MaxTime,
+    /// A numerical error (e.g. a failed factorization).
+    NumericalError,
+    /// The iterates stopped making progress.
+    InsufficientProgress,
+    /// Any other stop (not solved).
+    Unsolved,
+}
+
+impl Termination {
+    /// Whether this status certifies (perhaps to reduced accuracy) that the problem is infeasible.
+    pub fn is_infeasible(self) -> bool {
+        matches!(
+            self,
+            Termination::PrimalInfeasible | Termination::AlmostPrimalInfeasible
+        )
+    }
+}
+
+impl fmt::Display for Termination {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Termination::PrimalInfeasible => "primal infeasible",
+            Termination::AlmostPrimalInfeasible => "primal infeasible (reduced accuracy)",
+            Termination::DualInfeasible => "dual infeasible",
+            Termination::AlmostDualInfeasible => "dual infeasible (reduced accuracy)",
+            Termination::MaxIterations => "the iteration limit",
+            Termination::MaxTime => "the time limit",
+            Termination::NumericalError => "a numerical error",
+            Termination::InsufficientProgress => "insufficient progress",
+            Termination::Unsolved => "unsolved",
+        })
+    }
+}
+
+/// The stage of the pipeline where a numerical failure happened.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+#[non_exhaustive]
+pub enum Stage {
+    /// Timing a profile (`Δt_k` from `b`).
+    Timing,
+    /// The reachability solver's forward pass.
+    Reachability,
+    /// Setting up the conic program for the interior-point solver.
+    ConicSetup,
+    /// Integrating the robot's motion (simulation).
+    Simulation,
+}
+
+impl fmt::Display for Stage {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Stage::Timing => "timing the profile",
+            Stage::Reachability => "the reachability forward pass",
+            Stage::ConicSetup => "the conic program's setup",
+            Stage::Simulation => "the simulation",
+        })
+    }
+}
+
 /// Errors of the ctopp library.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum Error {
     /// A parameter or input value is out of its domain (NaN, negative mass, wrong length...).
+    /// `field` is the library's name for it, e.g. `limits.velocity[2]` (a field of [`Problem`](crate::Problem)).
     #[error("invalid {field}: {why}")]
-    InvalidInput { field: String, why: String },
+    InvalidInput {
+        /// The field, as a path into the library's types.
+        field: String,
+        /// What is wrong and what would be accepted.
+        why: String,
+    },
 
     /// The tool pose at `s` cannot be reached by the robot.
     #[error("the path point at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}) is unreachable: {why}; move or shrink the path to stay inside the robot's workspace", x = point[0], y = point[1], z = point[2], yaw = point[3])]
     Unreachable {
+        /// Path parameter.
         s: f64,
+        /// The tool pose `(x, y, z, yaw)`.
         point: [f64; 4],
+        /// Why the inverse kinematics fails there.
         why: String,
     },
 
     /// The robot is singular at `s`: the path derivatives `q'`, `q''` do not exist there.
     #[error("the path passes through a singular configuration at s = {s:.6} (x = {x:.4}, y = {y:.4}, z = {z:.4}, yaw = {yaw:.4}): {why}; move the path away from it (e.g. keep the arm from stretching out or folding fully)", x = point[0], y = point[1], z = point[2], yaw = point[3])]
     Singular {
+        /// Path parameter.
         s: f64,
+        /// The tool pose `(x, y, z, yaw)`.
         point: [f64; 4],
+        /// The singularity measure found.
         why: String,
     },
 
@@ -65,19 +160,59 @@ pub enum Error {
     Infeasible(InfeasibleAt),
 
     /// The problem is infeasible but the solver cannot say where.
-    #[error("the problem is infeasible ({solver} reported {status}); no timing of this path satisfies all limits — relax the limits or the boundary speeds")]
-    InfeasibleUnlocated { solver: String, status: String },
+    #[error("the problem is infeasible (the {solver} solver found it {status}); no timing of this path satisfies all limits — relax the limits or the boundary speeds")]
+    InfeasibleUnlocated {
+        /// The solver that found it.
+        solver: &'static str,
+        /// Its status.
+        status: Termination,
+    },
 
     /// A URDF file (or an element of it, named in `at`) that cannot be used as given.
     #[error("URDF {at}: {why}")]
-    Urdf { at: String, why: String },
+    Urdf {
+        /// The file and element.
+        at: String,
+        /// What is wrong.
+        why: String,
+    },
 
-    /// The numerical solver failed without a certificate either way.
+    /// The numerical solver stopped without a certificate either way.
     #[error("the {solver} solver stopped without a certified solution: {status} after {iterations} iterations")]
     SolverFailed {
-        solver: String,
-        status: String,
+        /// The solver.
+        solver: &'static str,
+        /// How it stopped.
+        status: Termination,
+        /// Iterations done.
         iterations: u32,
+    },
+
+    /// The chosen solver cannot take this problem (an objective or a limit kind it lacks).
+    #[error("the {solver} solver cannot solve this problem: {why}")]
+    Unsupported {
+        /// The solver.
+        solver: &'static str,
+        /// What it lacks and which solver to use instead.
+        why: String,
+    },
+
+    /// A computation failed numerically at `stage`.
+    #[error("numerical failure in {stage}: {why}")]
+    Numerical {
+        /// Where.
+        stage: Stage,
+        /// What happened.
+        why: String,
+    },
+
+    /// A file could not be read.
+    #[error("cannot read {}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The operating system's error.
+        source: std::io::Error,
     },
 }
 

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use crate::constraints::{Backoff, Constraints, LimitSet, State, Tightening};
 use crate::discrete::DiscreteProblem;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::profile::Profile;
 use crate::solution::Solution;
 use crate::solve::Solver;
@@ -53,6 +53,9 @@ pub struct GuaranteeReport {
     pub rounds: usize,
     /// Grid points of the final solution.
     pub grid_points: usize,
+    /// Whether the rounds stopped because the tightened rows became infeasible (then the last
+    /// feasible solution is returned, `satisfied` is false).
+    pub tightened_infeasible: bool,
     /// Largest `value/limit − 1` per limit and component over grid points and samples
     /// (≤ 0: within).
     pub max_violation: LimitRatios,
@@ -95,7 +98,7 @@ pub fn solve_within_limits(
             grid_ratios = Some(ratios);
             break;
         }
-        match ctx.resolve(&backoff) {
+        match ctx.resolve(&backoff)? {
             Some(next) => solution = next,
             None => {
                 stuck = true;
@@ -120,7 +123,7 @@ pub fn solve_within_limits(
         if within(&ratios) || stuck || rounds >= guarantee.max_rounds {
             break ratios;
         }
-        match ctx.resolve(&backoff) {
+        match ctx.resolve(&backoff)? {
             Some(next) => solution = next,
             None => {
                 stuck = true;
@@ -135,6 +138,7 @@ pub fn solve_within_limits(
         tolerance: guarantee.tolerance,
         rounds,
         grid_points: solution.profile().s().len(),
+        tightened_infeasible: stuck,
         max_violation: ratios.shifted(1.0),
         plain_time: plain_solve + sampling,
         total_time: started.elapsed(),
@@ -158,14 +162,19 @@ impl Context<'_> {
         self.base.constraints()
     }
 
-    /// Re-solves with the back-off applied to the base rows; `None` if that fails (then the
-    /// last solution stands, reported as not within the tolerance).
-    fn resolve(&self, backoff: &Backoff) -> Option<Solution> {
+    /// Re-solves with the back-off applied to the base rows; `None` if the tightened rows are
+    /// infeasible (then the last solution stands, reported as not within the tolerance).
+    /// Other failures are errors.
+    fn resolve(&self, backoff: &Backoff) -> Result<Option<Solution>> {
         let tightened = self
             .rows()
             .tightened(backoff, self.limits(), self.tolerance);
         let problem = Arc::new(self.base.with_constraints(tightened));
-        Solution::solve(problem, self.solver, None).ok()
+        match Solution::solve(problem, self.solver, None) {
+            Ok(solution) => Ok(Some(solution)),
+            Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
     }
 
     /// Violations at the output samples add to `backoff`.

@@ -1,6 +1,6 @@
 //! The solver's output: the profile `(s_k, b_k, a_k)` and its exact timing (SPEC §2).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Stage};
 
 /// `b_k = ṡ²(s_k)` at grid points, `a_k = s̈` on each interval, with `b_{k+1} − b_k = 2 a_k Δs_k`.
 ///
@@ -78,14 +78,13 @@ impl Profile {
         for k in 0..self.a.len() {
             let v = self.b[k].sqrt() + self.b[k + 1].sqrt();
             if v <= 0.0 {
-                return Err(Error::SolverFailed {
-                    solver: "profile".into(),
-                    status: format!(
+                return Err(Error::Numerical {
+                    stage: Stage::Timing,
+                    why: format!(
                         "the speed is zero at both ends of interval [{}, {}], which is never traversed",
                         self.s[k],
                         self.s[k + 1]
                     ),
-                    iterations: 0,
                 });
             }
             dt.push(2.0 * (self.s[k + 1] - self.s[k]) / v);

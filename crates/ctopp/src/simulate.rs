@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Stage};
 use crate::problem::Problem;
 use crate::profile::Profile;
 use crate::trajectory::{joint_state, Timing};
@@ -205,10 +205,9 @@ fn acceleration(
             &m * command + &bias
         }
     };
-    let chol = m.cholesky().ok_or_else(|| Error::SolverFailed {
-        solver: "simulation".into(),
-        status: format!("the mass matrix is not positive definite at t = {t:.4} s"),
-        iterations: 0,
+    let chol = m.cholesky().ok_or_else(|| Error::Numerical {
+        stage: Stage::Simulation,
+        why: format!("the mass matrix is not positive definite at t = {t:.4} s"),
     })?;
     Ok(chol.solve(&(tau - bias)))
 }

@@ -114,7 +114,7 @@ impl Trajectory {
     ) -> Result<Self> {
         if !rate_hz.is_finite() || rate_hz <= 0.0 {
             return Err(Error::invalid(
-                "output.rate_hz",
+                "rate_hz",
                 format!("must be a positive number of samples per second, got {rate_hz}"),
             ));
         }
@@ -123,7 +123,7 @@ impl Trajectory {
         let count = (duration * rate_hz).floor() as usize;
         if count > 50_000_000 {
             return Err(Error::invalid(
-                "output.rate_hz",
+                "rate_hz",
                 format!(
                     "{count} samples for a {duration:.3} s trajectory is too many; lower the rate"
                 ),

@@ -113,7 +113,7 @@ fn a_cone_kind_gives_the_optimum_of_the_linear_rows() {
 fn reachability_refuses_cones_and_auto_picks_the_socp() {
     let cone = Arc::new(with_cone());
     let err = Solution::solve(cone.clone(), &Reachability, None).unwrap_err();
-    assert!(matches!(err, Error::InvalidInput { .. }), "{err}");
+    assert!(matches!(err, Error::Unsupported { .. }), "{err}");
     let auto = SolverSettings {
         solver: SolverChoice::Auto,
         ..SolverSettings::default()

@@ -137,7 +137,7 @@ fn dispatch_follows_the_choice() {
     assert_eq!(run(SolverChoice::Auto, &energy).unwrap().1.solver, "socp");
     assert!(matches!(
         run(SolverChoice::Reachability, &energy),
-        Err(Error::InvalidInput { .. })
+        Err(Error::Unsupported { .. })
     ));
 }
 
@@ -331,7 +331,7 @@ fn unreachable_end_speed_is_located() {
     println!("{}", Error::Infeasible(at.clone()));
     assert!(at.s > 0.5, "found at s = {}", at.s);
     assert_eq!(at.limit, ctopp::LimitKind::Boundary);
-    assert!(at.detail.contains("boundary.end_speed"), "{}", at.detail);
+    assert!(at.detail.contains("end speed"), "{}", at.detail);
 }
 
 #[test]

@@ -190,11 +190,11 @@ fn unreachable_poses_are_refused_with_reason() {
     let far = robot
         .inverse_kinematics(&Vector4::new(0.0, 0.6, 0.2, 0.0))
         .unwrap_err();
-    assert!(far.contains("reach"), "{far}");
+    assert!(far.why.contains("reach"), "{far}");
     let high = robot
         .inverse_kinematics(&Vector4::new(0.0, 0.3, 0.5, 0.0))
         .unwrap_err();
-    assert!(high.contains("stroke"), "{high}");
+    assert!(high.why.contains("stroke"), "{high}");
 }
 
 #[test]

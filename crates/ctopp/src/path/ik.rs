@@ -101,10 +101,10 @@ fn solve_ik(kin: &dyn ToolKinematics, tool: &dyn ToolPath, s: f64) -> Result<Vec
 /// IK of `pose` (the path's pose at `s`), refusing unreachable poses.
 fn ik(kin: &dyn ToolKinematics, pose: &Vector4<f64>, s: f64) -> Result<Vector4<f64>> {
     kin.inverse_kinematics(pose)
-        .map_err(|why| Error::Unreachable {
+        .map_err(|e| Error::Unreachable {
             s,
             point: (*pose).into(),
-            why,
+            why: e.why,
         })
 }
 

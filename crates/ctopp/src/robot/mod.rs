@@ -133,6 +133,14 @@ pub struct PathCoefficients<'a> {
 /// A tool pose in position + yaw: `(x, y, z, yaw)`.
 pub type ToolPose = Vector4<f64>;
 
+/// Why inverse kinematics has no solution for a pose (which limit of the workspace it leaves).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{why}")]
+pub struct OutOfReach {
+    /// The workspace bound the pose violates, with the numbers.
+    pub why: String,
+}
+
 /// Kinematics of a 4-DOF robot whose task is tool position and yaw (a SCARA): FK, IK,
 /// the task Jacobian and `J̇ q̇`, used to map a tool path to a joint path (SPEC §3).
 pub trait ToolKinematics: Send + Sync {
@@ -142,8 +150,8 @@ pub trait ToolKinematics: Send + Sync {
     fn jacobian(&self, q: &Vector4<f64>) -> Matrix4<f64>;
     /// `J̇(q, q̇) q̇`, the velocity-product term of the task acceleration.
     fn jacobian_dot_qdot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64>;
-    /// Joint position reaching `pose`; errors (as text) say why a pose is unreachable.
-    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String>;
+    /// Joint position reaching `pose`; the error says why a pose is unreachable.
+    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, OutOfReach>;
     /// A measure in `[0, 1]` of distance from singularity at `q` (0 = singular).
     fn manipulability(&self, q: &Vector4<f64>) -> f64;
     /// The periodic joints, whose values may be shifted by 2π without changing the pose.

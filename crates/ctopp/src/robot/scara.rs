@@ -2,7 +2,7 @@
 
 use nalgebra::{Matrix4, Vector4};
 
-use super::{JointInfo, JointKind, PathCoefficients, Robot, ToolKinematics, ToolPose};
+use super::{JointInfo, JointKind, OutOfReach, PathCoefficients, Robot, ToolKinematics, ToolPose};
 use crate::error::{check_finite, check_positive, Error, Result};
 
 /// SCARA parameters; [`ScaraParams::default`] is the seed SCARA of SPEC §3.
@@ -279,27 +279,27 @@ impl ToolKinematics for Scara {
         )
     }
 
-    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String> {
+    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, OutOfReach> {
         let [l1, l2] = self.p.lengths;
         let (x, y, z, yaw) = (pose[0], pose[1], pose[2], pose[3]);
         let r2 = x * x + y * y;
         let c2 = (r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
         if !c2.is_finite() || c2.abs() > 1.0 + 1e-12 {
-            return Err(format!(
+            return Err(OutOfReach { why: format!(
                 "its horizontal distance from the base axis, {:.4} m, is outside the arm's reach [{:.4}, {:.4}] m (L₁ = {l1}, L₂ = {l2})",
                 r2.sqrt(),
                 (l1 - l2).abs(),
                 l1 + l2
-            ));
+            ) });
         }
         let t4 = z - self.p.l0;
         let (lo, hi) = self.p.stroke;
         if t4 < lo - 1e-12 || t4 > hi + 1e-12 {
-            return Err(format!(
+            return Err(OutOfReach { why: format!(
                 "its height needs θ₄ = {t4:.4} m, outside the prismatic stroke [{lo}, {hi}] m (z must lie in [{:.4}, {:.4}])",
                 self.p.l0 + lo,
                 self.p.l0 + hi
-            ));
+            ) });
         }
         // sin θ₂ and cos θ₂ without evaluating them at θ₂ = σ acos c₂.
         let c2 = c2.clamp(-1.0, 1.0);
@@ -390,7 +390,10 @@ mod tests {
         fn jacobian_dot_qdot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64> {
             self.0.jacobian_dot_qdot(q, qd)
         }
-        fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String> {
+        fn inverse_kinematics(
+            &self,
+            pose: &ToolPose,
+        ) -> std::result::Result<Vector4<f64>, OutOfReach> {
             self.0.inverse_kinematics(pose)
         }
         fn manipulability(&self, q: &Vector4<f64>) -> f64 {

@@ -64,8 +64,10 @@ impl UrdfRobot {
     pub fn from_file(path: impl AsRef<Path>, options: &UrdfOptions) -> Result<Self> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| urdf_err(&shown, format!("cannot be read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_urdf_str(&text, options).map_err(|e| match e {
             Error::Urdf { at, why } => urdf_err(format!("{shown}, {at}"), why),
             other => other,

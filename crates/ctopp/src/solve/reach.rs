@@ -29,7 +29,7 @@ use std::time::Instant;
 use super::{Certificate, SolveStatus, Solver, SolverReport};
 use crate::constraints::{Constraints, Row};
 use crate::discrete::DiscreteProblem;
-use crate::error::{Error, InfeasibleAt, LimitKind, Result};
+use crate::error::{Error, InfeasibleAt, LimitKind, Result, Stage};
 use crate::profile::Profile;
 
 /// Relative relaxation of every constraint in the backward pass.
@@ -529,13 +529,12 @@ fn greedy_step(
     next: Interval,
 ) -> Result<f64> {
     if range.is_empty() && range.lo - range.hi > 1e-9 * (1.0 + next.hi) {
-        return Err(Error::SolverFailed {
-            solver: "reachability".into(),
-            status: format!(
-                "forward pass: no admissible speed at s = {} from b = {x} (step range [{}, {}]); please report this problem",
+        return Err(Error::Numerical {
+            stage: Stage::Reachability,
+            why: format!(
+                "no admissible speed at s = {} from b = {x} (step range [{}, {}]); please report this problem",
                 cons.s()[k + 1], range.lo, range.hi
             ),
-            iterations: 0,
         });
     }
     Ok(range.hi.min(next.hi).max(next.lo))
@@ -635,16 +634,16 @@ impl Solver for Reachability {
 
     fn check(&self, problem: &DiscreteProblem) -> Result<()> {
         if !problem.problem().objective.is_time_only() {
-            return Err(Error::invalid(
-                "solver",
-                "the reachability solver minimises time only; use the SOCP (or auto) for energy or torque-variation weights",
-            ));
+            return Err(Error::Unsupported {
+                solver: self.name(),
+                why: "it minimises time only; use the SOCP (or auto) for energy or torque-variation weights".into(),
+            });
         }
         if problem.constraints().has_cones() {
-            return Err(Error::invalid(
-                "solver",
-                "the reachability solver takes linear rows only, and this problem has second-order-cone limits; use the SOCP (or auto)",
-            ));
+            return Err(Error::Unsupported {
+                solver: self.name(),
+                why: "it takes linear rows only, and this problem has second-order-cone limits; use the SOCP (or auto)".into(),
+            });
         }
         Ok(())
     }

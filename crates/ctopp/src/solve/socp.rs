@@ -22,7 +22,7 @@ use clarabel::solver::{
 use super::{locate_infeasibility, Certificate, SolveStatus, Solver, SolverReport, SolverSettings};
 use crate::constraints::Constraints;
 use crate::discrete::DiscreteProblem;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Stage, Termination};
 use crate::profile::Profile;
 
 /// Interior reference speeds² are at least this fraction of the largest one.
@@ -434,9 +434,10 @@ pub fn solve_program(
     // equilibration on top of that costs iterations (25 → 17 on the demo with energy). The
     // torque-variation rows are left to it.
     builder.equilibrate_enable(program.equilibrate);
-    let clarabel_settings = builder
-        .build()
-        .map_err(|e| Error::invalid("solver settings", e.to_string()))?;
+    let clarabel_settings = builder.build().map_err(|e| Error::Numerical {
+        stage: Stage::ConicSetup,
+        why: format!("the interior-point settings are not accepted: {e}"),
+    })?;
     let started = Instant::now();
     let mut solver = DefaultSolver::new(
         &p,
@@ -446,10 +447,9 @@ pub fn solve_program(
         &program.cones,
         clarabel_settings,
     )
-    .map_err(|e| Error::SolverFailed {
-        solver: "socp".into(),
-        status: format!("setup failed: {e}"),
-        iterations: 0,
+    .map_err(|e| Error::Numerical {
+        stage: Stage::ConicSetup,
+        why: e.to_string(),
     })?;
     solver.solve();
     let solve_time = started.elapsed();
@@ -457,18 +457,20 @@ pub fn solve_program(
     let status = match sol.status {
         SolverStatus::Solved => SolveStatus::Optimal,
         SolverStatus::AlmostSolved => SolveStatus::AlmostOptimal,
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-            return Err(Error::InfeasibleUnlocated {
-                solver: "socp".into(),
-                status: format!("{:?}", sol.status),
-            })
-        }
         other => {
-            return Err(Error::SolverFailed {
-                solver: "socp".into(),
-                status: format!("{other:?}"),
-                iterations: sol.iterations,
-            })
+            let status = termination(other);
+            return Err(if status.is_infeasible() {
+                Error::InfeasibleUnlocated {
+                    solver: "socp",
+                    status,
+                }
+            } else {
+                Error::SolverFailed {
+                    solver: "socp",
+                    status,
+                    iterations: sol.iterations,
+                }
+            });
         }
     };
     let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
@@ -483,4 +485,19 @@ pub fn solve_program(
             solve_time,
         },
     ))
+}
+
+/// Clarabel's status as the library's [`Termination`].
+fn termination(status: SolverStatus) -> Termination {
+    match status {
+        SolverStatus::PrimalInfeasible => Termination::PrimalInfeasible,
+        SolverStatus::AlmostPrimalInfeasible => Termination::AlmostPrimalInfeasible,
+        SolverStatus::DualInfeasible => Termination::DualInfeasible,
+        SolverStatus::AlmostDualInfeasible => Termination::AlmostDualInfeasible,
+        SolverStatus::MaxIterations => Termination::MaxIterations,
+        SolverStatus::MaxTime => Termination::MaxTime,
+        SolverStatus::NumericalError => Termination::NumericalError,
+        SolverStatus::InsufficientProgress => Termination::InsufficientProgress,
+        _ => Termination::Unsolved,
+    }
 }

@@ -75,7 +75,7 @@ fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
         joint: None,
         limit: LimitKind::Boundary,
         detail: format!(
-            "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower boundary.end_speed (0 stops at the end)",
+            "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower the end speed (0 stops at the end)",
             cons.b_end().sqrt()
         ),
     }
@@ -100,7 +100,7 @@ pub(super) fn start_speed(cons: &Constraints, sets: &[Interval]) -> InfeasibleAt
         joint: binding.map(|r| r.component),
         limit: LimitKind::Boundary,
         detail: format!(
-            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set boundary.start_speed accordingly",
+            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set the start speed accordingly",
             cons.b_start().sqrt(),
             if too_fast { "high" } else { "low" },
             if too_fast { "≤" } else { "≥" },
@@ -190,11 +190,12 @@ fn velocity_culprit(cons: &Constraints, planes: &[HalfPlane], k: usize) -> Optio
     let factor = (reach.lo / max).sqrt();
     let source = cons.b_max_source(k);
     let joint = source.map(|c| c.component);
+    let kind = source.map_or(LimitKind::Velocity, |c| c.kind);
     Some(Culprit {
         joint,
-        kind: source.map_or(LimitKind::Velocity, |c| c.kind),
+        kind,
         advice: format!(
-            "the velocity limit{} binds at s = {:.6}: it would have to be at least {factor:.6} times larger",
+            "the {kind} limit{} binds at s = {:.6}: it would have to be at least {factor:.6} times larger",
             joint.map_or(String::new(), |j| format!(" of joint {}", j + 1)),
             cons.s()[k]
         ),
