@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Builds the ctopp Python package into a virtual environment and runs its pytest suite.
+#
+#   python/run-tests.sh [pytest args]
+#
+# Needs Python >= 3.10 with venv and pip, and Rust; maturin, numpy, pytest and dask come from
+# PyPI. The venv is kept in the Cargo target folder (CTOPP_PY_VENV overrides it), so a second
+# run only rebuilds the extension. CTOPP_PY_NO_DASK=1 skips installing dask (its tests skip).
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(dirname "$here")"
+target="${CARGO_TARGET_DIR:-$root/target}"
+venv="${CTOPP_PY_VENV:-$target/python-venv}"
+python="${PYTHON:-python3}"
+
+if [ ! -x "$venv/bin/python" ]; then
+  "$python" -m venv "$venv"
+fi
+py="$venv/bin/python"
+# maturin's build backend runs the `maturin` executable from PATH.
+export PATH="$venv/bin:$PATH"
+extras=()
+if [ "${CTOPP_PY_NO_DASK:-0}" != 1 ]; then
+  extras+=("dask[distributed]")
+fi
+"$py" -m pip install --quiet --disable-pip-version-check "maturin>=1.9.4,<2" numpy pytest "${extras[@]}"
+# The package itself, built in release mode by maturin into the shared Cargo target folder.
+"$py" -m pip install --quiet --disable-pip-version-check --no-build-isolation --no-deps \
+  --force-reinstall "$here"
+# The CLI, which the suite runs to check that Python and the CLI give the same numbers.
+cargo build --quiet --release -p ctopp-cli --bin ctopp
+export CTOPP_CLI="$target/release/ctopp"
+
+# From tests/, so that the source folder ctopp/ (without the compiled extension) does not
+# shadow the installed package.
+cd "$here/tests"
+exec "$venv/bin/pytest" -q -p no:cacheprovider . "$@"

@@ -1,0 +1,564 @@
+//! `ctopp.Problem`: robot, path, limits, objective, boundary speeds, grid and solve settings;
+//! `Problem.solve()` and `ctopp.solve_many`.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use ctopp::robot::JointInfo;
+use ctopp::{
+    Boundary, Grid, IkPath, JointPath, LimitGuarantee, LimitPolicy, Limits, Objective, Problem,
+    SolverChoice,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::convert::optional_vector;
+use crate::errors::{anyhow_to_py, invalid, to_py};
+use crate::path::{PyJointSpline, PyToolPath};
+use crate::robot::PyRobot;
+use crate::solution::PySolution;
+use crate::solve::{self, Prepared};
+
+/// How a problem is solved and reported, besides the library problem itself.
+#[derive(Debug, Clone)]
+pub(crate) struct RunOptions {
+    pub solver: SolverChoice,
+    /// Limits held on the sampled trajectory (default), or `None` for the plain grid solution.
+    pub guarantee: Option<LimitGuarantee>,
+    /// Sample rate of the trajectory the guarantee checks and the summary reports.
+    pub rate_hz: f64,
+    /// Whether `Solution.write` draws the plots by default.
+    pub plots: bool,
+    /// Where each limit came from, for `summary["limits"]["sources"]`.
+    pub limit_sources: Vec<(String, String)>,
+    /// Things the user should know that do not stop the solve.
+    pub warnings: Vec<String>,
+}
+
+/// What a problem was made from: kept to pickle it.
+enum Origin {
+    /// `Problem(robot, path, **kwargs)`.
+    Arguments {
+        robot: Py<PyRobot>,
+        path: Py<PyAny>,
+        kwargs: Py<PyDict>,
+    },
+    /// `Problem.from_toml`: the file's text and the folder its relative paths start from.
+    Toml { text: String, base: PathBuf },
+}
+
+/// A time-optimal trajectory problem: a robot, a path, limits, an objective, boundary speeds,
+/// a grid and the solve settings.
+///
+/// - robot: a `Robot`; path: a `JointSpline` or a `ToolPath` (tool paths need a robot with
+///   tool kinematics, i.e. the SCARA).
+/// - torque: symmetric limits |τᵢ| ≤ torqueᵢ; or torque_min and torque_max. Default: the
+///   model's effort limits (the SCARA's, the URDF's `effort`).
+/// - velocity: |q̇ᵢ| ≤ velocityᵢ; default: the model's velocity limits where it has them for
+///   every joint (a URDF's), else none. acceleration: |q̈ᵢ| ≤ accelerationᵢ (default none).
+/// - energy, torque_variation: objective weights (time + energy·∫Σ τᵢ²/τ̄ᵢ² dt +
+///   torque_variation·∫Σ |τ̇ᵢ|/τ̄ᵢ dt); torque_scale: τ̄ (default max(|τ_min|, |τ_max|)).
+/// - start_speed, end_speed: path speeds ṡ at the ends (default 0: start and stop at rest).
+/// - grid_points: N + 1 points of the discretization.
+/// - solver: "auto" (reachability for time-only objectives, else the SOCP), "socp",
+///   "reachability".
+/// - guarantee: True (default) re-solves until every limit holds within `tolerance` on the
+///   trajectory sampled at `rate_hz` and on both sides of every grid point (at most
+///   `max_rounds` re-solves); False gives the plain grid solution.
+/// - position_limits: "error" or "warn" for spline waypoints outside the robot's position
+///   limits.
+///
+/// `Problem.from_toml(file)` reads the CLI's problem files. Problems are immutable and pickle.
+#[pyclass(module = "ctopp", name = "Problem", frozen)]
+pub struct PyProblem {
+    pub(crate) problem: Problem,
+    /// The robot object when it is a callback robot, remade per solve.
+    callback_robot: Option<Py<PyRobot>>,
+    pub(crate) options: Arc<RunOptions>,
+    origin: Origin,
+}
+
+#[pymethods]
+impl PyProblem {
+    #[new]
+    #[pyo3(signature = (robot, path, *, torque=None, torque_min=None, torque_max=None, velocity=None, acceleration=None, energy=0.0, torque_variation=0.0, torque_scale=None, start_speed=0.0, end_speed=0.0, grid_points=1001, solver="auto", guarantee=true, tolerance=1e-3, max_rounds=6, rate_hz=1000.0, position_limits="error"))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        robot: Bound<'_, PyRobot>,
+        path: Bound<'_, PyAny>,
+        torque: Option<Bound<'_, PyAny>>,
+        torque_min: Option<Bound<'_, PyAny>>,
+        torque_max: Option<Bound<'_, PyAny>>,
+        velocity: Option<Bound<'_, PyAny>>,
+        acceleration: Option<Bound<'_, PyAny>>,
+        energy: f64,
+        torque_variation: f64,
+        torque_scale: Option<Bound<'_, PyAny>>,
+        start_speed: f64,
+        end_speed: f64,
+        grid_points: i64,
+        solver: &str,
+        guarantee: bool,
+        tolerance: f64,
+        max_rounds: usize,
+        rate_hz: f64,
+        position_limits: &str,
+    ) -> PyResult<Self> {
+        let r = robot.get();
+        let (model, _) = r.model(py);
+        let joints = r.joints();
+        let mut warnings = Vec::new();
+        let joint_path = joint_path(
+            py,
+            model.clone(),
+            &path,
+            &joints,
+            position_limits,
+            &mut warnings,
+        )?;
+        let explicit = LimitArgs {
+            torque: optional_vector(torque.as_ref(), "limits.torque")?,
+            torque_min: optional_vector(torque_min.as_ref(), "limits.torque_min")?,
+            torque_max: optional_vector(torque_max.as_ref(), "limits.torque_max")?,
+            velocity: optional_vector(velocity.as_ref(), "limits.velocity")?,
+            acceleration: optional_vector(acceleration.as_ref(), "limits.acceleration")?,
+        };
+        let model_label = if r.is_urdf() { "URDF" } else { "robot model" };
+        let (limits, limit_sources) = build_limits(&explicit, &joints, model_label)?;
+        let torque_scale = optional_vector(torque_scale.as_ref(), "objective.torque_scale")?;
+        let points = usize::try_from(grid_points).map_err(|_| {
+            invalid(
+                "grid.points",
+                format!("must be a positive count, got {grid_points}"),
+            )
+        })?;
+        let problem = Problem {
+            robot: model,
+            path: joint_path,
+            limits,
+            objective: Objective {
+                energy,
+                torque_variation,
+                torque_scale: torque_scale.clone(),
+            },
+            boundary: Boundary {
+                start_speed,
+                end_speed,
+            },
+            grid: Grid::uniform(points).map_err(|e| to_py(py, &e))?,
+        };
+        problem.validate().map_err(|e| to_py(py, &e))?;
+        let options = RunOptions {
+            solver: parse_solver(solver)?,
+            guarantee: guarantee_settings(guarantee, tolerance, max_rounds)?,
+            rate_hz: check_rate(rate_hz)?,
+            plots: true,
+            limit_sources,
+            warnings,
+        };
+        warn_all(py, &options.warnings)?;
+        let kwargs = PyDict::new(py);
+        kwargs.set_item("torque", explicit.torque)?;
+        kwargs.set_item("torque_min", explicit.torque_min)?;
+        kwargs.set_item("torque_max", explicit.torque_max)?;
+        kwargs.set_item("velocity", explicit.velocity)?;
+        kwargs.set_item("acceleration", explicit.acceleration)?;
+        kwargs.set_item("energy", energy)?;
+        kwargs.set_item("torque_variation", torque_variation)?;
+        kwargs.set_item("torque_scale", torque_scale)?;
+        kwargs.set_item("start_speed", start_speed)?;
+        kwargs.set_item("end_speed", end_speed)?;
+        kwargs.set_item("grid_points", grid_points)?;
+        kwargs.set_item("solver", solver)?;
+        kwargs.set_item("guarantee", guarantee)?;
+        kwargs.set_item("tolerance", tolerance)?;
+        kwargs.set_item("max_rounds", max_rounds)?;
+        kwargs.set_item("rate_hz", rate_hz)?;
+        kwargs.set_item("position_limits", position_limits)?;
+        let callback_robot = r.is_callback().then(|| robot.clone().unbind());
+        Ok(PyProblem {
+            problem,
+            callback_robot,
+            options: Arc::new(options),
+            origin: Origin::Arguments {
+                robot: robot.unbind(),
+                path: path.unbind(),
+                kwargs: kwargs.unbind(),
+            },
+        })
+    }
+
+    /// Reads a problem file of the `ctopp` CLI (TOML): robot, path, limits, objective,
+    /// boundary, grid, solver, guarantee and output sections, with the CLI's defaults and its
+    /// located error messages. Relative paths in the file start from the file's folder.
+    #[staticmethod]
+    fn from_toml(py: Python<'_>, file: PathBuf) -> PyResult<Self> {
+        let text = std::fs::read_to_string(&file).map_err(|e| {
+            invalid(
+                "problem file",
+                format!("cannot read {}: {e}", file.display()),
+            )
+        })?;
+        let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml_text(py, text, base, Some(&file))
+    }
+
+    /// The same as `from_toml`, from the file's text; relative paths start from `base`.
+    #[staticmethod]
+    #[pyo3(signature = (text, base=None))]
+    fn from_toml_str(py: Python<'_>, text: String, base: Option<PathBuf>) -> PyResult<Self> {
+        Self::from_toml_text(py, text, base.unwrap_or_else(|| PathBuf::from(".")), None)
+    }
+
+    /// Solves: returns a `Solution`, or raises `InfeasibleError` (with .s, .joint, .limit),
+    /// `PathError`, `SolverError`, or the exception a callback robot's function raised.
+    /// The GIL is released while the library works.
+    pub(crate) fn solve(slf: Bound<'_, Self>) -> PyResult<PySolution> {
+        let py = slf.py();
+        let prepared = slf.get().prepare(py);
+        let outcome = py.detach(|| solve::run(&prepared));
+        solve::finish(py, slf.unbind(), prepared, outcome)
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.problem.robot.dof()
+    }
+
+    /// Number of grid points (N + 1).
+    #[getter]
+    fn grid_points(&self) -> usize {
+        self.problem.grid.points().len()
+    }
+
+    /// The robot's joint names.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.problem
+            .robot
+            .joints()
+            .into_iter()
+            .map(|j| j.name)
+            .collect()
+    }
+
+    /// The limits used, as a dict (torque_min, torque_max, velocity, acceleration, sources).
+    #[getter]
+    fn limits<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let l = &self.problem.limits;
+        let d = PyDict::new(py);
+        d.set_item("torque_min", l.torque_min.clone())?;
+        d.set_item("torque_max", l.torque_max.clone())?;
+        d.set_item("velocity", l.velocity.clone())?;
+        d.set_item("acceleration", l.acceleration.clone())?;
+        let sources = PyDict::new(py);
+        for (k, v) in &self.options.limit_sources {
+            sources.set_item(k, v)?;
+        }
+        d.set_item("sources", sources)?;
+        Ok(d)
+    }
+
+    /// Warnings found while building the problem (also issued with `warnings.warn`).
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.options.warnings.clone()
+    }
+
+    /// (q, q', q'') of the joint path at path parameter s, as numpy arrays.
+    fn path_eval<'py>(&self, py: Python<'py>, s: f64) -> PyResult<crate::convert::Triple<'py>> {
+        crate::path::eval_joint_path(py, self.problem.path.as_ref(), s)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Problem(<{} joints>, grid_points={}, solver={:?}, guarantee={})",
+            self.problem.robot.dof(),
+            self.problem.grid.points().len(),
+            self.options.solver,
+            self.options.guarantee.is_some()
+        )
+    }
+
+    /// Pickles as the construction arguments, or as the problem file's text and folder (files
+    /// the problem file names, such as a URDF, must exist where it is unpickled).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let ctopp_module = py.import("ctopp")?;
+        match &self.origin {
+            Origin::Arguments {
+                robot,
+                path,
+                kwargs,
+            } => {
+                let restore = ctopp_module.getattr("_restore_problem")?;
+                let args = PyTuple::new(
+                    py,
+                    [
+                        robot.bind(py).clone().into_any(),
+                        path.bind(py).clone(),
+                        kwargs.bind(py).clone().into_any(),
+                    ],
+                )?;
+                PyTuple::new(py, [restore, args.into_any()])
+            }
+            Origin::Toml { text, base } => {
+                let restore = py.get_type::<PyProblem>().getattr("from_toml_str")?;
+                let args = PyTuple::new(
+                    py,
+                    [
+                        text.clone().into_pyobject(py)?.into_any(),
+                        base.clone().into_pyobject(py)?.into_any(),
+                    ],
+                )?;
+                PyTuple::new(py, [restore, args.into_any()])
+            }
+        }
+    }
+}
+
+impl PyProblem {
+    fn from_toml_text(
+        py: Python<'_>,
+        text: String,
+        base: PathBuf,
+        file: Option<&Path>,
+    ) -> PyResult<Self> {
+        let parsed = ctopp_cli::problem_file::parse(&text, &base);
+        let loaded = match file {
+            Some(f) => {
+                use anyhow::Context;
+                parsed.with_context(|| format!("in problem file {}", f.display()))
+            }
+            None => parsed,
+        }
+        .map_err(|e| anyhow_to_py(py, &e))?;
+        let o = loaded.options;
+        let options = RunOptions {
+            solver: o.solver,
+            guarantee: o.guarantee,
+            rate_hz: o.rate_hz,
+            plots: o.plots,
+            limit_sources: o.limit_sources,
+            warnings: o.warnings,
+        };
+        warn_all(py, &options.warnings)?;
+        Ok(PyProblem {
+            problem: loaded.problem,
+            callback_robot: None,
+            options: Arc::new(options),
+            origin: Origin::Toml { text, base },
+        })
+    }
+
+    /// The library problem to solve now, with a fresh callback robot where there is one.
+    pub(crate) fn prepare(&self, py: Python<'_>) -> Prepared {
+        let mut problem = self.problem.clone();
+        let callback = self.callback_robot.as_ref().and_then(|r| {
+            let (model, callback) = r.get().model(py);
+            problem.robot = model;
+            callback
+        });
+        Prepared {
+            problem,
+            callback,
+            options: self.options.clone(),
+        }
+    }
+}
+
+/// The joint path of `path` (a JointSpline, or a ToolPath through the robot's IK).
+fn joint_path(
+    py: Python<'_>,
+    robot: Arc<dyn ctopp::Robot>,
+    path: &Bound<'_, PyAny>,
+    joints: &[JointInfo],
+    position_limits: &str,
+    warnings: &mut Vec<String>,
+) -> PyResult<Arc<dyn JointPath>> {
+    if let Ok(spline) = path.cast::<PyJointSpline>() {
+        let spline = spline.get().path.clone();
+        let policy = match position_limits {
+            "error" => LimitPolicy::Error,
+            "warn" => LimitPolicy::Warn,
+            other => {
+                return Err(invalid(
+                    "path.position_limits",
+                    format!("must be \"error\" or \"warn\", got \"{other}\""),
+                ))
+            }
+        };
+        if spline.dof() != joints.len() {
+            return Err(invalid(
+                "path.waypoints",
+                format!(
+                    "have {} joint values each but the robot has {} joints",
+                    spline.dof(),
+                    joints.len()
+                ),
+            ));
+        }
+        for v in spline
+            .check_waypoints(joints, policy)
+            .map_err(|e| to_py(py, &e))?
+        {
+            warnings.push(format!("waypoint at s = {:.6}: {v}", v.s));
+        }
+        for v in spline.position_violations(joints) {
+            warnings.push(format!("the path leaves the position limits: {v}"));
+        }
+        return Ok(spline);
+    }
+    if let Ok(tool) = path.cast::<PyToolPath>() {
+        let ik = IkPath::new(robot, tool.get().path.clone()).map_err(|e| to_py(py, &e))?;
+        return Ok(Arc::new(ik));
+    }
+    Err(invalid(
+        "path",
+        "must be a ctopp.JointSpline or a ctopp.ToolPath",
+    ))
+}
+
+/// Limits given as arguments (each optional).
+struct LimitArgs {
+    torque: Option<Vec<f64>>,
+    torque_min: Option<Vec<f64>>,
+    torque_max: Option<Vec<f64>>,
+    velocity: Option<Vec<f64>>,
+    acceleration: Option<Vec<f64>>,
+}
+
+/// The limits, with the model's effort and velocity limits where none are given (as the CLI
+/// does), and where each came from.
+fn build_limits(
+    l: &LimitArgs,
+    joints: &[JointInfo],
+    model: &str,
+) -> PyResult<(Limits, Vec<(String, String)>)> {
+    let given = "Problem argument".to_string();
+    let model_source = |what: &str| {
+        if model == "URDF" {
+            format!("URDF {what}")
+        } else {
+            model.to_string()
+        }
+    };
+    let mut sources = Vec::new();
+    let mut limits =
+        match (&l.torque, &l.torque_min, &l.torque_max) {
+            (Some(t), None, None) => {
+                if let Some(i) = t.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+                    return Err(invalid(
+                        &format!("limits.torque[{i}]"),
+                        format!(
+                            "a symmetric torque limit must be a finite number > 0, got {}",
+                            t[i]
+                        ),
+                    ));
+                }
+                sources.push(("torque".into(), given.clone()));
+                Limits::symmetric(t)
+            }
+            (None, Some(lo), Some(hi)) => {
+                sources.push(("torque".into(), given.clone()));
+                Limits {
+                    torque_min: lo.clone(),
+                    torque_max: hi.clone(),
+                    velocity: None,
+                    acceleration: None,
+                }
+            }
+            (None, None, None) => {
+                let efforts = joints
+                    .iter()
+                    .map(|j| {
+                        j.effort.ok_or_else(|| {
+                            invalid(
+                                "limits.torque",
+                                format!(
+                                "is required: the robot model gives no effort limit for joint `{}`",
+                                j.name
+                            ),
+                            )
+                        })
+                    })
+                    .collect::<PyResult<Vec<f64>>>()?;
+                sources.push(("torque".into(), model_source("effort")));
+                Limits::symmetric(&efforts)
+            }
+            _ => return Err(invalid(
+                "limits.torque",
+                "give either `torque` (symmetric) or both `torque_min` and `torque_max`, not a mix",
+            )),
+        };
+    if let Some(v) = &l.velocity {
+        sources.push(("velocity".into(), given.clone()));
+        limits.velocity = Some(v.clone());
+    } else if let Some(v) = joints
+        .iter()
+        .map(|j| j.velocity)
+        .collect::<Option<Vec<f64>>>()
+    {
+        sources.push(("velocity".into(), model_source("velocity")));
+        limits.velocity = Some(v);
+    }
+    if let Some(a) = &l.acceleration {
+        sources.push(("acceleration".into(), given));
+        limits.acceleration = Some(a.clone());
+    }
+    Ok((limits, sources))
+}
+
+fn parse_solver(name: &str) -> PyResult<SolverChoice> {
+    match name {
+        "auto" => Ok(SolverChoice::Auto),
+        "socp" => Ok(SolverChoice::Socp),
+        "reachability" => Ok(SolverChoice::Reachability),
+        other => Err(invalid(
+            "solver",
+            format!("unknown solver \"{other}\"; use \"auto\", \"socp\" or \"reachability\""),
+        )),
+    }
+}
+
+fn guarantee_settings(
+    enabled: bool,
+    tolerance: f64,
+    max_rounds: usize,
+) -> PyResult<Option<LimitGuarantee>> {
+    if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 0.5) {
+        return Err(invalid(
+            "guarantee.tolerance",
+            format!("is the allowed relative excess over a limit, in (0, 0.5); got {tolerance}"),
+        ));
+    }
+    Ok(enabled.then_some(LimitGuarantee {
+        tolerance,
+        max_rounds,
+    }))
+}
+
+/// A positive, finite sample rate.
+pub(crate) fn check_rate(rate_hz: f64) -> PyResult<f64> {
+    if rate_hz.is_finite() && rate_hz > 0.0 {
+        Ok(rate_hz)
+    } else {
+        Err(invalid(
+            "output.rate_hz",
+            format!("must be a positive number of samples per second, got {rate_hz}"),
+        ))
+    }
+}
+
+/// Issues each warning with Python's `warnings.warn` (UserWarning).
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    if warnings.is_empty() {
+        return Ok(());
+    }
+    let warn = py.import("warnings")?.getattr("warn")?;
+    for w in warnings {
+        warn.call1((format!("ctopp: {w}"),))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,3 @@
+def test_import():
+    import ctopp
+    assert ctopp.Problem
