@@ -34,4 +34,4 @@ export CTOPP_CLI="$target/release/ctopp"
 # From tests/, so that the source folder ctopp/ (without the compiled extension) does not
 # shadow the installed package.
 cd "$here/tests"
-exec "$venv/bin/pytest" -q -p no:cacheprovider . "$@"
+exec "$venv/bin/pytest" -q -p no:cacheprovider "$@"

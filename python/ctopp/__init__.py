@@ -83,3 +83,7 @@ def _restore_tool_path(state):
 
 def _restore_problem(robot, path, kwargs):
     return Problem(robot, path, **kwargs)
+
+
+def _restore_toml_problem(text, base, guarantee):
+    return Problem.from_toml_str(text, base, guarantee=guarantee)

@@ -44,7 +44,11 @@ enum Origin {
         kwargs: Py<PyDict>,
     },
     /// `Problem.from_toml`: the file's text and the folder its relative paths start from.
-    Toml { text: String, base: PathBuf },
+    Toml {
+        text: String,
+        base: PathBuf,
+        guarantee: Option<bool>,
+    },
 }
 
 /// A time-optimal trajectory problem: a robot, a path, limits, an objective, boundary speeds,
@@ -192,8 +196,11 @@ impl PyProblem {
     /// Reads a problem file of the `ctopp` CLI (TOML): robot, path, limits, objective,
     /// boundary, grid, solver, guarantee and output sections, with the CLI's defaults and its
     /// located error messages. Relative paths in the file start from the file's folder.
+    /// `guarantee=False` gives the plain grid solution (the CLI's `--plain`), whatever the
+    /// file says.
     #[staticmethod]
-    fn from_toml(py: Python<'_>, file: PathBuf) -> PyResult<Self> {
+    #[pyo3(signature = (file, *, guarantee=None))]
+    fn from_toml(py: Python<'_>, file: PathBuf, guarantee: Option<bool>) -> PyResult<Self> {
         let text = std::fs::read_to_string(&file).map_err(|e| {
             invalid(
                 "problem file",
@@ -201,14 +208,20 @@ impl PyProblem {
             )
         })?;
         let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_toml_text(py, text, base, Some(&file))
+        Self::from_toml_text(py, text, base, Some(&file), guarantee)
     }
 
     /// The same as `from_toml`, from the file's text; relative paths start from `base`.
     #[staticmethod]
-    #[pyo3(signature = (text, base=None))]
-    fn from_toml_str(py: Python<'_>, text: String, base: Option<PathBuf>) -> PyResult<Self> {
-        Self::from_toml_text(py, text, base.unwrap_or_else(|| PathBuf::from(".")), None)
+    #[pyo3(signature = (text, base=None, *, guarantee=None))]
+    fn from_toml_str(
+        py: Python<'_>,
+        text: String,
+        base: Option<PathBuf>,
+        guarantee: Option<bool>,
+    ) -> PyResult<Self> {
+        let base = base.unwrap_or_else(|| PathBuf::from("."));
+        Self::from_toml_text(py, text, base, None, guarantee)
     }
 
     /// Solves: returns a `Solution`, or raises `InfeasibleError` (with .s, .joint, .limit),
@@ -303,13 +316,18 @@ impl PyProblem {
                 )?;
                 PyTuple::new(py, [restore, args.into_any()])
             }
-            Origin::Toml { text, base } => {
-                let restore = py.get_type::<PyProblem>().getattr("from_toml_str")?;
+            Origin::Toml {
+                text,
+                base,
+                guarantee,
+            } => {
+                let restore = ctopp_module.getattr("_restore_toml_problem")?;
                 let args = PyTuple::new(
                     py,
                     [
                         text.clone().into_pyobject(py)?.into_any(),
                         base.clone().into_pyobject(py)?.into_any(),
+                        guarantee.into_pyobject(py)?.into_any(),
                     ],
                 )?;
                 PyTuple::new(py, [restore, args.into_any()])
@@ -324,6 +342,7 @@ impl PyProblem {
         text: String,
         base: PathBuf,
         file: Option<&Path>,
+        guarantee: Option<bool>,
     ) -> PyResult<Self> {
         let parsed = ctopp_cli::problem_file::parse(&text, &base);
         let loaded = match file {
@@ -337,7 +356,7 @@ impl PyProblem {
         let o = loaded.options;
         let options = RunOptions {
             solver: o.solver,
-            guarantee: o.guarantee,
+            guarantee: o.guarantee.filter(|_| guarantee != Some(false)),
             rate_hz: o.rate_hz,
             plots: o.plots,
             limit_sources: o.limit_sources,
@@ -348,7 +367,11 @@ impl PyProblem {
             problem: loaded.problem,
             callback_robot: None,
             options: Arc::new(options),
-            origin: Origin::Toml { text, base },
+            origin: Origin::Toml {
+                text,
+                base,
+                guarantee,
+            },
         })
     }
 
