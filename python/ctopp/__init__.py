@@ -15,6 +15,8 @@ exceptions: Error (a ValueError) and its subclasses InfeasibleError, PathError, 
 SolverError.
 """
 
+import warnings
+
 from ._ctopp import (
     Error,
     InfeasibleError,
@@ -82,8 +84,13 @@ def _restore_tool_path(state):
 
 
 def _restore_problem(robot, path, kwargs):
-    return Problem(robot, path, **kwargs)
+    # Warnings were issued where the problem was made (and stay in problem.warnings).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Problem(robot, path, **kwargs)
 
 
 def _restore_toml_problem(text, base, guarantee):
-    return Problem.from_toml_str(text, base, guarantee=guarantee)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return Problem.from_toml_str(text, base, guarantee=guarantee)
