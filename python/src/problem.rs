@@ -559,6 +559,8 @@ fn guarantee_settings(
     Ok(enabled.then_some(LimitGuarantee {
         tolerance,
         max_rounds,
+        // Set from the problem's rate_hz when solving.
+        ..LimitGuarantee::default()
     }))
 }
 

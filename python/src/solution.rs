@@ -51,14 +51,15 @@ struct Live {
 
 impl PySolution {
     pub(crate) fn live(problem: Py<PyProblem>, prepared: Prepared, solved: Solved) -> Self {
-        let report = &solved.solution.report;
+        let report = solved.solution.report();
+        let terms = solved.solution.terms();
         let data = SolutionData {
-            duration: solved.solution.terms.duration,
-            objective: solved.solution.terms.total,
+            duration: terms.duration,
+            objective: terms.total,
             status: status_token(&report.status),
             solver: report.solver.to_string(),
             iterations: report.iterations,
-            profile: solved.solution.profile.clone(),
+            profile: solved.solution.profile().clone(),
             summary: solved.summary_json.clone(),
             live: Some(Live { prepared, solved }),
         };
@@ -118,7 +119,7 @@ impl PySolution {
     /// Grid points s_k (N + 1).
     #[getter]
     fn s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.data.profile.s)
+        array1(py, self.data.profile.s())
     }
 
     /// Path speed ṡ at the grid points (N + 1).
@@ -130,13 +131,13 @@ impl PySolution {
     /// Path acceleration s̈ on each interval [s_k, s_k+1] (N values).
     #[getter]
     fn sdd<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.data.profile.a)
+        array1(py, self.data.profile.a())
     }
 
     /// b = ṡ² at the grid points (N + 1), the solver's variable.
     #[getter]
     fn b<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        array1(py, &self.data.profile.b)
+        array1(py, self.data.profile.b())
     }
 
     /// Time at the grid points (N + 1), from t = 0.
@@ -222,7 +223,7 @@ impl PySolution {
             self.data.duration,
             self.data.status,
             self.data.solver,
-            self.data.profile.s.len()
+            self.data.profile.s().len()
         )
     }
 
@@ -234,9 +235,8 @@ impl PySolution {
         state.set_item("status", &self.data.status)?;
         state.set_item("solver", &self.data.solver)?;
         state.set_item("iterations", self.data.iterations)?;
-        state.set_item("s", array1(py, &self.data.profile.s))?;
-        state.set_item("b", array1(py, &self.data.profile.b))?;
-        state.set_item("a", array1(py, &self.data.profile.a))?;
+        state.set_item("s", array1(py, self.data.profile.s()))?;
+        state.set_item("b", array1(py, self.data.profile.b()))?;
         state.set_item("summary", &self.data.summary)?;
         let restore = py.get_type::<PySolution>().getattr("_restore")?;
         let args = PyTuple::new(
@@ -254,17 +254,9 @@ impl PySolution {
                 .get_item(key)?
                 .ok_or_else(|| invalid("solution state", format!("misses `{key}`")))
         };
-        let profile = Profile {
-            s: vector(&item("s")?, "s")?,
-            b: vector(&item("b")?, "b")?,
-            a: vector(&item("a")?, "a")?,
-        };
-        if profile.b.len() != profile.s.len() || profile.a.len() + 1 != profile.s.len() {
-            return Err(invalid(
-                "solution state",
-                "s, b and a do not match in length",
-            ));
-        }
+        // Library profiles are made from b (a follows), so this gives the same profile.
+        let profile = Profile::from_b(vector(&item("s")?, "s")?, vector(&item("b")?, "b")?)
+            .map_err(|e| to_py(state.py(), &e))?;
         let data = SolutionData {
             duration: item("duration")?.extract()?,
             objective: item("objective")?.extract()?,
@@ -333,10 +325,10 @@ impl PyTrajectory {
             s: array1(py, &tr.s).unbind(),
             sd: array1(py, &tr.sd).unbind(),
             sdd: array1(py, &tr.sdd).unbind(),
-            q: array2(py, &tr.q, n)?.unbind(),
-            qd: array2(py, &tr.qd, n)?.unbind(),
-            qdd: array2(py, &tr.qdd, n)?.unbind(),
-            tau: array2(py, &tr.tau, n)?.unbind(),
+            q: array2(py, tr.q.as_slice(), n)?.unbind(),
+            qd: array2(py, tr.qd.as_slice(), n)?.unbind(),
+            qdd: array2(py, tr.qdd.as_slice(), n)?.unbind(),
+            tau: array2(py, tr.tau.as_slice(), n)?.unbind(),
             dof: n,
         })
     }

@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use ctopp::{GuaranteeReport, Problem, Solution, SolverSettings, Trajectory};
+use ctopp::{LimitGuarantee, Problem, Solution, SolverSettings, Trajectory};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use rayon::prelude::*;
@@ -38,19 +38,24 @@ pub(crate) fn run(p: &Prepared) -> ctopp::Result<Solved> {
         solver: p.options.solver,
         ..SolverSettings::default()
     };
-    let rate = p.options.rate_hz;
-    let (solution, trajectory, guarantee) = match &p.options.guarantee {
+    let solver = settings.solver();
+    let rate_hz = p.options.rate_hz;
+    let discrete = Arc::new(p.problem.discretize()?);
+    let (solution, trajectory) = match &p.options.guarantee {
         Some(g) => {
-            let (s, t, r) = ctopp::solve_within_limits(&p.problem, &settings, g, rate)?;
-            (s, t, Some(r))
+            let g = LimitGuarantee {
+                rate_hz,
+                ..g.clone()
+            };
+            ctopp::solve_within_limits(discrete, solver.as_ref(), &g)?
         }
         None => {
-            let s = ctopp::solve(&p.problem, &settings)?;
-            let t = s.trajectory(&p.problem, rate)?;
-            (s, t, None)
+            let s = Solution::solve(discrete, solver.as_ref(), None)?;
+            let t = s.trajectory(rate_hz)?;
+            (s, t)
         }
     };
-    let summary = build_summary(p, &solution, &trajectory, guarantee.as_ref());
+    let summary = build_summary(p, &solution, &trajectory);
     // The summary holds numbers, strings and vectors only: serialising it cannot fail (and a
     // failure would still leave the solution usable).
     let summary_json =
@@ -69,7 +74,6 @@ fn build_summary(
     p: &Prepared,
     solution: &Solution,
     trajectory: &Trajectory,
-    guarantee: Option<&GuaranteeReport>,
 ) -> ctopp_cli::output::Summary {
     let mut summary = ctopp_cli::output::Summary::new(
         &p.problem,
@@ -78,7 +82,9 @@ fn build_summary(
         p.options.rate_hz,
         &p.options.limit_sources,
     );
-    summary.guarantee = guarantee.map(ctopp_cli::output::GuaranteeSummary::from);
+    summary.guarantee = solution
+        .guarantee()
+        .map(ctopp_cli::output::GuaranteeSummary::from);
     summary.warnings = p.options.warnings.clone();
     summary
 }
