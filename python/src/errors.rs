@@ -99,8 +99,8 @@ pub fn to_py_with_message(py: Python<'_>, e: &ctopp::Error, message: String) -> 
             py,
             SolverError::new_err(message),
             &[
-                ("solver", any(py, solver.clone())),
-                ("status", any(py, status.clone())),
+                ("solver", any(py, solver.to_string())),
+                ("status", any(py, status.to_string())),
             ],
         ),
         E::InvalidInput { field, .. } => with_attrs(
@@ -108,6 +108,12 @@ pub fn to_py_with_message(py: Python<'_>, e: &ctopp::Error, message: String) -> 
             Error::new_err(message),
             &[("field", any(py, field.clone()))],
         ),
+        E::ToolPose { s, position, .. } => with_attrs(
+            py,
+            PathError::new_err(message),
+            &[("s", any(py, *s)), ("point", any(py, position.to_vec()))],
+        ),
+        _ => Error::new_err(message),
     }
 }
 

@@ -490,6 +490,7 @@ fn build_limits(
                     torque_max: hi.clone(),
                     velocity: None,
                     acceleration: None,
+                    tool: ctopp::ToolLimits::default(),
                 }
             }
             (None, None, None) => {
