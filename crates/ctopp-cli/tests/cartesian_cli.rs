@@ -80,7 +80,7 @@ fn cartesian_examples_run_and_write_the_tool_motion() {
             .unwrap();
         let got = plain["duration"].as_f64().unwrap();
         assert!(
-            (got - peer).abs() < 1e-3 * peer,
+            (got - peer).abs() < 1e-6 * peer,
             "{name}: {got} vs peer {peer}"
         );
         let (summary, tool) = solve_example(name, &[]);
