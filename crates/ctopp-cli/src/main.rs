@@ -141,7 +141,7 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", problem_file::EXAMPLE);
             Ok(())
         }
-        Command::Bench { sizes, repeats } => bench::run(&sizes, repeats),
+        Command::Bench { sizes, repeats } => bench::print(&sizes, repeats),
     }
 }
 

@@ -15,7 +15,6 @@
 //! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
-pub mod bench;
 pub mod constraints;
 pub mod discrete;
 pub mod error;

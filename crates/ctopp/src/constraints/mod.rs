@@ -344,9 +344,10 @@ impl Constraints {
         reference: Option<&[f64]>,
     ) -> Result<Self> {
         let intervals = samples.intervals();
-        let mut rows = Vec::with_capacity(intervals * 2 * samples.dof);
+        let mut rows = Vec::new();
         let mut row_start = Vec::with_capacity(intervals + 1);
         let (mut cones, mut cone_start) = (Vec::new(), Vec::with_capacity(intervals + 1));
+        let with_cones: Vec<bool> = set.iter().map(|c| c.has_cones()).collect();
         for k in 0..intervals {
             row_start.push(rows.len());
             cone_start.push(cones.len());
@@ -354,9 +355,15 @@ impl Constraints {
                 let before = rows.len();
                 c.rows(samples, k, reference, &mut rows)?;
                 keep_speed_dependent(&mut rows, before, source, c.as_ref(), samples.s_mid[k])?;
-                let before = cones.len();
-                c.cones(samples, k, &mut cones)?;
-                cones[before..].iter_mut().for_each(|r| r.source = source);
+                if with_cones[source] {
+                    let before = cones.len();
+                    c.cones(samples, k, &mut cones)?;
+                    cones[before..].iter_mut().for_each(|r| r.source = source);
+                }
+            }
+            if k == 0 {
+                // every interval has about as many rows as the first: allocate once
+                rows.reserve(rows.len() * intervals);
             }
         }
         row_start.push(rows.len());
