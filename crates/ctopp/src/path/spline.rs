@@ -132,23 +132,32 @@ impl JointSplinePath {
     /// Parses CSV text of rows `s, q1, …, qn` (a header row and `#` comments allowed).
     pub fn from_csv_str(text: &str, ends: SplineEnds) -> Result<Self> {
         let (mut s, mut q) = (Vec::new(), Vec::new());
-        for (i, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map_or(0, |p| p.line());
+                Error::invalid(format!("path file line {line}"), e.to_string())
+            })?;
+            let line = record.position().map_or(0, |p| p.line());
+            let at = || format!("path file line {line}");
+            if record.iter().all(str::is_empty) {
                 continue;
             }
-            let at = || format!("path file line {}", i + 1);
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
             let parsed: std::result::Result<Vec<f64>, _> =
-                cells.iter().map(|c| c.parse::<f64>()).collect();
+                record.iter().map(|c| c.parse::<f64>()).collect();
             let row = match parsed {
                 Ok(row) => row,
-                Err(_) if s.is_empty() && q.is_empty() && cells[0] == "s" => continue,
+                Err(_) if s.is_empty() && q.is_empty() && &record[0] == "s" => continue,
                 Err(_) => {
-                    let bad = cells
+                    let bad = record
                         .iter()
                         .find(|c| c.parse::<f64>().is_err())
-                        .unwrap_or(&"");
+                        .unwrap_or("");
                     return Err(Error::invalid(at(), format!("`{bad}` is not a number (rows are `s, q1, …, qn`; only the first row may be a header starting with `s`)")));
                 }
             };
@@ -279,18 +288,28 @@ impl JointSplinePath {
         out
     }
 
+    /// Knots, width, end second derivatives and end values of joint `j` on segment `seg`.
+    fn segment(&self, seg: usize, j: usize) -> Segment {
+        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
+        let at = |v: &[f64], k: usize| v[k * self.dof + j];
+        Segment {
+            u0,
+            u1,
+            h: u1 - u0,
+            m: (at(&self.second, seg), at(&self.second, seg + 1)),
+            y: (at(&self.values, seg), at(&self.values, seg + 1)),
+        }
+    }
+
     /// `(s_min, min, s_max, max)` of joint `j` on segment `seg`.
     fn segment_range(&self, seg: usize, j: usize) -> (f64, f64, f64, f64) {
-        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
-        let h = u1 - u0;
-        let (m0, m1) = (
-            self.second[seg * self.dof + j],
-            self.second[(seg + 1) * self.dof + j],
-        );
-        let (y0, y1) = (
-            self.values[seg * self.dof + j],
-            self.values[(seg + 1) * self.dof + j],
-        );
+        let Segment {
+            u0,
+            h,
+            m: (m0, m1),
+            y: (y0, y1),
+            ..
+        } = self.segment(seg, j);
         // y'(u0 + B h) = a B² + b B + c.
         let (a, b, c) = (
             0.5 * h * (m1 - m0),
@@ -323,17 +342,14 @@ impl JointSplinePath {
 
     /// `(q, q', q'')` of joint `j` at `s` on segment `seg`.
     fn value(&self, seg: usize, j: usize, s: f64) -> (f64, f64, f64) {
-        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
-        let h = u1 - u0;
+        let Segment {
+            u0,
+            u1,
+            h,
+            m: (m0, m1),
+            y: (y0, y1),
+        } = self.segment(seg, j);
         let (a, b) = ((u1 - s) / h, (s - u0) / h);
-        let (m0, m1) = (
-            self.second[seg * self.dof + j],
-            self.second[(seg + 1) * self.dof + j],
-        );
-        let (y0, y1) = (
-            self.values[seg * self.dof + j],
-            self.values[(seg + 1) * self.dof + j],
-        );
         let q = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
         let dq =
             (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0 + (3.0 * b * b - 1.0) / 6.0 * h * m1;
@@ -469,4 +485,14 @@ fn second_derivatives(u: &[f64], y: &[f64], ends: SplineEnds) -> Vec<f64> {
         m[i] = (rhs[i] - sup[i] * m[i + 1]) / diag[i];
     }
     m
+}
+
+/// One joint's cubic on one segment: knots `u0 < u1`, `h = u1 − u0`, second derivatives `m`
+/// and values `y` at the two ends.
+struct Segment {
+    u0: f64,
+    u1: f64,
+    h: f64,
+    m: (f64, f64),
+    y: (f64, f64),
 }

@@ -58,14 +58,9 @@ enum Origin {
 }
 
 impl HalfPlane {
-    /// Loosens the half-plane by the relative amount `eps` (valid for `x, y ≥ 0`).
-    fn relaxed(self, eps: f64) -> Self {
-        HalfPlane {
-            nx: self.nx - eps * self.nx.abs(),
-            ny: self.ny - eps * self.ny.abs(),
-            r: self.r + eps * self.r.abs(),
-            ..self
-        }
+    /// The plane `p` tagged with `origin`.
+    fn tagged([nx, ny, r]: Plane, origin: Origin) -> Self {
+        HalfPlane { nx, ny, r, origin }
     }
 }
 
@@ -103,18 +98,10 @@ impl Scratch {
         self.planes.clear();
         let half_inv = 0.5 / cons.ds()[k];
         for (index, row) in cons.interval_rows(k).iter().enumerate() {
-            let (p, q) = row_in_xy(row, half_inv);
-            for (upper, sign, bound) in [(true, 1.0, row.hi), (false, -1.0, -row.lo)] {
-                if bound.is_finite() {
-                    let origin = Origin::Row { index, upper };
-                    let plane = HalfPlane {
-                        nx: sign * p,
-                        ny: sign * q,
-                        r: bound,
-                        origin,
-                    };
-                    self.planes.push(plane.relaxed(eps));
-                }
+            for (upper, plane) in row_planes(row, half_inv) {
+                let origin = Origin::Row { index, upper };
+                self.planes
+                    .push(HalfPlane::tagged(loosen(plane, eps), origin));
             }
         }
         let origin = Origin::SpeedBox;
@@ -153,6 +140,16 @@ impl Scratch {
             });
         }
     }
+}
+
+/// The row's half-planes `±(p x + q y) ≤ ±bound` for its finite bounds, tagged upper (`hi`)
+/// or lower (`lo`), unrelaxed.
+fn row_planes(row: &Row, half_inv: f64) -> impl Iterator<Item = (bool, Plane)> {
+    let (p, q) = row_in_xy(row, half_inv);
+    [(true, 1.0, row.hi), (false, -1.0, -row.lo)]
+        .into_iter()
+        .filter(|(_, _, bound)| bound.is_finite())
+        .map(move |(upper, sign, bound)| (upper, [sign * p, sign * q, bound]))
 }
 
 /// Coefficients `(p, q)` of a row as `p x + q y` (`half_inv = 1/(2Δs)`).
@@ -296,12 +293,8 @@ impl Planes {
             out.lower.push(out.planes.len());
             uppers.clear();
             for row in cons.interval_rows(k) {
-                let (p, q) = row_in_xy(row, half_inv);
-                for (sign, bound) in [(1.0, row.hi), (-1.0, -row.lo)] {
-                    if !bound.is_finite() {
-                        continue;
-                    }
-                    let plane = loosen([sign * p, sign * q, bound], eps);
+                for (_, plane) in row_planes(row, half_inv) {
+                    let plane = loosen(plane, eps);
                     if plane[1] < 0.0 {
                         out.planes.push(plane);
                     } else if plane[1] > 0.0 {
