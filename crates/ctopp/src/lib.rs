@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # ctopp — time-optimal trajectories along a path by convex optimization
 //!
 //! Data flows one way (see `SPEC.md` for the math), one module per stage:

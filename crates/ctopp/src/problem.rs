@@ -137,7 +137,9 @@ impl Objective {
 /// Path speeds `ṡ` at the two ends (usually zero: start and stop at rest).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Boundary {
+    /// `ṡ` at `s = 0`.
     pub start_speed: f64,
+    /// `ṡ` at `s = 1`.
     pub end_speed: f64,
 }
 

@@ -16,7 +16,12 @@ pub enum Controller {
     /// The feed-forward torques `τ(t)` of the trajectory alone.
     OpenLoop,
     /// `τ = M(q)(q̈_d + k_d ė + k_p e) + h(q, q̇)`, `e = q_d − q`.
-    ComputedTorque { kp: f64, kd: f64 },
+    ComputedTorque {
+        /// Position gain `k_p` (1/s²).
+        kp: f64,
+        /// Velocity gain `k_d` (1/s).
+        kd: f64,
+    },
 }
 
 impl Controller {
@@ -36,6 +41,7 @@ pub struct SimulationSettings {
     pub step: f64,
     /// Record the tracking error every this many seconds.
     pub record_every: f64,
+    /// The torque law.
     pub controller: Controller,
 }
 
@@ -52,17 +58,23 @@ impl Default for SimulationSettings {
 /// Tracking figures of one simulation.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SimulationReport {
+    /// The torque law simulated.
     pub controller: Controller,
+    /// RK4 step (s).
     pub step: f64,
-    /// Record times and the joint-space error `‖q − q_d‖` there.
+    /// Record times.
     pub t: Vec<f64>,
+    /// The joint-space error `‖q − q_d‖` at the record times.
     pub joint_error: Vec<f64>,
     /// Tool position error `‖p(q) − p(q_d)‖` (m), for robots with tool kinematics.
     pub tool_error: Option<Vec<f64>>,
+    /// Largest joint-space error.
     pub max_joint_error: f64,
+    /// Largest tool position error (m).
     pub max_tool_error: Option<f64>,
-    /// At the end: `‖q − q_d‖` and `‖q̇ − q̇_d‖`.
+    /// `‖q − q_d‖` at the end.
     pub end_position_error: f64,
+    /// `‖q̇ − q̇_d‖` at the end.
     pub end_velocity_error: f64,
 }
 

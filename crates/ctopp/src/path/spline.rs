@@ -35,21 +35,25 @@ impl SplineEnds {
 /// Whether waypoints outside the joints' position limits are an error or only reported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LimitPolicy {
+    /// Refuse the path (an error naming the joint and waypoint).
     #[default]
     Error,
+    /// Accept it and report the violations as warnings.
     Warn,
 }
 
 /// Where the path leaves a joint's position range: the worst point of one spline segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionViolation {
-    /// Joint index (0-based) and name.
+    /// Joint index (0-based).
     pub joint: usize,
+    /// Joint name.
     pub name: String,
     /// Segment index (between waypoints `segment` and `segment + 1`).
     pub segment: usize,
-    /// Path parameter and joint value of the worst excursion.
+    /// Path parameter of the worst excursion.
     pub s: f64,
+    /// Joint value there.
     pub value: f64,
     /// The bound that is exceeded.
     pub bound: f64,

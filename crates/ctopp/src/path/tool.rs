@@ -9,8 +9,11 @@ use crate::error::{check_finite, Error, Result};
 /// Tool pose `(x, y, z, yaw)` and its first two `s`-derivatives at one `s`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ToolSample {
+    /// `(x, y, z, yaw)`.
     pub pose: Vector4<f64>,
+    /// `d pose / ds`.
     pub d: Vector4<f64>,
+    /// `d² pose / ds²`.
     pub dd: Vector4<f64>,
 }
 

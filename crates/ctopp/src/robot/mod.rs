@@ -17,14 +17,18 @@ use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
+    /// Rotates (rad, N·m).
     Revolute,
+    /// Slides (m, N).
     Prismatic,
 }
 
 /// A joint's name, kind and the limits its model carries (any may be absent).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointInfo {
+    /// The joint's name in the model.
     pub name: String,
+    /// Revolute or prismatic.
     pub kind: JointKind,
     /// Position range `(lower, upper)`.
     pub position: Option<(f64, f64)>,
@@ -125,8 +129,11 @@ pub trait Robot: Send + Sync {
 
 /// Mutable views of the three path coefficient vectors at one path point.
 pub struct PathCoefficients<'a> {
+    /// Coefficient of `s̈`: `M q'`.
     pub m: &'a mut [f64],
+    /// Coefficient of `ṡ²`: `M q'' + C(q, q') q'`.
     pub c: &'a mut [f64],
+    /// Speed-independent load: gravity and Coulomb friction.
     pub g: &'a mut [f64],
 }
 

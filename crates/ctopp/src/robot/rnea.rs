@@ -23,8 +23,11 @@ pub const MAX_DOF: usize = 16;
 /// Mass, centre of mass and rotational inertia about the centre of mass, in some frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyInertia {
+    /// Mass (kg).
     pub mass: f64,
+    /// Centre of mass.
     pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass.
     pub inertia_com: Matrix3<f64>,
 }
 
@@ -74,6 +77,7 @@ impl BodyInertia {
 /// One joint of the chain and the body it moves.
 #[derive(Debug, Clone)]
 pub struct ChainJoint {
+    /// Revolute or prismatic.
     pub kind: JointKind,
     /// Pose of the joint frame at `q = 0` in the parent body's frame.
     pub origin: Isometry3<f64>,

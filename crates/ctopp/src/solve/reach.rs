@@ -19,7 +19,7 @@
 //! where the one-step map `x ↦ max y` is non-decreasing. Alongside it the forward pass carries
 //! an upper bound `ū_k` on every feasible `b_k` (`ū_{k+1}` = max `y` over `x ∈ [lo_k, ū_k]`),
 //! from which a lower bound on the optimal time follows (per interval, the largest
-//! `√b_k + √b_{k+1}` any feasible profile can have there; see [`lower_bound`]): the report's
+//! `√b_k + √b_{k+1}` any feasible profile can have there; see `lower_bound`): the report's
 //! certificate is the gap between the two (zero where the map is monotone).
 
 mod diagnose;
@@ -67,7 +67,9 @@ impl HalfPlane {
 /// A closed interval `[lo, hi]`; empty when `lo > hi`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
+    /// Lower end.
     pub lo: f64,
+    /// Upper end.
     pub hi: f64,
 }
 

@@ -31,12 +31,16 @@ const SCALE_FLOOR: f64 = 1e-4;
 /// A conic program `min qᵀx  s.t.  A x + s = b, s ∈ K` in triplet form.
 #[derive(Debug, Default)]
 pub struct ConicProgram {
+    /// Number of variables.
     pub n_vars: usize,
+    /// The linear objective `q`.
     pub q: Vec<f64>,
     rows_i: Vec<usize>,
     rows_j: Vec<usize>,
     rows_v: Vec<f64>,
+    /// The right-hand side `b`.
     pub b: Vec<f64>,
+    /// The cones `K`, in row order.
     pub cones: Vec<SupportedConeT<f64>>,
     /// `b_k = speed_scale[k] · x[k − 1]` for interior k; the ends are `b_start`, `b_end`.
     pub speed_scale: Vec<f64>,
