@@ -20,7 +20,6 @@
 //! (`T = Σ 2Δs/(√b_k + √b_{k+1})`), and the energy term with `ctopp::objective::evaluate`.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use copp::diag::{PathError, RobotDynamicsError};
 use copp::path::{Path, PathEvaluator2nd};
@@ -96,25 +95,8 @@ impl PathEvaluator2nd for Samples {
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
-/// Median wall time (s) of `repeats` calls and the last call's value.
-fn timed<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, T)> {
-    let mut times = Vec::with_capacity(repeats);
-    let mut last = None;
-    for _ in 0..repeats.max(1) {
-        let started = Instant::now();
-        let value = f()?;
-        times.push(started.elapsed().as_secs_f64());
-        last = Some(value);
-    }
-    times.sort_by(f64::total_cmp);
-    let n = times.len();
-    let median = if n % 2 == 1 {
-        times[n / 2]
-    } else {
-        0.5 * (times[n / 2 - 1] + times[n / 2])
-    };
-    Ok((median, last.expect("at least one run")))
-}
+mod common;
+use common::timed;
 
 /// One solver's figures at one size.
 #[derive(serde::Serialize)]

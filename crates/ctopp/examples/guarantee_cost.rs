@@ -1,16 +1,12 @@
 //! Time cost of the guaranteed-limits mode on the demo: medians of the plain solve plus one
 //! sampling at 1 kHz, against `solve_within_limits`, in one run.
 //! `cargo run --release -p ctopp --example guarantee_cost`
-use std::time::{Duration, Instant};
-
 use std::sync::Arc;
+use std::time::{Duration, Instant};
 
 use ctopp::{demo_problem, solve_within_limits, LimitGuarantee, Solution, SolverSettings};
 
-fn median(mut v: Vec<Duration>) -> Duration {
-    v.sort();
-    v[v.len() / 2]
-}
+mod common;
 
 fn main() -> Result<(), ctopp::Error> {
     let problem = demo_problem(1001)?;
@@ -22,17 +18,19 @@ fn main() -> Result<(), ctopp::Error> {
         let t = Instant::now();
         let solution = Solution::solve(Arc::new(problem.discretize()?), solver.as_ref(), None)?;
         let _trajectory = solution.trajectory(1000.0)?;
-        plain.push(t.elapsed());
+        plain.push(t.elapsed().as_secs_f64());
         let t = Instant::now();
         let discrete = Arc::new(problem.discretize()?);
         let (solution, _) = solve_within_limits(discrete, solver.as_ref(), &guarantee)?;
-        guaranteed.push(t.elapsed());
+        guaranteed.push(t.elapsed().as_secs_f64());
         rounds = solution.guarantee().map_or(0, |g| g.rounds);
     }
-    let (p, g) = (median(plain), median(guaranteed));
+    let (p, g) = (common::median(&mut plain), common::median(&mut guaranteed));
     println!(
-        "plain solve + 1 kHz sampling {p:?}, guaranteed {g:?} ({rounds} re-solves): ratio {:.2}",
-        g.as_secs_f64() / p.as_secs_f64()
+        "plain solve + 1 kHz sampling {:?}, guaranteed {:?} ({rounds} re-solves): ratio {:.2}",
+        Duration::from_secs_f64(p),
+        Duration::from_secs_f64(g),
+        g / p
     );
     Ok(())
 }

@@ -4,6 +4,7 @@
 use super::JointPath;
 use crate::error::{check_finite, Error, Result};
 use crate::robot::JointInfo;
+use crate::series::JointSeries;
 
 /// Excess over a position limit below which a value counts as on the limit (rounding).
 pub const POSITION_TOLERANCE: f64 = 1e-9;
@@ -80,9 +81,10 @@ impl std::fmt::Display for PositionViolation {
 pub struct JointSplinePath {
     dof: usize,
     knots: Vec<f64>,
-    /// Point values and second derivatives at the knots, row-major (`dof` per knot).
-    values: Vec<f64>,
-    second: Vec<f64>,
+    /// Point values at the knots.
+    values: JointSeries,
+    /// Second derivatives at the knots.
+    second: JointSeries,
 }
 
 impl JointSplinePath {
@@ -195,16 +197,13 @@ impl JointSplinePath {
     }
 
     fn build(dof: usize, knots: Vec<f64>, points: &[Vec<f64>], ends: SplineEnds) -> Self {
-        let values: Vec<f64> = points.iter().flatten().copied().collect();
-        let mut second = vec![0.0; values.len()];
-        let n = knots.len();
-        let mut y = vec![0.0; n];
+        let mut values = JointSeries::with_capacity(points.len(), dof);
+        points.iter().for_each(|p| values.push(p));
+        let mut second = JointSeries::zeros(knots.len(), dof);
         for j in 0..dof {
-            for k in 0..n {
-                y[k] = values[k * dof + j];
-            }
+            let y = values.joint(j);
             for (k, m) in second_derivatives(&knots, &y, ends).into_iter().enumerate() {
-                second[k * dof + j] = m;
+                second.at_mut(k)[j] = m;
             }
         }
         JointSplinePath {
@@ -222,7 +221,7 @@ impl JointSplinePath {
 
     /// The waypoint `k`.
     pub fn waypoint(&self, k: usize) -> &[f64] {
-        &self.values[k * self.dof..(k + 1) * self.dof]
+        self.values.at(k)
     }
 
     /// Checks the waypoints against the joints' position ranges: an error naming the first one
@@ -238,7 +237,7 @@ impl JointSplinePath {
                 let Some((lo, hi)) = info.position else {
                     continue;
                 };
-                let v = self.values[k * self.dof + j];
+                let v = self.values.at(k)[j];
                 if v < lo - POSITION_TOLERANCE || v > hi + POSITION_TOLERANCE {
                     let bound = if v < lo { lo } else { hi };
                     if policy == LimitPolicy::Error {
@@ -295,7 +294,7 @@ impl JointSplinePath {
     /// Knots, width, end second derivatives and end values of joint `j` on segment `seg`.
     fn segment(&self, seg: usize, j: usize) -> Segment {
         let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
-        let at = |v: &[f64], k: usize| v[k * self.dof + j];
+        let at = |v: &JointSeries, k: usize| v.at(k)[j];
         Segment {
             u0,
             u1,
