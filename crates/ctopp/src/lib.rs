@@ -14,6 +14,7 @@ pub mod bench;
 pub mod constraints;
 pub mod error;
 pub mod guarantee;
+pub mod input;
 pub mod objective;
 pub mod path;
 pub mod problem;

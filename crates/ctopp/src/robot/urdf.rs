@@ -8,7 +8,7 @@
 //! Coulomb friction comes from `<dynamics friction=…>`; viscous `damping` is refused unless
 //! [`UrdfOptions::ignore_damping`] is set.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
@@ -16,6 +16,12 @@ use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion
 use super::rnea::{BodyInertia, Chain, ChainJoint, MAX_DOF};
 use super::{sign, JointInfo, JointKind, PathCoefficients, Robot};
 use crate::error::{Error, Result};
+use crate::input::{read_text, MAX_URDF_BYTES};
+
+/// Deepest element nesting accepted: real URDFs nest about six levels (robot, link, visual,
+/// geometry, mesh); the XML parsers recurse per level, so a hostile depth would overflow the
+/// stack.
+pub const MAX_XML_DEPTH: usize = 100;
 
 /// How to cut a chain out of a URDF tree, and the gravity it moves in.
 #[derive(Debug, Clone, PartialEq)]
@@ -64,7 +70,7 @@ impl UrdfRobot {
     pub fn from_file(path: impl AsRef<Path>, options: &UrdfOptions) -> Result<Self> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path)
+        let text = read_text(path, MAX_URDF_BYTES)
             .map_err(|e| urdf_err(&shown, format!("cannot be read: {e}")))?;
         Self::from_urdf_str(&text, options).map_err(|e| match e {
             Error::Urdf { at, why } => urdf_err(format!("{shown}, {at}"), why),
@@ -74,6 +80,7 @@ impl UrdfRobot {
 
     /// Loads a URDF given as text.
     pub fn from_urdf_str(text: &str, options: &UrdfOptions) -> Result<Self> {
+        check_xml_depth(text)?;
         let model = urdf_rs::read_from_string(text)
             .map_err(|e| urdf_err("file", format!("is not valid URDF XML: {e}")))?;
         let gravity = Vector3::from(options.gravity);
@@ -94,6 +101,9 @@ impl UrdfRobot {
         };
         let path = tree.chain(base, tip)?;
         let (chain, joints, friction) = build_chain(&tree, base, &path, gravity, options)?;
+        if joints.is_empty() {
+            return Err(no_joints(&tree, base, tip));
+        }
         Ok(UrdfRobot {
             name: model.name.clone(),
             base: tree.links[base].name.clone(),
@@ -204,6 +214,15 @@ impl<'a> Tree<'a> {
                 ));
             }
         }
+        let mut joint_names = HashSet::new();
+        for joint in &model.joints {
+            if !joint_names.insert(joint.name.as_str()) {
+                return Err(urdf_err(
+                    format!("joint `{}`", joint.name),
+                    "is defined twice: joint names must be unique (rename one of them)",
+                ));
+            }
+        }
         let n = model.links.len();
         let mut tree = Tree {
             links: &model.links,
@@ -279,7 +298,11 @@ impl<'a> Tree<'a> {
     fn only_leaf(&self, base: usize) -> Result<usize> {
         let mut leaves = Vec::new();
         let mut stack = vec![base];
+        let mut seen = vec![false; self.links.len()];
         while let Some(l) = stack.pop() {
+            if std::mem::replace(&mut seen[l], true) {
+                return Err(self.cycle_at(l));
+            }
             if self.children[l].is_empty() {
                 leaves.push(l);
             }
@@ -301,11 +324,22 @@ impl<'a> Tree<'a> {
         self.by_name[self.joints[joint].child.link.as_str()]
     }
 
+    /// The joints form a cycle through link `l`.
+    fn cycle_at(&self, l: usize) -> Error {
+        urdf_err(
+            format!("link `{}`", self.links[l].name),
+            "lies on a cycle of joints: a URDF must be a tree (each link the child of at most one joint, no loops)",
+        )
+    }
+
     /// Joints from `base` down to `tip`, in order.
     fn chain(&self, base: usize, tip: usize) -> Result<Vec<usize>> {
         let mut path = Vec::new();
         let mut link = tip;
         while link != base {
+            if path.len() > self.joints.len() {
+                return Err(self.cycle_at(link));
+            }
             let Some(j) = self.parent[link] else {
                 return Err(urdf_err(
                     format!("tip_link `{}`", self.links[tip].name),
@@ -359,7 +393,7 @@ fn build_chain(
                     joint_axis(joint)?,
                     BodyInertia::zero(),
                 ));
-                infos.push(joint_info(joint, kind));
+                infos.push(joint_info(joint, kind)?);
                 friction.push(joint_friction(joint, options)?);
                 pose = Isometry3::identity();
                 body = BodyInertia::zero();
@@ -409,7 +443,8 @@ fn finish_body(
     Ok(())
 }
 
-/// Merges every link hanging from `link` off the chain (joints locked at zero) into `body`.
+/// Merges every link hanging from `link` off the chain (joints locked at zero) into `body`
+/// (an explicit stack: a long side branch must not overflow the call stack).
 fn merge_side(
     tree: &Tree,
     link: usize,
@@ -417,16 +452,24 @@ fn merge_side(
     on_path: &[usize],
     body: &mut BodyInertia,
 ) -> Result<()> {
-    for &j in &tree.children[link] {
-        if on_path.contains(&j) {
-            continue;
+    let mut stack = vec![(link, *pose)];
+    let mut merged = 0usize;
+    while let Some((from, from_pose)) = stack.pop() {
+        for &j in &tree.children[from] {
+            if on_path.contains(&j) {
+                continue;
+            }
+            merged += 1;
+            if merged > tree.joints.len() {
+                return Err(tree.cycle_at(from));
+            }
+            let joint = &tree.joints[j];
+            joint_kind(joint)?;
+            let child_pose = from_pose * joint_origin(joint)?;
+            let child = tree.child(j);
+            *body = body.merged(&link_inertia(&tree.links[child])?.transformed(&child_pose));
+            stack.push((child, child_pose));
         }
-        let joint = &tree.joints[j];
-        joint_kind(joint)?;
-        let child_pose = pose * joint_origin(joint)?;
-        let child = tree.child(j);
-        *body = body.merged(&link_inertia(&tree.links[child])?.transformed(&child_pose));
-        merge_side(tree, child, &child_pose, on_path, body)?;
     }
     Ok(())
 }
@@ -486,20 +529,49 @@ fn joint_axis(joint: &urdf_rs::Joint) -> Result<Unit<Vector3<f64>>> {
         .ok_or_else(|| urdf_err(at, "has a zero axis: give a non-zero <axis xyz=…>"))
 }
 
-fn joint_info(joint: &urdf_rs::Joint, kind: JointKind) -> JointInfo {
+/// The joint's name, kind and limits, refusing limits that are NaN, negative or inverted
+/// (the waypoint and effort checks would otherwise be silently disabled).
+fn joint_info(joint: &urdf_rs::Joint, kind: JointKind) -> Result<JointInfo> {
     let l = &joint.limit;
-    let positive = |v: f64| (v.is_finite() && v > 0.0).then_some(v);
-    let ranged = joint.joint_type != urdf_rs::JointType::Continuous
-        && l.lower.is_finite()
-        && l.upper.is_finite()
-        && l.lower < l.upper;
-    JointInfo {
+    let at = || format!("joint `{}` <limit>", joint.name);
+    for (what, v) in [("effort", l.effort), ("velocity", l.velocity)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(urdf_err(
+                at(),
+                format!("{what}=\"{v}\" must be a finite number ≥ 0 (0 or absent: no {what} limit from the URDF)"),
+            ));
+        }
+    }
+    let continuous = joint.joint_type == urdf_rs::JointType::Continuous;
+    if !continuous {
+        if !(l.lower.is_finite() && l.upper.is_finite()) {
+            return Err(urdf_err(
+                at(),
+                format!(
+                    "position limits lower=\"{}\" upper=\"{}\" must be finite numbers (use type=\"continuous\" for a joint without position limits)",
+                    l.lower, l.upper
+                ),
+            ));
+        }
+        if l.lower > l.upper {
+            return Err(urdf_err(
+                at(),
+                format!(
+                    "lower=\"{}\" is above upper=\"{}\": the position range is empty (swap them?)",
+                    l.lower, l.upper
+                ),
+            ));
+        }
+    }
+    let positive = |v: f64| (v > 0.0).then_some(v);
+    let ranged = !continuous && l.lower < l.upper;
+    Ok(JointInfo {
         name: joint.name.clone(),
         kind,
         position: ranged.then_some((l.lower, l.upper)),
         effort: positive(l.effort),
         velocity: positive(l.velocity),
-    }
+    })
 }
 
 fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> {
@@ -566,4 +638,54 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
         inertia_com: m,
     };
     Ok(local.transformed(&origin))
+}
+
+/// The chain from `base` to `tip` has no movable joint.
+fn no_joints(tree: &Tree, base: usize, tip: usize) -> Error {
+    let (b, t) = (&tree.links[base].name, &tree.links[tip].name);
+    let below: Vec<usize> = tree.children[base].iter().map(|&j| tree.child(j)).collect();
+    let hint = if below.is_empty() {
+        String::new()
+    } else {
+        format!(" (links below `{b}`: {})", tree.names(&below))
+    };
+    if base == tip {
+        urdf_err(
+            format!("base_link `{b}`"),
+            format!("is also the tip_link: the chain has no joints; set tip_link to a link further down the arm{hint}"),
+        )
+    } else {
+        urdf_err(
+            format!("tip_link `{t}`"),
+            format!("is joined to base_link `{b}` by fixed joints only: there is no joint to move; choose links with a revolute or prismatic joint between them{hint}"),
+        )
+    }
+}
+
+/// Refuses XML nested deeper than [`MAX_XML_DEPTH`], with a streaming (non-recursive) read.
+/// Malformed XML is left for the URDF parser to report.
+fn check_xml_depth(text: &str) -> Result<()> {
+    use quick_xml::events::Event;
+    let mut reader = quick_xml::Reader::from_str(text);
+    let mut depth = 0usize;
+    loop {
+        match reader.read_event() {
+            Ok(Event::Start(_)) => {
+                depth += 1;
+                if depth > MAX_XML_DEPTH {
+                    let read = text
+                        .get(..reader.buffer_position() as usize)
+                        .unwrap_or(text);
+                    let line = read.matches('\n').count() + 1;
+                    return Err(urdf_err(
+                        "file",
+                        format!("nests elements more than {MAX_XML_DEPTH} levels deep (at line {line}); a URDF needs about six: is it the right file?"),
+                    ));
+                }
+            }
+            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(Event::Eof) | Err(_) => return Ok(()),
+            Ok(_) => {}
+        }
+    }
 }

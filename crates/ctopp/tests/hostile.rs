@@ -1,0 +1,162 @@
+//! Hostile and mistaken inputs to the library: bounded reads, the URDF loader's checks,
+//! and results that must be errors rather than wrong answers.
+
+use std::path::PathBuf;
+
+use ctopp::{Error, UrdfOptions, UrdfRobot};
+
+const LINK_OK: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+
+/// A two-joint arm `world → a → b`; `j2_limit` is joint j2's `<limit>` attributes.
+fn two_joint(j2_name: &str, j2_limit: &str) -> String {
+    format!(
+        r#"<robot name="t">
+  <link name="world"/>
+  <link name="a">{LINK_OK}</link>
+  <link name="b">{LINK_OK}</link>
+  <joint name="j1" type="revolute"><parent link="world"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/></joint>
+  <joint name="{j2_name}" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0.5 0"/>
+    <axis xyz="0 1 0"/><limit {j2_limit}/></joint>
+</robot>"#
+    )
+}
+
+fn urdf_error(text: &str, options: &UrdfOptions) -> String {
+    match UrdfRobot::from_urdf_str(text, options) {
+        Err(e @ Error::Urdf { .. }) => e.to_string(),
+        Err(e) => panic!("not a URDF error: {e}"),
+        Ok(_) => panic!("loaded:\n{text}"),
+    }
+}
+
+const J2_OK: &str = r#"lower="-1" upper="1" effort="5" velocity="3""#;
+
+#[test]
+fn the_hand_made_arm_loads() {
+    assert!(UrdfRobot::from_urdf_str(&two_joint("j2", J2_OK), &UrdfOptions::default()).is_ok());
+}
+
+#[test]
+fn inverted_or_nan_position_limits_are_refused_by_joint() {
+    for (limit, needle) in [
+        (
+            r#"lower="1" upper="-1" effort="5" velocity="3""#,
+            "above upper",
+        ),
+        (r#"lower="nan" upper="1" effort="5" velocity="3""#, "finite"),
+        (r#"lower="-1" upper="1" effort="-5" velocity="3""#, "effort"),
+        (
+            r#"lower="-1" upper="1" effort="5" velocity="nan""#,
+            "velocity",
+        ),
+    ] {
+        let msg = urdf_error(&two_joint("j2", limit), &UrdfOptions::default());
+        assert!(msg.contains("joint `j2`") && msg.contains(needle), "{msg}");
+    }
+}
+
+#[test]
+fn duplicate_joint_names_are_refused() {
+    let msg = urdf_error(&two_joint("j1", J2_OK), &UrdfOptions::default());
+    assert!(msg.contains("joint `j1`") && msg.contains("twice"), "{msg}");
+}
+
+#[test]
+fn a_chain_without_joints_says_why() {
+    let same = UrdfOptions {
+        base_link: Some("a".into()),
+        tip_link: Some("a".into()),
+        ..UrdfOptions::default()
+    };
+    let msg = urdf_error(&two_joint("j2", J2_OK), &same);
+    assert!(
+        msg.contains("base_link `a`") && msg.contains("tip_link") && msg.contains("`b`"),
+        "{msg}"
+    );
+    let fixed = two_joint("j2", J2_OK).replace(
+        "</robot>",
+        r#"<link name="c"/><joint name="jc" type="fixed"><parent link="b"/><child link="c"/></joint></robot>"#,
+    );
+    let options = UrdfOptions {
+        base_link: Some("b".into()),
+        tip_link: Some("c".into()),
+        ..UrdfOptions::default()
+    };
+    let msg = urdf_error(&fixed, &options);
+    assert!(msg.contains("fixed joints only"), "{msg}");
+}
+
+#[test]
+fn deep_xml_nesting_is_refused_before_parsing() {
+    let depth = 30_000;
+    let text = format!(
+        "<robot name=\"x\">{}{}</robot>",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    let msg = urdf_error(&text, &UrdfOptions::default());
+    assert!(msg.contains("levels deep"), "{msg}");
+}
+
+#[test]
+fn a_long_side_branch_and_a_joint_cycle_do_not_recurse_or_hang() {
+    // 20 000 fixed links hanging off link `a`: merged without recursion.
+    let mut side = String::new();
+    for i in 0..20_000 {
+        let parent = if i == 0 {
+            "a".to_string()
+        } else {
+            format!("s{}", i - 1)
+        };
+        side.push_str(&format!(
+            r#"<link name="s{i}"/><joint name="f{i}" type="fixed"><parent link="{parent}"/><child link="s{i}"/></joint>"#
+        ));
+    }
+    let text = two_joint("j2", J2_OK).replace("</robot>", &format!("{side}</robot>"));
+    let options = UrdfOptions {
+        tip_link: Some("b".into()),
+        ..UrdfOptions::default()
+    };
+    assert!(UrdfRobot::from_urdf_str(&text, &options).is_ok());
+    // A cycle c → d → c below an unrelated root: named, not an endless walk.
+    let cycle = two_joint("j2", J2_OK).replace(
+        "</robot>",
+        r#"<link name="c"/><link name="d"/>
+        <joint name="cd" type="fixed"><parent link="c"/><child link="d"/></joint>
+        <joint name="dc" type="fixed"><parent link="d"/><child link="c"/></joint></robot>"#,
+    );
+    for (base, tip) in [(Some("c"), None), (None, Some("c"))] {
+        let options = UrdfOptions {
+            base_link: base.map(String::from),
+            tip_link: tip.map(String::from),
+            ..UrdfOptions::default()
+        };
+        assert!(UrdfRobot::from_urdf_str(&cycle, &options).is_err());
+    }
+}
+
+#[test]
+fn endless_or_binary_files_fail_fast() {
+    for device in ["/dev/zero", "/dev/urandom"] {
+        let e = UrdfRobot::from_file(device, &UrdfOptions::default()).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains(device), "{msg}");
+        assert!(msg.contains("MiB") || msg.contains("UTF-8"), "{msg}");
+    }
+    let dir = tempfile_dir();
+    let big = dir.join("big.txt");
+    std::fs::write(&big, vec![b' '; 2048]).unwrap();
+    let e = ctopp::input::read_text(&big, 1024).unwrap_err();
+    assert!(matches!(
+        e,
+        ctopp::input::ReadError::TooLarge { limit: 1024 }
+    ));
+    assert_eq!(ctopp::input::read_text(&big, 2048).unwrap().len(), 2048);
+}
+
+fn tempfile_dir() -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ctopp-hostile-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
