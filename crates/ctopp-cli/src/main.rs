@@ -1,9 +1,10 @@
 //! `ctopp`: time-optimal trajectories along a path, from the command line.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use ctopp::simulate::{simulate, Controller, SimulationReport, SimulationSettings};
 use ctopp::{SolverSettings, Trajectory};
@@ -87,22 +88,66 @@ enum Command {
     },
 }
 
+/// Most RK4 steps one simulation of `ctopp verify` may take (about a minute of work).
+const MAX_SIMULATION_STEPS: f64 = 5e6;
+/// Largest `--omega × --step`: RK4 resolves the controller's error dynamics well below its
+/// stability limit of about 2.8.
+const MAX_OMEGA_STEP: f64 = 0.5;
+/// Most repetitions `ctopp bench` takes per measurement.
+const MAX_BENCH_REPEATS: usize = 1000;
+
 fn main() -> ExitCode {
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
+        // The reader went away (`ctopp demo | head -1`): the files are written, stop quietly.
+        Err(e) if is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", render_error(&e));
+            let _ = writeln!(std::io::stderr(), "error: {}", render_error(&e));
             ExitCode::FAILURE
         }
     }
 }
 
-/// The error chain, outermost context first, as one paragraph.
+/// True when the error comes from writing to a closed pipe.
+fn is_broken_pipe(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+    })
+}
+
+/// The error chain, outermost context first, as one paragraph, with long numbers shortened.
 fn render_error(e: &anyhow::Error) -> String {
-    e.chain()
+    let text = e
+        .chain()
         .map(|c| c.to_string())
         .collect::<Vec<_>>()
-        .join(": ")
+        .join(": ");
+    shorten_numbers(&text)
+}
+
+/// Rewrites every number written with more than 12 digits (`1e300` printed in full,
+/// `0.000000000000001`) in scientific notation.
+fn shorten_numbers(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(start) = rest.find(|c: char| c.is_ascii_digit()) {
+        let (before, from) = rest.split_at(start);
+        let len = from
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap_or(from.len());
+        let (number, after) = from.split_at(len);
+        let digits = number.chars().filter(char::is_ascii_digit).count();
+        let glued = before.ends_with(|c: char| c.is_alphanumeric() || c == '_');
+        out.push_str(before);
+        match number.parse::<f64>() {
+            Ok(v) if digits > 12 && !glued => out.push_str(&format!("{v:e}")),
+            _ => out.push_str(number),
+        }
+        rest = after;
+    }
+    out.push_str(rest);
+    out
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -123,6 +168,7 @@ fn run(cli: Cli) -> Result<()> {
             step,
             omega,
         } => {
+            check_simulation_flags(step, omega)?;
             let (loaded, what) = match &problem {
                 Some(p) => (problem_file::load(p)?, p.display().to_string()),
                 None => (
@@ -130,18 +176,74 @@ fn run(cli: Cli) -> Result<()> {
                     "the demo (seed SCARA, ellipse)".to_string(),
                 ),
             };
-            if !(step.is_finite() && step > 0.0 && omega.is_finite() && omega > 0.0) {
-                anyhow::bail!("--step and --omega must be positive numbers (got {step}, {omega})");
-            }
             let flags = output.flags(Some((step, omega)));
             solve_and_write(loaded, &output.out, flags, &what)
         }
         Command::Example => {
-            print!("{}", problem_file::EXAMPLE);
-            Ok(())
+            let mut stdout = std::io::stdout().lock();
+            stdout
+                .write_all(problem_file::EXAMPLE.as_bytes())
+                .and_then(|()| stdout.flush())
+                .context("cannot write to standard output")
         }
-        Command::Bench { sizes, repeats } => bench::run(&sizes, repeats),
+        Command::Bench { sizes, repeats } => {
+            check_bench(&sizes, repeats)?;
+            bench::run(&sizes, repeats)
+        }
     }
+}
+
+/// `--step` and `--omega` of `ctopp verify`: positive, and `ω·h` small enough for RK4 to
+/// follow the controller (a larger product makes the simulation blow up, not the robot).
+fn check_simulation_flags(step: f64, omega: f64) -> Result<()> {
+    if !(step.is_finite() && step > 0.0 && omega.is_finite() && omega > 0.0) {
+        bail!("--step and --omega must be positive numbers (got {step}, {omega})");
+    }
+    if omega * step > MAX_OMEGA_STEP {
+        bail!(
+            "--omega {omega} with --step {step} gives ω·h = {:.3e}, above the {MAX_OMEGA_STEP} at which RK4 still resolves the controller's error dynamics (its stability limit is about 2.8): lower --omega to at most {:.3e}, or --step to at most {:.3e}",
+            omega * step,
+            MAX_OMEGA_STEP / step,
+            MAX_OMEGA_STEP / omega
+        );
+    }
+    Ok(())
+}
+
+/// `ctopp bench`: a bounded number of repeats, and grid sizes whose SOCP fits the memory budget.
+fn check_bench(sizes: &[usize], repeats: usize) -> Result<()> {
+    if repeats > MAX_BENCH_REPEATS {
+        bail!("--repeats {repeats} is more than the {MAX_BENCH_REPEATS} ctopp bench takes; the median of 20 is steady");
+    }
+    for &points in sizes {
+        let problem = ctopp::demo_problem(points)?;
+        let settings = SolverSettings {
+            solver: ctopp::SolverChoice::Socp,
+            ..SolverSettings::default()
+        };
+        let mut weighted = problem.clone();
+        weighted.objective.energy = 0.1;
+        ctopp::budget::check_problem_size(&weighted, &settings)
+            .with_context(|| format!("--sizes {points} (bench runs the SOCP at every size)"))?;
+    }
+    Ok(())
+}
+
+/// The number of RK4 steps a simulation of `solution` takes at `step`, refused above
+/// [`MAX_SIMULATION_STEPS`].
+fn check_simulation_steps(solution: &ctopp::Solution, step: f64) -> Result<()> {
+    let times = solution.profile.interval_times()?;
+    let steps: f64 = times.iter().map(|dt| (dt / step).ceil().max(1.0)).sum();
+    let records = times.iter().sum::<f64>() / 1e-3;
+    if steps > MAX_SIMULATION_STEPS || records > MAX_SIMULATION_STEPS {
+        let duration: f64 = times.iter().sum();
+        bail!(
+            "simulating the {duration:.3e} s trajectory with --step {step} takes {steps:.3e} RK4 steps (and {records:.3e} records), more than the {MAX_SIMULATION_STEPS:e} ctopp verify allows: use --step ≥ {:.3e}{}",
+            duration / (MAX_SIMULATION_STEPS - times.len() as f64).max(1.0),
+            if records > MAX_SIMULATION_STEPS { ", and a shorter trajectory" } else { "" }
+        );
+    }
+    Ok(())
 }
 
 /// Command-line switches that override the problem file.
@@ -155,22 +257,30 @@ struct Flags {
 fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) -> Result<()> {
     let LoadedProblem { problem, options } = loaded;
     output::check_writable(out)?;
+    output::check_inputs_safe(out, &options.inputs)?;
+    output::install_signal_cleanup()?;
     let settings = SolverSettings {
         solver: options.solver,
         ..SolverSettings::default()
     };
     let guarantee = options.guarantee.clone().filter(|_| !flags.plain);
-    let (solution, trajectory, report) = match &guarantee {
-        Some(g) => {
-            let (s, t, r) = ctopp::solve_within_limits(&problem, &settings, g, options.rate_hz)?;
-            (s, t, Some(r))
-        }
-        None => {
-            let s = ctopp::solve(&problem, &settings)?;
-            let t = s.trajectory(&problem, options.rate_hz)?;
-            (s, t, None)
-        }
+    let solved = || -> Result<_> {
+        ctopp::budget::check_problem_size(&problem, &settings)?;
+        Ok(match &guarantee {
+            Some(g) => {
+                let (s, t, r) =
+                    ctopp::solve_within_limits(&problem, &settings, g, options.rate_hz)?;
+                (s, t, Some(r))
+            }
+            None => {
+                let s = ctopp::solve(&problem, &settings)?;
+                let t = s.trajectory(&problem, options.rate_hz)?;
+                (s, t, None)
+            }
+        })
     };
+    let (solution, trajectory, report) =
+        solved().map_err(|e| problem_file::locate_library_error(e, &options.source))?;
     let mut summary = output::Summary::new(
         &problem,
         &solution,
@@ -180,7 +290,10 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     );
     summary.guarantee = report.as_ref().map(output::GuaranteeSummary::from);
     let simulations = match flags.verify {
-        Some((step, omega)) => simulate_both(&problem, &solution, step, omega)?,
+        Some((step, omega)) => {
+            check_simulation_steps(&solution, step)?;
+            simulate_both(&problem, &solution, step, omega)?
+        }
         None => Vec::new(),
     };
     summary.simulation = simulations
@@ -189,9 +302,9 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         .collect();
     summary.warnings = options.warnings.clone();
     for w in &summary.warnings {
-        eprintln!("ctopp: warning: {w}");
+        let _ = writeln!(std::io::stderr(), "ctopp: warning: {w}");
     }
-    let files = output::write_all(
+    let written = output::write_all(
         out,
         &output::Outputs {
             problem: &problem,
@@ -200,10 +313,26 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
             summary: &summary,
             plots: options.plots && !flags.no_plots,
             simulations: &simulations,
+            inputs: &options.inputs,
         },
     )?;
-    print_summary(what, &summary, &trajectory, &options, out, &files);
-    Ok(())
+    if !written.removed.is_empty() {
+        let _ = writeln!(
+            std::io::stderr(),
+            "ctopp: removed {} of an earlier run from {}/ (this run did not write them)",
+            written.removed.join(" "),
+            out.display()
+        );
+    }
+    let mut stdout = std::io::stdout().lock();
+    print_summary(&mut stdout, what, &summary, &trajectory, &options, out, &written.names)
+        .and_then(|()| stdout.flush())
+        .with_context(|| {
+            format!(
+                "the results are complete in {}/, but the summary could not be printed to standard output",
+                out.display()
+            )
+        })
 }
 
 fn simulate_both(
@@ -226,30 +355,34 @@ fn simulate_both(
 }
 
 fn print_summary(
+    w: &mut dyn Write,
     what: &str,
     s: &output::Summary,
     tr: &Trajectory,
     options: &RunOptions,
     out: &Path,
     files: &[String],
-) {
-    println!("ctopp: {what}");
-    println!(
+) -> std::io::Result<()> {
+    writeln!(w, "ctopp: {what}")?;
+    writeln!(
+        w,
         "  duration      {:.6} s   (objective {:.6})",
         s.duration, s.objective
-    );
+    )?;
     let gap = s
         .certificate
         .map(|c| format!(", duality gap {:.1e}", c.relative_gap))
         .unwrap_or_default();
-    println!(
+    writeln!(
+        w,
         "  status        {} ({} solver, {} iterations{gap})",
         s.status, s.solver, s.iterations
-    );
-    println!(
+    )?;
+    writeln!(
+        w,
         "  time          solve {:.2} ms, build {:.2} ms, {} grid points",
         s.solve_time_ms, s.build_time_ms, s.grid_points
-    );
+    )?;
     let ratios = |r: &[f64]| {
         r.iter()
             .zip(&s.joint_names)
@@ -257,42 +390,47 @@ fn print_summary(
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
+    writeln!(
+        w,
         "  max |τ|/limit {}   (sampled at {} Hz, {} samples)",
         ratios(&s.max_torque_ratio),
         options.rate_hz,
         tr.len()
-    );
+    )?;
     if let Some(v) = &s.max_velocity_ratio {
-        println!("  max |q̇|/limit {}", ratios(v));
+        writeln!(w, "  max |q̇|/limit {}", ratios(v))?;
     }
     if let Some(a) = &s.max_acceleration_ratio {
-        println!("  max |q̈|/limit {}", ratios(a));
+        writeln!(w, "  max |q̈|/limit {}", ratios(a))?;
     }
     match &s.guarantee {
-        Some(g) if g.satisfied => println!(
+        Some(g) if g.satisfied => writeln!(
+        w,
             "  limits        hold on the samples within {} % ({} re-solves, {:.1} ms in all vs {:.1} ms plain)",
             g.tolerance * 100.0,
             g.rounds,
             g.total_time_ms,
             g.plain_time_ms
-        ),
-        Some(g) => println!(
+        )?,
+        Some(g) => writeln!(
+        w,
             "  warning       limits NOT held within {} % after {} re-solves: see max_violation in summary.json",
             g.tolerance * 100.0,
             g.rounds
-        ),
-        None => println!("  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between"),
+        )?,
+        None => writeln!(w, "  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between")?,
     }
     for sim in &s.simulation {
         let tool = sim
             .max_tool_error
             .map(|e| format!(", tool {e:.2e} m"))
             .unwrap_or_default();
-        println!(
+        writeln!(
+        w,
             "  simulation    {:<15} max deviation {:.2e} rad/m{tool}; at the end {:.2e} (position), {:.2e} (velocity)",
             sim.controller, sim.max_joint_error, sim.end_position_error, sim.end_velocity_error
-        );
+        )?;
     }
-    println!("  wrote         {}/ {}", out.display(), files.join(" "));
+    writeln!(w, "  wrote         {}/ {}", out.display(), files.join(" "))?;
+    Ok(())
 }

@@ -1,9 +1,15 @@
 //! Output files: `trajectory.csv`, `profile.csv`, `summary.json` and the plots, written into a
-//! temporary folder beside the target and renamed into place only once all are complete.
+//! staging folder on the target's file system and moved into place only once all are complete.
+//!
+//! The staging folder is registered so that SIGINT/SIGTERM/SIGHUP remove it
+//! ([`install_signal_cleanup`]); no input file is ever overwritten ([`check_inputs_safe`]); files
+//! of an earlier run that this run did not write again are removed ([`Written::removed`]).
 
+use std::borrow::Cow;
 use std::fs;
-use std::io::Write;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 
 use anyhow::{anyhow, Context, Result};
 use ctopp::simulate::{Controller, SimulationReport};
@@ -227,8 +233,15 @@ fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
 
 /// `t,s,sd,sdd,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun`, one row per sample.
 pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    write_trajectory_csv(tr, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// [`trajectory_csv`] streamed into `to` (the file can be far larger than the samples).
+pub fn write_trajectory_csv(tr: &Trajectory, to: impl Write) -> Result<()> {
     let n = tr.dof;
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut w = csv::Writer::from_writer(to);
     let mut header: Vec<String> = ["t", "s", "sd", "sdd"].map(String::from).to_vec();
     for prefix in ["q", "qd", "qdd", "tau"] {
         header.extend((1..=n).map(|i| format!("{prefix}{i}")));
@@ -247,8 +260,8 @@ pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
         }
         w.write_record(&row)?;
     }
-    w.into_inner()
-        .map_err(|e| anyhow!("writing trajectory.csv: {e}"))
+    w.flush()?;
+    Ok(())
 }
 
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
@@ -273,6 +286,27 @@ pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
         .map_err(|e| anyhow!("writing profile.csv: {e}"))
 }
 
+/// Every file name ctopp writes into an output folder (and the only ones it ever removes).
+pub const OUTPUT_NAMES: &[&str] = &[
+    "trajectory.csv",
+    "profile.csv",
+    "summary.json",
+    "tracking.csv",
+    "joints.svg",
+    "joints.png",
+    "torques.svg",
+    "torques.png",
+    "phase.svg",
+    "phase.png",
+    "tool.svg",
+    "tool.png",
+    "tracking.svg",
+    "tracking.png",
+];
+
+/// Plots draw at most this many samples (a thinned copy of a longer trajectory).
+pub const MAX_PLOT_SAMPLES: usize = 20_000;
+
 /// Fails early, before any solving, if `dir` cannot be created or written.
 pub fn check_writable(dir: &Path) -> Result<()> {
     let parent = staging_parent(dir);
@@ -290,6 +324,44 @@ pub fn check_writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Refuses an output folder in which a file ctopp writes is one of the run's inputs (the
+/// problem file, the URDF, the path CSV), before anything is solved or written.
+pub fn check_inputs_safe(dir: &Path, inputs: &[PathBuf]) -> Result<()> {
+    for name in OUTPUT_NAMES {
+        let target = dir.join(name);
+        if let Some(input) = inputs.iter().find(|i| same_file(i, &target)) {
+            return Err(anyhow!(
+                "the output folder {} holds the input file {} as `{name}`, which this run would overwrite; choose another folder with --out, or rename the input",
+                dir.display(),
+                input.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// True when both paths exist and name the same file (through links, `..` and the like).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (fs::canonicalize(a), fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) if x == y => true,
+        _ => same_inode(a, b),
+    }
+}
+
+#[cfg(unix)]
+fn same_inode(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (fs::metadata(a), fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_inode(_: &Path, _: &Path) -> bool {
+    false
+}
+
 fn unwritable(dir: &Path, e: &dyn std::fmt::Display) -> anyhow::Error {
     anyhow!(
         "cannot write the output folder {}: {e}. Choose a writable location with --out DIR.",
@@ -297,8 +369,13 @@ fn unwritable(dir: &Path, e: &dyn std::fmt::Display) -> anyhow::Error {
     )
 }
 
-/// The existing folder the staging area goes into (the target's nearest existing ancestor).
+/// The existing folder the staging area goes into: the target itself when it exists (so the
+/// final moves never cross a file system, even when the target is a mount point or a link to
+/// another device), else the target's nearest existing ancestor.
 fn staging_parent(dir: &Path) -> PathBuf {
+    if dir.is_dir() {
+        return dir.to_path_buf();
+    }
     let mut p = dir.parent().map(Path::to_path_buf).unwrap_or_default();
     if p.as_os_str().is_empty() {
         p = PathBuf::from(".");
@@ -312,6 +389,101 @@ fn staging_parent(dir: &Path) -> PathBuf {
     p
 }
 
+/// Staging folders that exist right now, removed by the signal handler.
+static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// On SIGINT, SIGTERM or SIGHUP: remove every registered staging folder, say so, and exit
+/// with 128 + the signal number. A move into place holds the registry, so the handler waits
+/// for it: the target then has either all the new files or none.
+pub fn install_signal_cleanup() -> Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+        .context("installing the signal handler")?;
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            let staged = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+            let mut removed = Vec::new();
+            for dir in staged.iter() {
+                if fs::remove_dir_all(dir).is_ok() {
+                    removed.push(dir.display().to_string());
+                }
+            }
+            let what = if removed.is_empty() {
+                "no unfinished output is left behind".to_string()
+            } else {
+                format!(
+                    "removed the unfinished output {}: nothing is left behind",
+                    removed.join(", ")
+                )
+            };
+            let _ = writeln!(
+                std::io::stderr(),
+                "ctopp: stopped by signal {signal}; {what}"
+            );
+            std::process::exit(128 + signal);
+        }
+    });
+    Ok(())
+}
+
+/// A registered staging folder; dropping it (on an error) removes it.
+struct Staging {
+    dir: Option<tempfile::TempDir>,
+    path: PathBuf,
+}
+
+impl Staging {
+    fn new(target: &Path) -> Result<Self> {
+        let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+        let dir = tempfile::Builder::new()
+            .prefix(".ctopp-out-")
+            .tempdir_in(staging_parent(target))
+            .map_err(|e| unwritable(target, &e.kind()))?;
+        let path = dir.path().to_path_buf();
+        registry.push(path.clone());
+        Ok(Staging {
+            dir: Some(dir),
+            path,
+        })
+    }
+
+    /// Moves `names` into `target` (holding the registry, see [`install_signal_cleanup`]),
+    /// then removes the staging folder.
+    fn commit(mut self, target: &Path, names: &[String]) -> Result<()> {
+        let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+        fs::create_dir_all(target).map_err(|e| unwritable(target, &e))?;
+        for name in names {
+            move_file(&self.path.join(name), &target.join(name))
+                .map_err(|e| unwritable(target, &e))?;
+        }
+        registry.retain(|p| p != &self.path);
+        drop(self.dir.take());
+        Ok(())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if let Some(dir) = self.dir.take() {
+            let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+            registry.retain(|p| p != &self.path);
+            drop(dir);
+        }
+    }
+}
+
+/// Renames `from` to `to`, copying (then removing `from`) when they are on different file
+/// systems (`EXDEV`).
+pub fn move_file(from: &Path, to: &Path) -> std::io::Result<()> {
+    match fs::rename(from, to) {
+        Err(e) if e.kind() == std::io::ErrorKind::CrossesDevices => {
+            fs::copy(from, to)?;
+            fs::remove_file(from)
+        }
+        other => other,
+    }
+}
+
 /// Everything a run writes.
 pub struct Outputs<'a> {
     pub problem: &'a Problem,
@@ -321,48 +493,102 @@ pub struct Outputs<'a> {
     pub plots: bool,
     /// Simulation checks to write (`tracking.csv`, `tracking.svg/png`); empty for none.
     pub simulations: &'a [SimulationReport],
+    /// The run's input files, never removed as stale outputs.
+    pub inputs: &'a [PathBuf],
 }
 
-/// Writes all files into a staging folder, then renames each into `dir`. Returns the names.
-pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
-    let staging = tempfile::Builder::new()
-        .prefix(".ctopp-out-")
-        .tempdir_in(staging_parent(dir))
-        .map_err(|e| unwritable(dir, &e.kind()))?;
-    let stage = staging.path();
+/// What [`write_all`] did.
+pub struct Written {
+    /// Files written, in order.
+    pub names: Vec<String>,
+    /// Files of an earlier run in the folder that this run did not write again (stale plots
+    /// after `--no-plots`, `tracking.*` after a `solve`), removed.
+    pub removed: Vec<String>,
+}
+
+/// Writes all files into a staging folder, then moves each into `dir` and removes the
+/// outputs of an earlier run that this run did not write.
+pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Written> {
+    let staging = Staging::new(dir)?;
+    let stage = staging.path.clone();
     let mut names = Vec::new();
-    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
-        let mut f =
-            fs::File::create(stage.join(name)).with_context(|| format!("writing {name}"))?;
-        f.write_all(bytes)
+    let mut put = |name: &str, write: &dyn Fn(&mut dyn Write) -> Result<()>| -> Result<()> {
+        let path = stage.join(name);
+        let file = fs::File::create(&path).with_context(|| format!("writing {name}"))?;
+        let mut w = BufWriter::new(file);
+        write(&mut w)
+            .and_then(|()| Ok(w.flush()?))
             .with_context(|| format!("writing {name}"))?;
         names.push(name.to_string());
         Ok(())
     };
-    put("trajectory.csv", &trajectory_csv(out.trajectory)?)?;
-    put("profile.csv", &profile_csv(out.solution)?)?;
-    put(
-        "summary.json",
-        serde_json::to_string_pretty(out.summary)?.as_bytes(),
-    )?;
+    put("trajectory.csv", &|w| {
+        write_trajectory_csv(out.trajectory, w)
+    })?;
+    put("profile.csv", &|w| {
+        Ok(w.write_all(&profile_csv(out.solution)?)?)
+    })?;
+    put("summary.json", &|w| {
+        Ok(serde_json::to_writer_pretty(w, out.summary)?)
+    })?;
     if !out.simulations.is_empty() {
-        put("tracking.csv", &tracking_csv(out.simulations)?)?;
+        put("tracking.csv", &|w| {
+            Ok(w.write_all(&tracking_csv(out.simulations)?)?)
+        })?;
     }
     if out.plots {
-        match plots::write_all(
-            stage,
-            out.problem,
-            out.solution,
-            out.trajectory,
-            out.simulations,
-        ) {
+        let shown = thinned(out.trajectory, MAX_PLOT_SAMPLES);
+        match plots::write_all(&stage, out.problem, out.solution, &shown, out.simulations) {
             Ok(plot_names) => names.extend(plot_names),
             Err(e) => eprintln!("warning: plots skipped ({e}); the data files are complete"),
         }
     }
-    fs::create_dir_all(dir).map_err(|e| unwritable(dir, &e))?;
-    for name in &names {
-        fs::rename(stage.join(name), dir.join(name)).map_err(|e| unwritable(dir, &e))?;
+    staging.commit(dir, &names)?;
+    let removed = remove_stale(dir, &names, out.inputs);
+    Ok(Written { names, removed })
+}
+
+/// Removes ctopp's own output names in `dir` that this run did not write (never an input).
+fn remove_stale(dir: &Path, written: &[String], inputs: &[PathBuf]) -> Vec<String> {
+    OUTPUT_NAMES
+        .iter()
+        .filter(|name| !written.iter().any(|w| w == *name))
+        .filter(|name| {
+            let path = dir.join(name);
+            path.is_file()
+                && !inputs.iter().any(|i| same_file(i, &path))
+                && fs::remove_file(&path).is_ok()
+        })
+        .map(|name| name.to_string())
+        .collect()
+}
+
+/// The trajectory itself, or every k-th sample (and the last) when it has more than `max`.
+fn thinned(tr: &Trajectory, max: usize) -> Cow<'_, Trajectory> {
+    if tr.len() <= max {
+        return Cow::Borrowed(tr);
     }
-    Ok(names)
+    let stride = tr.len().div_ceil(max);
+    let mut keep: Vec<usize> = (0..tr.len()).step_by(stride).collect();
+    if keep.last() != Some(&(tr.len() - 1)) {
+        keep.push(tr.len() - 1);
+    }
+    let n = tr.dof;
+    let pick = |v: &[f64]| keep.iter().map(|&j| v[j]).collect::<Vec<_>>();
+    let rows = |v: &[f64]| {
+        keep.iter()
+            .flat_map(|&j| v[j * n..(j + 1) * n].iter().copied())
+            .collect::<Vec<_>>()
+    };
+    Cow::Owned(Trajectory {
+        dof: n,
+        t: pick(&tr.t),
+        s: pick(&tr.s),
+        sd: pick(&tr.sd),
+        sdd: pick(&tr.sdd),
+        q: rows(&tr.q),
+        qd: rows(&tr.qd),
+        qdd: rows(&tr.qdd),
+        tau: rows(&tr.tau),
+    })
 }

@@ -3,7 +3,8 @@
 //! Unknown keys are refused with the nearest valid key suggested; library errors that name a
 //! field (`limits.velocity[2]`) are located at their line in the file.
 
-use std::path::Path;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Context, Result};
@@ -14,6 +15,21 @@ use ctopp::{
     UrdfRobot,
 };
 use serde::Deserialize;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+/// Largest problem file read (a file of 10⁵ waypoints of 7 joints is about 10 MB).
+pub const MAX_PROBLEM_BYTES: u64 = 16 << 20;
+/// Largest path CSV read (10⁶ samples of 7 joints are about 60 MB).
+pub const MAX_PATH_CSV_BYTES: u64 = 128 << 20;
+/// Most re-solves the guaranteed mode may be asked for (it converges in a few).
+pub const MAX_GUARANTEE_ROUNDS: usize = 100;
+/// Smallest guaranteed-mode tolerance: below it, round-off in the dynamics is as large.
+pub const MIN_GUARANTEE_TOLERANCE: f64 = 1e-9;
+/// Highest output rate accepted (a controller rate of 1 MHz already is an extreme).
+pub const MAX_RATE_HZ: f64 = 1e6;
+/// Longest key or value echoed in an error message.
+const MAX_ECHO: usize = 60;
 
 /// The commented problem file equal to the demo (`ctopp example` prints it).
 pub const EXAMPLE: &str = include_str!("../../../examples/scara_ellipse.toml");
@@ -58,11 +74,52 @@ struct RobotSection {
 }
 
 /// `gravity`: a magnitude along −z (built-in SCARA) or a vector in the base frame (URDF).
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, Copy)]
 enum Gravity {
     Magnitude(f64),
     Vector([f64; 3]),
+}
+
+impl<'de> Deserialize<'de> for Gravity {
+    /// A number or an array of exactly three numbers, with a message saying both forms.
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Visit;
+        const FORMS: &str = "a number (m/s² along −z, built-in SCARA) or a vector [x, y, z] of three numbers (URDF robots), e.g. [0, 0, -9.81]";
+        impl<'de> serde::de::Visitor<'de> for Visit {
+            type Value = Gravity;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(FORMS)
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> std::result::Result<Gravity, E> {
+                Ok(Gravity::Magnitude(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> std::result::Result<Gravity, E> {
+                Ok(Gravity::Magnitude(v as f64))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Gravity, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                    if v.len() > 3 {
+                        break;
+                    }
+                }
+                <[f64; 3]>::try_from(v.as_slice())
+                    .map(Gravity::Vector)
+                    .map_err(|_| {
+                        serde::de::Error::custom(format!(
+                            "robot.gravity has {}{} values; give {FORMS}",
+                            if v.len() > 3 { "more than " } else { "" },
+                            v.len().min(3)
+                        ))
+                    })
+            }
+        }
+        d.deserialize_any(Visit)
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -216,6 +273,10 @@ pub struct RunOptions {
     pub limit_sources: Vec<(String, String)>,
     /// Things the user should know that do not stop the run (a path leaving position limits).
     pub warnings: Vec<String>,
+    /// Files the problem was read from (problem file, URDF, path CSV): never to be overwritten.
+    pub inputs: Vec<PathBuf>,
+    /// The problem file's text, to locate errors found while solving ([`locate_library_error`]).
+    pub source: String,
 }
 
 /// A parsed problem file: the library problem and the run options.
@@ -226,24 +287,32 @@ pub struct LoadedProblem {
 
 /// Reads and parses a problem file.
 pub fn load(path: &Path) -> Result<LoadedProblem> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
+    let text = ctopp::input::read_text(path, MAX_PROBLEM_BYTES).map_err(|e| {
         anyhow!(
             "cannot read the problem file {}: {e}. Check the path; `ctopp example > problem.toml` writes a starting point.",
             path.display()
         )
     })?;
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    parse(&text, &base).with_context(|| format!("in problem file {}", path.display()))
+    let mut loaded =
+        parse(&text, &base).with_context(|| format!("in problem file {}", path.display()))?;
+    loaded.options.inputs.push(path.to_path_buf());
+    Ok(loaded)
 }
 
 /// Parses problem-file text; relative paths in it are taken from `base`.
 pub fn parse(text: &str, base: &Path) -> Result<LoadedProblem> {
     let file: ProblemFile = toml::from_str(text).map_err(|e| describe_toml_error(&e, text))?;
-    build(file, base).map_err(|e| locate_library_error(e, text))
+    let mut loaded = build(file, base).map_err(|e| locate_library_error(e, text))?;
+    loaded.options.source = text.to_string();
+    Ok(loaded)
 }
 
 fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
     let (robot, model_label) = build_robot(&file.robot, base)?;
+    let mut inputs: Vec<PathBuf> = file.robot.urdf.iter().map(|f| base.join(f)).collect();
+    inputs.extend(file.path.file.iter().map(|f| base.join(f)));
+    check_rate(file.output.rate_hz)?;
     let mut warnings = Vec::new();
     let path: Arc<dyn JointPath> = if file.path.kind == "waypoints" {
         Arc::new(build_spline(
@@ -292,6 +361,8 @@ fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
             guarantee: guarantee_settings(&file.guarantee)?,
             limit_sources,
             warnings,
+            inputs,
+            source: String::new(),
         },
     })
 }
@@ -374,7 +445,7 @@ fn build_spline(
                 ));
             }
             let path = base.join(file);
-            let text = std::fs::read_to_string(&path)
+            let text = ctopp::input::read_text(&path, MAX_PATH_CSV_BYTES)
                 .map_err(|e| anyhow!("cannot read the path file {}: {e}", path.display()))?;
             JointSplinePath::from_csv_str(&text, ends)
                 .with_context(|| format!("in path file {}", path.display()))?
@@ -405,12 +476,21 @@ fn build_spline(
 }
 
 fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarantee>> {
-    if !(g.tolerance.is_finite() && g.tolerance > 0.0 && g.tolerance < 0.5) {
+    if !(g.tolerance.is_finite() && g.tolerance >= MIN_GUARANTEE_TOLERANCE && g.tolerance < 0.5) {
         bail!(ctopp::Error::invalid(
             "guarantee.tolerance",
             format!(
-                "is the allowed relative excess over a limit, in (0, 0.5); got {}",
+                "is the allowed relative excess over a limit, in [{MIN_GUARANTEE_TOLERANCE:e}, 0.5) (below that the dynamics' round-off is as large); got {}",
                 g.tolerance
+            )
+        ));
+    }
+    if g.max_rounds > MAX_GUARANTEE_ROUNDS {
+        bail!(ctopp::Error::invalid(
+            "guarantee.max_rounds",
+            format!(
+                "is at most {MAX_GUARANTEE_ROUNDS} (each round is a full re-solve; a few suffice), got {}",
+                g.max_rounds
             )
         ));
     }
@@ -418,6 +498,19 @@ fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarant
         tolerance: g.tolerance,
         max_rounds: g.max_rounds,
     }))
+}
+
+/// `output.rate_hz`: a positive rate up to [`MAX_RATE_HZ`].
+fn check_rate(rate_hz: f64) -> Result<()> {
+    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ) {
+        bail!(ctopp::Error::invalid(
+            "output.rate_hz",
+            format!(
+                "is the sampling rate of trajectory.csv, in (0, {MAX_RATE_HZ:e}] Hz; got {rate_hz}"
+            )
+        ));
+    }
+    Ok(())
 }
 
 fn build_scara(r: &RobotSection) -> Result<Scara> {
@@ -634,7 +727,8 @@ fn model_efforts(joints: &[JointInfo]) -> Result<Vec<f64>> {
         .collect()
 }
 
-/// Rewrites a TOML/serde error: keeps its line and column and suggests the nearest key.
+/// Rewrites a TOML/serde error: keeps its line and column, shortens long echoed keys and
+/// suggests the nearest key.
 fn describe_toml_error(e: &toml::de::Error, text: &str) -> anyhow::Error {
     let message = e.message().to_string();
     let location = e
@@ -645,13 +739,37 @@ fn describe_toml_error(e: &toml::de::Error, text: &str) -> anyhow::Error {
         })
         .unwrap_or_default();
     let hint = suggest_key(&message).unwrap_or_default();
-    anyhow!("problem file error{location}: {message}{hint}")
+    anyhow!(
+        "problem file error{location}: {}{hint}",
+        shorten_quoted(&message)
+    )
+}
+
+/// Replaces every back-quoted part longer than [`MAX_ECHO`] characters by its start and length.
+fn shorten_quoted(message: &str) -> String {
+    message
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            let chars = part.chars().count();
+            if i % 2 == 1 && chars > MAX_ECHO {
+                let head: String = part.chars().take(MAX_ECHO / 2).collect();
+                format!("{head}… ({chars} characters)")
+            } else {
+                part.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("`")
 }
 
 /// For serde's "unknown field `x`, expected one of `a`, `b`" finds the nearest expected key.
 fn suggest_key(message: &str) -> Option<String> {
     let rest = message.strip_prefix("unknown field `")?;
     let (unknown, expected) = rest.split_once('`')?;
+    if unknown.len() > MAX_ECHO {
+        return None;
+    }
     let candidates: Vec<&str> = expected.split('`').skip(1).step_by(2).collect();
     let best = candidates
         .iter()
@@ -661,15 +779,19 @@ fn suggest_key(message: &str) -> Option<String> {
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    let before = text.get(..offset.min(text.len())).unwrap_or(text);
     let line = before.matches('\n').count() + 1;
-    let col = before.len() - before.rfind('\n').map(|i| i + 1).unwrap_or(0) + 1;
+    let col = before.chars().count()
+        - before
+            .rfind('\n')
+            .map_or(0, |i| before[..=i].chars().count())
+        + 1;
     (line, col)
 }
 
-/// Adds the line of the key a library error names (`limits.velocity[2]` → `velocity` under
-/// `[limits]`).
-fn locate_library_error(e: anyhow::Error, text: &str) -> anyhow::Error {
+/// Adds the line of the key a library error names (`limits.velocity[2]` → the line of the
+/// third value of `velocity` under `[limits]`), from the spans of the parsed document.
+pub fn locate_library_error(e: anyhow::Error, text: &str) -> anyhow::Error {
     let field = match e.downcast_ref::<ctopp::Error>() {
         Some(ctopp::Error::InvalidInput { field, .. }) => field.clone(),
         _ => return e,
@@ -680,22 +802,44 @@ fn locate_library_error(e: anyhow::Error, text: &str) -> anyhow::Error {
     }
 }
 
-/// Line (1-based) where `table.key` is set, by a scan of table headers and `key =` lines.
+/// Line (1-based) of the value a field path names (`table.key`, `table.key[i]`,
+/// `table.key[i][j]`), or of the nearest enclosing key or table that the file sets.
 pub fn key_line(text: &str, field: &str) -> Option<usize> {
-    let field = field.split('[').next()?;
-    let (table, key) = field.split_once('.')?;
-    let mut current = String::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.split('#').next().unwrap_or("").trim();
-        if let Some(header) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            current = header.trim().to_string();
-        } else if current == table {
-            if let Some((k, _)) = line.split_once('=') {
-                if k.trim() == key {
-                    return Some(i + 1);
-                }
-            }
+    let doc = DeTable::parse(text).ok()?;
+    let span = field_span(doc.get_ref(), field)?;
+    Some(line_col(text, span.start).0)
+}
+
+/// The span of the deepest part of `field` present in the document.
+fn field_span(doc: &DeTable<'_>, field: &str) -> Option<Range<usize>> {
+    let mut steps = Vec::new();
+    for part in field.split('.') {
+        let mut pieces = part.split('[');
+        steps.push(Step::Key(pieces.next()?));
+        for index in pieces {
+            steps.push(Step::Index(index.trim_end_matches(']').parse().ok()?));
         }
     }
-    None
+    let (Step::Key(first), rest) = steps.split_first()? else {
+        return None;
+    };
+    let mut at: &Spanned<DeValue<'_>> = doc.get(*first)?;
+    for step in rest {
+        let next = match (step, at.get_ref()) {
+            (Step::Key(k), DeValue::Table(t)) => t.get(*k),
+            (Step::Index(i), DeValue::Array(a)) => a.as_ref().get(*i),
+            _ => None,
+        };
+        match next {
+            Some(n) => at = n,
+            None => break,
+        }
+    }
+    Some(at.span())
+}
+
+/// One step of a field path: a key, or an index into an array.
+enum Step<'a> {
+    Key(&'a str),
+    Index(usize),
 }

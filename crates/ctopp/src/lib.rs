@@ -11,6 +11,7 @@
 //! ```
 
 pub mod bench;
+pub mod budget;
 pub mod constraints;
 pub mod error;
 pub mod guarantee;
@@ -102,6 +103,7 @@ pub(crate) fn solve_rows(
 impl Solution {
     /// The trajectory sampled at `rate_hz` with exact dynamics at every sample.
     pub fn trajectory(&self, problem: &Problem, rate_hz: f64) -> Result<Trajectory> {
+        budget::check_sample_count(problem, self, rate_hz)?;
         Trajectory::sample(
             problem.robot.as_ref(),
             problem.path.as_ref(),

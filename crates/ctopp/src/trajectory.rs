@@ -110,15 +110,17 @@ impl Trajectory {
         }
         let timing = Timing::new(profile)?;
         let duration = timing.duration();
-        let count = (duration * rate_hz).floor() as usize;
-        if count > 50_000_000 {
+        let samples = (duration * rate_hz).floor();
+        if !(samples <= crate::budget::max_samples(robot.dof()) as f64) {
             return Err(Error::invalid(
                 "output.rate_hz",
                 format!(
-                    "{count} samples for a {duration:.3} s trajectory is too many; lower the rate"
+                    "{samples:.2e} samples for a {duration:.3e} s trajectory do not fit the {} memory budget; lower the rate",
+                    crate::budget::gib(crate::budget::MEMORY_BUDGET)
                 ),
             ));
         }
+        let count = samples as usize;
         let mut sample_times: Vec<f64> = (0..=count).map(|j| j as f64 / rate_hz).collect();
         if duration - sample_times[count] > 1e-9 {
             sample_times.push(duration);

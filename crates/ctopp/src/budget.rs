@@ -1,0 +1,181 @@
+//! Memory estimates, checked before anything large is allocated, so that a grid or an output
+//! rate the validation accepts cannot exhaust the machine: the problem is refused with the
+//! estimate, the budget and what to change.
+//!
+//! The estimates are per grid point and joint, measured on the demo (peak resident memory of
+//! `ctopp solve --plain` at 10⁵ and 4·10⁵ points) and rounded up: the SOCP's interior-point
+//! factorization dominates; the reachability solver keeps a few copies of the rows.
+
+use crate::error::{Error, Result};
+use crate::problem::Problem;
+use crate::solve::{SolverChoice, SolverSettings};
+use crate::Solution;
+
+/// Memory ctopp allows one solve (or one sampled trajectory) to take: 4 GiB.
+pub const MEMORY_BUDGET: u64 = 4 << 30;
+
+/// Bytes per grid point and joint: reachability (samples, rows, their tightened copies).
+const REACH_BYTES: u64 = 400;
+/// Bytes per grid point and joint: the SOCP with the time objective (measured ≈ 2 400).
+const SOCP_BYTES: u64 = 2_600;
+/// Bytes per grid point and joint: the SOCP with energy or torque-variation terms (≈ 3 400).
+const SOCP_WEIGHTED_BYTES: u64 = 3_600;
+
+/// Estimated peak memory of solving `problem` with `settings` (bytes).
+pub fn solve_bytes(problem: &Problem, settings: &SolverSettings) -> u64 {
+    let points = problem.grid.points().len() as u64;
+    let dof = problem.robot.dof().max(1) as u64;
+    let time_only = problem.objective.is_time_only();
+    let per = match settings.solver {
+        SolverChoice::Reachability => REACH_BYTES,
+        _ if !time_only => SOCP_WEIGHTED_BYTES,
+        SolverChoice::Socp => SOCP_BYTES,
+        // Auto runs reachability and the SOCP only when its gap is too large: budget both.
+        SolverChoice::Auto => REACH_BYTES + SOCP_BYTES,
+    };
+    points.saturating_mul(dof).saturating_mul(per)
+}
+
+/// Refuses a problem whose estimated memory exceeds [`MEMORY_BUDGET`], saying how many grid
+/// points would fit.
+pub fn check_problem_size(problem: &Problem, settings: &SolverSettings) -> Result<()> {
+    let need = solve_bytes(problem, settings);
+    if need <= MEMORY_BUDGET {
+        return Ok(());
+    }
+    let points = problem.grid.points().len() as u64;
+    let fit = points * MEMORY_BUDGET / need.max(1);
+    Err(Error::invalid(
+        "grid.points",
+        format!(
+            "{points} points for {} joints with the {} solver need about {} of memory, more than the {} budget ctopp allows a solve; use at most {fit} points{}",
+            problem.robot.dof(),
+            solver_name(problem, settings),
+            gib(need),
+            gib(MEMORY_BUDGET),
+            if matches!(settings.solver, SolverChoice::Reachability) || !problem.objective.is_time_only() {
+                ""
+            } else {
+                " (or solver.name = \"reachability\", which needs about a sixth of the memory)"
+            }
+        ),
+    ))
+}
+
+/// Bytes one trajectory sample takes (`t, s, ṡ, s̈` and `q, q̇, q̈, τ` per joint).
+pub fn sample_bytes(dof: usize) -> u64 {
+    8 * (4 + 4 * dof as u64)
+}
+
+/// Most trajectory samples of a `dof`-joint robot that fit [`MEMORY_BUDGET`].
+pub fn max_samples(dof: usize) -> u64 {
+    MEMORY_BUDGET / sample_bytes(dof)
+}
+
+fn solver_name(problem: &Problem, settings: &SolverSettings) -> &'static str {
+    match settings.solver {
+        SolverChoice::Reachability => "reachability",
+        SolverChoice::Socp => "SOCP",
+        SolverChoice::Auto if problem.objective.is_time_only() => "auto (reachability + SOCP)",
+        SolverChoice::Auto => "SOCP",
+    }
+}
+
+/// `bytes` in GiB, for messages.
+pub fn gib(bytes: u64) -> String {
+    format!("{:.1} GiB", bytes as f64 / f64::from(1u32 << 30))
+}
+
+/// Refuses to sample `solution` at `rate_hz` when the samples would not fit
+/// [`MEMORY_BUDGET`], naming what makes the trajectory so long where it is slowest (a tiny
+/// limit, or a path that moves a joint enormously there) rather than the rate.
+pub fn check_sample_count(problem: &Problem, solution: &Solution, rate_hz: f64) -> Result<()> {
+    let dof = problem.robot.dof();
+    let times = solution.profile.interval_times()?;
+    let duration: f64 = times.iter().sum();
+    let count = duration * rate_hz;
+    let max = max_samples(dof) as f64;
+    if count <= max {
+        return Ok(());
+    }
+    let slowest = (0..times.len())
+        .max_by(|&a, &b| times[a].total_cmp(&times[b]))
+        .unwrap_or(0);
+    let (field, cause) = slow_cause(problem, solution, slowest);
+    Err(Error::invalid(
+        field,
+        format!(
+            "the trajectory lasts {duration:.3e} s, so sampling it at {rate_hz} Hz gives {count:.2e} samples, more than the {max:.2e} that fit the {} budget; {cause}",
+            gib(MEMORY_BUDGET)
+        ),
+    ))
+}
+
+/// Why the profile is slow on interval `k`: the limit that holds the speed down there, and
+/// the path's largest joint derivative, with the field to change.
+fn slow_cause(problem: &Problem, solution: &Solution, k: usize) -> (String, String) {
+    let c = &solution.constraints;
+    let samples = &solution.samples;
+    let p = &solution.profile;
+    let b_hat = 0.5 * (p.b[k] + p.b[k + 1]);
+    let dq = samples.at(&samples.mid_dq, k);
+    let (big_joint, big_dq) = dq
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (i, v.abs()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, 0.0));
+    let path = format!(
+        "the path's largest derivative there is |q'| = {big_dq:.3e} (joint {}) per unit of s",
+        big_joint + 1
+    );
+    let speed = format!(
+        "the path speed is lowest around s = {:.6} (ṡ = {:.3e})",
+        samples.s_mid[k],
+        b_hat.sqrt()
+    );
+    let capped = [k, k + 1]
+        .into_iter()
+        .find(|&j| c.b_max[j].is_finite() && p.b[j] >= c.b_max[j] * (1.0 - 1e-6));
+    if let Some(j) = capped {
+        if let (Some(i), Some(v)) = (c.b_max_joint[j], &problem.limits.velocity) {
+            return (
+                format!("limits.velocity[{i}]"),
+                format!(
+                    "{speed}, held down by joint {}'s velocity limit {:.3e}; {path}. Check that limit's units, or the path there",
+                    i + 1,
+                    v[i]
+                ),
+            );
+        }
+    }
+    let rows = c.interval_rows(k);
+    let a = p.a[k];
+    let slack = |r: &crate::constraints::Row| {
+        let v = r.alpha * a + r.beta * b_hat;
+        let scale = r.lo.abs().max(r.hi.abs()).max(f64::MIN_POSITIVE);
+        ((r.hi - v).min(v - r.lo)) / scale
+    };
+    match rows.iter().min_by(|x, y| slack(x).total_cmp(&slack(y))) {
+        Some(r) => {
+            let i = r.joint;
+            let l = &problem.limits;
+            let (key, value) = match (r.kind, &l.acceleration) {
+                (crate::error::LimitKind::Acceleration, Some(acc)) => ("acceleration", acc[i]),
+                _ => ("torque", l.torque_max[i].abs().max(l.torque_min[i].abs())),
+            };
+            (
+                format!("limits.{key}[{i}]"),
+                format!(
+                    "{speed}, held down by joint {}'s {} limit {value:.3e}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
+                    i + 1,
+                    r.kind
+                ),
+            )
+        }
+        None => (
+            "output.rate_hz".to_string(),
+            format!("{speed}; {path}. Lower output.rate_hz, or check the path"),
+        ),
+    }
+}
