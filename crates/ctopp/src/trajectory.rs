@@ -111,7 +111,7 @@ impl Trajectory {
         let timing = Timing::new(profile)?;
         let duration = timing.duration();
         let samples = (duration * rate_hz).floor();
-        if !(samples <= crate::budget::max_samples(robot.dof()) as f64) {
+        if samples.is_nan() || samples > crate::budget::max_samples(robot.dof()) as f64 {
             return Err(Error::invalid(
                 "output.rate_hz",
                 format!(
