@@ -185,7 +185,10 @@ fn an_input_inside_the_output_folder_is_never_overwritten() {
     std::fs::write(dir.path().join("profile.csv"), example()).unwrap();
     let out = ctopp(&["solve", "profile.csv", "--out", "."], dir.path());
     assert_fails(&out, &["profile.csv", "would overwrite"]);
-    assert_eq!(std::fs::read_to_string(dir.path().join("profile.csv")).unwrap(), example());
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("profile.csv")).unwrap(),
+        example()
+    );
     assert_eq!(
         std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap(),
         samples

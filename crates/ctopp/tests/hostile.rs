@@ -160,3 +160,91 @@ fn tempfile_dir() -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+// ---- solver results checked against their own rows, the limits and the certificate ----
+
+use ctopp::solve::check::{self, ROW_TOLERANCE};
+use ctopp::{demo_problem, solve, Limits, SolverChoice, SolverSettings};
+
+fn settings(solver: SolverChoice) -> SolverSettings {
+    SolverSettings {
+        solver,
+        ..SolverSettings::default()
+    }
+}
+
+#[test]
+fn good_results_pass_the_check_with_a_stated_margin() {
+    let problem = demo_problem(1001).unwrap();
+    for solver in [SolverChoice::Reachability, SolverChoice::Socp] {
+        let s = solve(&problem, &settings(solver)).unwrap();
+        let r = check::check_solution(
+            &s.samples,
+            &problem.limits,
+            &s.constraints,
+            &s.profile,
+            &s.report,
+            ROW_TOLERANCE,
+        )
+        .unwrap();
+        // Rows are active at the optimum: the largest excess is ~0, not far inside.
+        assert!(r.max_relative_excess.abs() < 1e-6, "{solver:?}: {r:?}");
+    }
+}
+
+#[test]
+fn a_profile_over_a_limit_is_named_by_joint_interval_and_kind() {
+    let problem = demo_problem(201).unwrap();
+    let s = solve(&problem, &settings(SolverChoice::Reachability)).unwrap();
+    // 1 % faster everywhere: some torque row breaks.
+    let mut fast = s.profile.clone();
+    fast = ctopp::Profile::from_b(fast.s.clone(), fast.b.iter().map(|b| b * 1.01).collect());
+    let e = check::check_rows(&s.constraints, &fast, ROW_TOLERANCE).unwrap_err();
+    assert_eq!(e.limit, ctopp::LimitKind::Torque);
+    assert!(e.joint.is_some() && e.interval < 200, "{e:?}");
+    let msg = e.to_string();
+    assert!(
+        msg.contains(&format!("joint {}", e.joint.unwrap() + 1)),
+        "{msg}"
+    );
+    let e = check::check_limits(
+        &s.samples,
+        &problem.limits,
+        &s.constraints,
+        &fast,
+        ROW_TOLERANCE,
+    )
+    .unwrap_err();
+    assert_eq!(e.limit, ctopp::LimitKind::Torque);
+    // Within round-off of the rows: passes.
+    let nudged = ctopp::Profile::from_b(
+        s.profile.s.clone(),
+        s.profile.b.iter().map(|b| b * (1.0 + 1e-9)).collect(),
+    );
+    assert!(check::check_rows(&s.constraints, &nudged, ROW_TOLERANCE).is_ok());
+}
+
+#[test]
+fn badly_scaled_limits_cannot_pass_as_optimal() {
+    // Torque limits of 1e12 on an arm whose loads are a few N·m: joint 4's row is dropped as
+    // "not depending on (a, b)" at that scale, and the SOCP stops "optimal" with joint 4 far
+    // over its limit at the midpoints. The check names joint 4 and says to rescale.
+    let mut problem = demo_problem(1001).unwrap();
+    problem.limits = Limits::symmetric(&[1e12; 4]);
+    let s = solve(&problem, &settings(SolverChoice::Socp)).unwrap();
+    let e = check::check_solution(
+        &s.samples,
+        &problem.limits,
+        &s.constraints,
+        &s.profile,
+        &s.report,
+        ROW_TOLERANCE,
+    )
+    .unwrap_err();
+    assert_eq!(
+        (e.joint, e.limit),
+        (Some(3), ctopp::LimitKind::Torque),
+        "{e}"
+    );
+    assert!(e.to_string().contains("real range"), "{e}");
+}

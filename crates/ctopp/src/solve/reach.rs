@@ -606,7 +606,7 @@ fn unbounded_speed(cons: &Constraints, k: usize) -> Error {
     Error::invalid(
         "path",
         format!(
-            "no limit bounds the speed between s = {:.6} and s = {:.6}: the path does not move there (every joint's q' and q'' vanish); remove the standstill from the path",
+            "no limit bounds the speed between s = {:.6} and s = {:.6}: the path's joint derivatives q', q'' there are below 1e-12 of the limits, so no speed can be derived from them — a standstill, or a path too short for the limits' scale (a line of 1e-11 m, waypoints 1e-12 apart); remove the standstill or make the path longer",
             cons.s[k],
             cons.s[k + 1]
         ),

@@ -1,0 +1,331 @@
+//! Checking a solver's answer against its own rows, caps and certificate before it is called
+//! optimal: a profile that breaks a row beyond round-off (an interior-point method on a badly
+//! scaled or very large problem can stop "solved" with rows violated many times over) is an
+//! error naming the interval, joint and limit, and what to change.
+//!
+//! Tolerances are relative to each row's own scale, `max(|lo|, |hi|, |α a| + |β b̂|)` over its
+//! finite bounds: the size of the numbers that round-off acts on. That keeps the check
+//! meaningful for limits of 1e-3 and of 1e12 alike.
+
+use std::fmt;
+
+use crate::constraints::{Constraints, Row};
+use crate::error::LimitKind;
+use crate::problem::Limits;
+use crate::profile::Profile;
+use crate::samples::PathSamples;
+use crate::solve::{SolveStatus, SolverReport};
+
+/// Default relative tolerance of a row. Reachability relaxes each row by 2e-10 of its terms
+/// in `(b_k, b_{k+1})`, which grow like `N`: at 2.5·10⁶ points that is 1e-6 of the limit.
+pub const ROW_TOLERANCE: f64 = 1e-5;
+
+/// Largest certified relative gap of a result called optimal.
+pub const OPTIMAL_GAP: f64 = 1e-5;
+
+/// How well a profile keeps its rows: the largest relative excess found (≤ 0: all inside).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RowCheck {
+    /// Largest `(value − bound)/scale` over rows and caps.
+    pub max_relative_excess: f64,
+    /// The tolerance the check used.
+    pub tolerance: f64,
+}
+
+/// A solver result that does not hold up, with where and what to change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckFailure {
+    /// Path parameter of the offending interval's start (or grid point).
+    pub s: f64,
+    /// Interval (or grid point) index.
+    pub interval: usize,
+    /// The joint whose limit is broken, where one is.
+    pub joint: Option<usize>,
+    /// The kind of limit (or [`LimitKind::Boundary`] for the certificate / boundary speeds).
+    pub limit: LimitKind,
+    /// What was found, in words with the numbers.
+    pub what: String,
+    /// What to change.
+    pub advice: String,
+}
+
+impl fmt::Display for CheckFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "the solver's answer does not hold up: {}; {}",
+            self.what, self.advice
+        )
+    }
+}
+
+impl std::error::Error for CheckFailure {}
+
+/// The whole check of a solver's result: its own rows and caps ([`check_rows`]), the
+/// problem's limits at the midpoints recomputed from the samples ([`check_limits`], which
+/// also catches a row the build left out), and the certificate ([`check_certificate`]).
+pub fn check_solution(
+    samples: &PathSamples,
+    limits: &Limits,
+    cons: &Constraints,
+    profile: &Profile,
+    report: &SolverReport,
+    tolerance: f64,
+) -> Result<RowCheck, CheckFailure> {
+    let rows = check_rows(cons, profile, tolerance)?;
+    let limits = check_limits(samples, limits, cons, profile, tolerance)?;
+    check_certificate(cons, report)?;
+    Ok(RowCheck {
+        max_relative_excess: rows.max_relative_excess.max(limits.max_relative_excess),
+        tolerance,
+    })
+}
+
+/// Checks the torque and acceleration limits at every interval midpoint, from the samples'
+/// path coefficients (`τ = m a + c b̂ + g`, `q̈ = q' a + q'' b̂`), relative to each limit's
+/// scale. `cons` only supplies the advice.
+pub fn check_limits(
+    samples: &PathSamples,
+    limits: &Limits,
+    cons: &Constraints,
+    profile: &Profile,
+    tolerance: f64,
+) -> Result<RowCheck, CheckFailure> {
+    let n = samples.dof;
+    let mut worst = f64::NEG_INFINITY;
+    for k in 0..samples.intervals() {
+        let (a, b_hat) = (profile.a[k], 0.5 * (profile.b[k] + profile.b[k + 1]));
+        for i in 0..n {
+            let j = k * n + i;
+            let g = samples.g[j];
+            let mut rows = vec![Row {
+                alpha: samples.m[j],
+                beta: samples.c[j],
+                lo: limits.torque_min[i] - g,
+                hi: limits.torque_max[i] - g,
+                kind: LimitKind::Torque,
+                joint: i,
+            }];
+            if let Some(acc) = &limits.acceleration {
+                rows.push(Row {
+                    alpha: samples.mid_dq[j],
+                    beta: samples.mid_ddq[j],
+                    lo: -acc[i],
+                    hi: acc[i],
+                    kind: LimitKind::Acceleration,
+                    joint: i,
+                });
+            }
+            for row in rows {
+                let (excess, value, bound) = row_excess(&row, a, b_hat);
+                worst = worst.max(excess);
+                if !(excess <= tolerance) {
+                    let offset = if row.kind == LimitKind::Torque {
+                        g
+                    } else {
+                        0.0
+                    };
+                    return Err(CheckFailure {
+                        s: samples.s_mid[k],
+                        interval: k,
+                        joint: Some(i),
+                        limit: row.kind,
+                        what: format!(
+                            "at s = {:.6} joint {}'s {} is {:.6e} against its limit {:.6e}, outside by {:.2e} of the limit's scale (tolerance {tolerance:.0e})",
+                            samples.s_mid[k],
+                            i + 1,
+                            row.kind,
+                            value + offset,
+                            bound + offset,
+                            excess.max(0.0)
+                        ),
+                        advice: advice(cons),
+                    });
+                }
+            }
+        }
+    }
+    Ok(RowCheck {
+        max_relative_excess: worst,
+        tolerance,
+    })
+}
+
+/// Checks every row and cap of `cons` on `profile` to `tolerance` (relative to each row's
+/// scale), and that `a` agrees with `b`.
+pub fn check_rows(
+    cons: &Constraints,
+    profile: &Profile,
+    tolerance: f64,
+) -> Result<RowCheck, CheckFailure> {
+    let mut worst = f64::NEG_INFINITY;
+    let advice = || advice(cons);
+    for k in 0..cons.intervals() {
+        let (a, b_hat) = (profile.a[k], 0.5 * (profile.b[k] + profile.b[k + 1]));
+        let slope = (profile.b[k + 1] - profile.b[k]) / (2.0 * cons.ds[k]);
+        let slope_scale = slope.abs().max(a.abs()).max(f64::MIN_POSITIVE);
+        if !((a - slope).abs() <= tolerance * slope_scale) {
+            return Err(CheckFailure {
+                s: cons.s[k],
+                interval: k,
+                joint: None,
+                limit: LimitKind::Boundary,
+                what: format!(
+                    "on [{:.6}, {:.6}] the acceleration s̈ = {a:e} disagrees with the speeds (which give {slope:e})",
+                    cons.s[k],
+                    cons.s[k + 1]
+                ),
+                advice: advice(),
+            });
+        }
+        for row in cons.interval_rows(k) {
+            let (excess, value, bound) = row_excess(row, a, b_hat);
+            worst = worst.max(excess);
+            if !(excess <= tolerance) {
+                return Err(CheckFailure {
+                    s: cons.s[k],
+                    interval: k,
+                    joint: Some(row.joint),
+                    limit: row.kind,
+                    what: format!(
+                        "on [{:.6}, {:.6}] joint {}'s {} row is {value:.6e} against its bound {bound:.6e}, outside by {:.2e} of the row's scale (tolerance {tolerance:.0e})",
+                        cons.s[k],
+                        cons.s[k + 1],
+                        row.joint + 1,
+                        row.kind,
+                        excess.max(0.0)
+                    ),
+                    advice: advice(),
+                });
+            }
+        }
+    }
+    for (k, (&b, &cap)) in profile.b.iter().zip(&cons.b_max).enumerate() {
+        let excess = if cap.is_finite() {
+            (b - cap) / cap.max(b).max(f64::MIN_POSITIVE)
+        } else {
+            f64::NEG_INFINITY
+        };
+        worst = worst.max(excess);
+        if !(b.is_finite() && b >= 0.0 && excess <= tolerance) {
+            return Err(CheckFailure {
+                s: cons.s[k],
+                interval: k,
+                joint: cons.b_max_joint[k],
+                limit: LimitKind::Velocity,
+                what: format!(
+                    "at s = {:.6} the squared speed b = {b:.6e} is outside [0, {cap:.6e}] (the velocity limits' cap)",
+                    cons.s[k]
+                ),
+                advice: advice(),
+            });
+        }
+    }
+    Ok(RowCheck {
+        max_relative_excess: worst,
+        tolerance,
+    })
+}
+
+/// `(excess, value, bound)` of a row at `(a, b̂)`: the excess over the nearer broken bound
+/// relative to the row's scale (negative inside).
+fn row_excess(row: &Row, a: f64, b_hat: f64) -> (f64, f64, f64) {
+    let (ta, tb) = (row.alpha * a, row.beta * b_hat);
+    let value = ta + tb;
+    let mut scale = ta.abs() + tb.abs();
+    for bound in [row.lo, row.hi] {
+        if bound.is_finite() {
+            scale = scale.max(bound.abs());
+        }
+    }
+    let scale = scale.max(f64::MIN_POSITIVE);
+    let over = (value - row.hi) / scale;
+    let under = (row.lo - value) / scale;
+    if !value.is_finite() {
+        (f64::INFINITY, value, row.hi)
+    } else if over >= under {
+        (over, value, row.hi)
+    } else {
+        (under, value, row.lo)
+    }
+}
+
+/// Checks the certificate against the status: finite numbers, and a gap within
+/// [`OPTIMAL_GAP`] for a result reported optimal.
+pub fn check_certificate(cons: &Constraints, report: &SolverReport) -> Result<(), CheckFailure> {
+    let Some(c) = report.certificate else {
+        return Ok(());
+    };
+    let numbers = [
+        c.primal_objective,
+        c.dual_objective,
+        c.relative_gap,
+        c.primal_residual,
+        c.dual_residual,
+    ];
+    let broken = if !numbers.iter().all(|v| v.is_finite()) {
+        Some(format!("its certificate is not finite ({numbers:?})"))
+    } else if report.status == SolveStatus::Optimal && c.relative_gap > OPTIMAL_GAP {
+        Some(format!(
+            "it is reported optimal with a certified relative gap of {:.2e}, above {OPTIMAL_GAP:.0e}",
+            c.relative_gap
+        ))
+    } else {
+        None
+    };
+    match broken {
+        None => Ok(()),
+        Some(what) => Err(CheckFailure {
+            s: 0.0,
+            interval: 0,
+            joint: None,
+            limit: LimitKind::Boundary,
+            what: format!("the {} solver's result: {what}", report.solver),
+            advice: advice(cons),
+        }),
+    }
+}
+
+/// What to change when a solver's answer fails the check: the likely cause first.
+fn advice(cons: &Constraints) -> String {
+    let points = cons.s.len();
+    let spread = scale_spread(cons);
+    let mut causes = Vec::new();
+    if spread > 1e8 {
+        causes.push(format!(
+            "the rows' numbers span {spread:.1e} (limits far from the loads and motions they bound, e.g. torque limits of 1e12 on an arm whose gravity loads are a few N·m): give the limits in the robot's real range"
+        ));
+    }
+    if points > 100_001 {
+        causes.push(format!(
+            "with {points} grid points the intervals are so short that round-off in s̈ = Δb/(2Δs) (and the interior-point solve) reaches the limits' scale: use fewer points (1001–10001 are plenty for most paths)"
+        ));
+    }
+    if causes.is_empty() {
+        causes.push("the problem is numerically delicate here: rescale the limits, change the number of grid points, or try the other solver (reachability for time-only objectives)".into());
+    }
+    causes.join("; ")
+}
+
+/// Ratio of the largest to the smallest non-zero magnitude among the rows' bounds and
+/// coefficients (how badly the problem is scaled).
+pub fn scale_spread(cons: &Constraints) -> f64 {
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    let mut see = |v: f64| {
+        let v = v.abs();
+        if v.is_finite() && v > 0.0 {
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+    };
+    for r in &cons.rows {
+        see(r.lo);
+        see(r.hi);
+        see(r.alpha.abs().max(r.beta.abs()));
+    }
+    if hi > 0.0 {
+        hi / lo
+    } else {
+        1.0
+    }
+}
