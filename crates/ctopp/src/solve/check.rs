@@ -119,7 +119,7 @@ pub fn check_limits(
             for row in rows {
                 let (excess, value, bound) = row_excess(&row, a, b_hat);
                 worst = worst.max(excess);
-                if !(excess <= tolerance) {
+                if !within(excess, tolerance) {
                     let offset = if row.kind == LimitKind::Torque {
                         g
                     } else {
@@ -164,7 +164,7 @@ pub fn check_rows(
         let (a, b_hat) = (profile.a[k], 0.5 * (profile.b[k] + profile.b[k + 1]));
         let slope = (profile.b[k + 1] - profile.b[k]) / (2.0 * cons.ds[k]);
         let slope_scale = slope.abs().max(a.abs()).max(f64::MIN_POSITIVE);
-        if !((a - slope).abs() <= tolerance * slope_scale) {
+        if !within((a - slope).abs(), tolerance * slope_scale) {
             return Err(CheckFailure {
                 s: cons.s[k],
                 interval: k,
@@ -181,7 +181,7 @@ pub fn check_rows(
         for row in cons.interval_rows(k) {
             let (excess, value, bound) = row_excess(row, a, b_hat);
             worst = worst.max(excess);
-            if !(excess <= tolerance) {
+            if !within(excess, tolerance) {
                 return Err(CheckFailure {
                     s: cons.s[k],
                     interval: k,
@@ -225,6 +225,11 @@ pub fn check_rows(
         max_relative_excess: worst,
         tolerance,
     })
+}
+
+/// `x ≤ tolerance`, false for NaN (a NaN never passes a check).
+fn within(x: f64, tolerance: f64) -> bool {
+    x <= tolerance
 }
 
 /// `(excess, value, bound)` of a row at `(a, b̂)`: the excess over the nearer broken bound
