@@ -248,3 +248,65 @@ fn badly_scaled_limits_cannot_pass_as_optimal() {
     );
     assert!(e.to_string().contains("real range"), "{e}");
 }
+
+// ---- infeasibility names the limit that really cannot be met ----
+
+/// Solves the demo with `torque` limits; the infeasibility it reports.
+fn infeasible_with(torque: [f64; 4]) -> ctopp::InfeasibleAt {
+    let mut problem = demo_problem(1001).unwrap();
+    problem.limits = Limits::symmetric(&torque);
+    match solve(&problem, &settings(SolverChoice::Auto)) {
+        Err(Error::Infeasible(at)) => at,
+        other => panic!("expected infeasible, got {:?}", other.map(|s| s.terms)),
+    }
+}
+
+/// The value in "would have to be at least X".
+fn advised_value(detail: &str) -> f64 {
+    let rest = detail.split("at least ").nth(1).expect(detail);
+    rest.split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .expect(detail)
+}
+
+#[test]
+fn a_joint_that_cannot_hold_its_weight_is_blamed_first() {
+    // Joint 4 (prismatic, 0.5 kg) needs 4.905 N to hold still; 1 N cannot, however large the
+    // other limits are.
+    let at = infeasible_with([10_000.0, 10_000.0, 10_000.0, 1.0]);
+    assert_eq!(
+        (at.joint, at.limit),
+        (Some(3), ctopp::LimitKind::Torque),
+        "{}",
+        at.detail
+    );
+    assert!(at.detail.contains("4.905"), "{}", at.detail);
+}
+
+#[test]
+fn following_the_advice_makes_the_problem_feasible_and_less_does_not() {
+    for torque in [[8.0, 4.0, 1.0, 1.0], [10_000.0, 10_000.0, 10_000.0, 1.0]] {
+        let at = infeasible_with(torque);
+        let joint = at.joint.unwrap();
+        let value = advised_value(&at.detail);
+        let mut problem = demo_problem(1001).unwrap();
+        let mut raised = torque;
+        raised[joint] = value;
+        problem.limits = Limits::symmetric(&raised);
+        let solved = solve(&problem, &settings(SolverChoice::Auto));
+        assert!(
+            solved.is_ok(),
+            "advice {value} for joint {}: {:?}",
+            joint + 1,
+            solved.err()
+        );
+        raised[joint] = value * 0.99;
+        problem.limits = Limits::symmetric(&raised);
+        assert!(matches!(
+            solve(&problem, &settings(SolverChoice::Auto)),
+            Err(Error::Infeasible(_))
+        ));
+    }
+}

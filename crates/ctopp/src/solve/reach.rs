@@ -472,8 +472,28 @@ pub fn controllable_sets(cons: &Constraints) -> Result<Vec<Interval>> {
     backward(cons, &Planes::new(cons))
 }
 
-/// The backward pass over prebuilt planes.
+/// The backward pass over prebuilt planes, with an empty set explained by [`diagnose`].
 fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
+    match sweep(cons, planes) {
+        Ok(sets) => {
+            check_start(cons, &sets)?;
+            Ok(sets)
+        }
+        Err(Stop::Empty { k, next }) => Err(Error::Infeasible(diagnose::explain(cons, k, next))),
+        Err(Stop::Unbounded { k }) => Err(unbounded_speed(cons, k)),
+    }
+}
+
+/// Why the backward sweep stopped.
+enum Stop {
+    /// `K_k` is empty although `K_{k+1} = next` is not.
+    Empty { k: usize, next: Interval },
+    /// Nothing bounds the speed on interval k.
+    Unbounded { k: usize },
+}
+
+/// The controllable sets `K_0 … K_N` (without the start-speed check), or where they stop.
+fn sweep(cons: &Constraints, planes: &Planes) -> std::result::Result<Vec<Interval>, Stop> {
     let n = cons.intervals();
     let mut sets = vec![Interval { lo: 0.0, hi: 0.0 }; n + 1];
     sets[n] = Interval {
@@ -483,18 +503,29 @@ fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
     for k in (0..n).rev() {
         let set = planes.project_x(k, sets[k + 1]);
         if set.is_empty() {
-            return Err(Error::Infeasible(diagnose::empty_set(cons, k, sets[k + 1])));
+            return Err(Stop::Empty {
+                k,
+                next: sets[k + 1],
+            });
         }
         if !set.hi.is_finite() {
-            return Err(unbounded_speed(cons, k));
+            return Err(Stop::Unbounded { k });
         }
         sets[k] = Interval {
             lo: set.lo.max(0.0),
             hi: set.hi,
         };
     }
-    check_start(cons, &sets)?;
     Ok(sets)
+}
+
+/// Whether `cons` has a feasible profile: every controllable set non-empty and the start
+/// speed inside `K_0` (no diagnosis: the diagnosis itself asks this).
+fn feasible(cons: &Constraints) -> bool {
+    match sweep(cons, &Planes::new(cons)) {
+        Ok(sets) => check_start(cons, &sets).is_ok(),
+        Err(_) => false,
+    }
 }
 
 /// The greedy forward pass: the profile and the upper bounds `ū_k` on any feasible `b_k`.

@@ -1,7 +1,13 @@
-//! Explaining infeasibility found by the backward pass: which limit of which joint binds where,
-//! and by how much it would have to move (each limit tried alone, all others kept).
+//! Explaining infeasibility found by the backward pass: which limit of which joint cannot be
+//! met, and what it would have to be.
+//!
+//! The blame is tested, not guessed: each candidate limit (gravity loads first: a joint whose
+//! torque range does not contain its static load somewhere) is widened alone, by the smallest
+//! factor found by bisection on the whole backward pass, and the one that makes the problem
+//! feasible with the smallest change is named with the value that does. Only when no single
+//! limit helps does the local explanation at the first empty set stand.
 
-use super::{project_x, swap_axes, HalfPlane, Interval, Origin, Scratch, EPS_BACKWARD};
+use super::{feasible, project_x, swap_axes, HalfPlane, Interval, Origin, Scratch, EPS_BACKWARD};
 use crate::constraints::{Constraints, Row};
 use crate::error::{InfeasibleAt, LimitKind};
 
@@ -13,6 +19,269 @@ struct Culprit {
     advice: String,
     /// Relative size of the change, to pick the smallest.
     relative: f64,
+}
+
+/// Largest factor a limit is widened by in the search (beyond it, "raise by 10⁴×" is no advice).
+const MAX_FACTOR: f64 = 1e4;
+/// Relative precision of the factor found by bisection.
+const FACTOR_PRECISION: f64 = 1e-3;
+/// Above this many rows the global search (tens of backward passes per candidate) is skipped.
+const MAX_SEARCH_ROWS: usize = 400_000;
+
+/// `K_k` is empty although `K_{k+1} = next` is not: the limit whose widening alone makes the
+/// problem feasible (static loads first), else the local explanation at interval k.
+pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> InfeasibleAt {
+    if k + 1 == cons.intervals() && cons.b_end > 0.0 {
+        return end_speed(cons, k);
+    }
+    let local = empty_set(cons, k, next);
+    if cons.rows.len() > MAX_SEARCH_ROWS {
+        return local;
+    }
+    let overloaded = overloaded_joints(cons);
+    let candidates: Vec<Candidate> = if overloaded.is_empty() {
+        candidates(cons)
+    } else {
+        overloaded
+            .iter()
+            .map(|o| Candidate::Torque(o.joint))
+            .collect()
+    };
+    let best = candidates
+        .into_iter()
+        .filter_map(|c| smallest_factor(cons, c).map(|f| (c, f)))
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    match best {
+        Some((c, factor)) => InfeasibleAt {
+            s: overloaded
+                .iter()
+                .find(|o| Candidate::Torque(o.joint) == c)
+                .map_or(local.s, |o| o.s),
+            joint: c.joint().or(local.joint),
+            limit: c.kind(),
+            detail: advice(cons, c, factor, &overloaded, &local),
+        },
+        None if !overloaded.is_empty() => {
+            let o = &overloaded[0];
+            InfeasibleAt {
+                s: o.s,
+                joint: Some(o.joint),
+                limit: LimitKind::Torque,
+                detail: format!(
+                    "{}raise it above {:.6} (widening any one limit alone does not make the problem feasible; at the first empty set: {})",
+                    overload_text(o),
+                    o.load.abs(),
+                    local.detail
+                ),
+            }
+        }
+        None => local,
+    }
+}
+
+/// A limit the search may widen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Candidate {
+    /// Joint i's torque range, widened about its centre.
+    Torque(usize),
+    /// Joint i's acceleration range.
+    Acceleration(usize),
+    /// Every velocity limit (the cap `b̄` keeps only the smallest, so they scale together).
+    Velocity,
+}
+
+impl Candidate {
+    fn joint(self) -> Option<usize> {
+        match self {
+            Candidate::Torque(i) | Candidate::Acceleration(i) => Some(i),
+            Candidate::Velocity => None,
+        }
+    }
+
+    fn kind(self) -> LimitKind {
+        match self {
+            Candidate::Torque(_) => LimitKind::Torque,
+            Candidate::Acceleration(_) => LimitKind::Acceleration,
+            Candidate::Velocity => LimitKind::Velocity,
+        }
+    }
+
+    fn applies(self, row: &Row) -> bool {
+        match self {
+            Candidate::Torque(i) => row.kind == LimitKind::Torque && row.joint == i,
+            Candidate::Acceleration(i) => row.kind == LimitKind::Acceleration && row.joint == i,
+            Candidate::Velocity => false,
+        }
+    }
+}
+
+/// A joint whose torque range misses its static load (the row at `a = b = 0`).
+#[derive(Debug, Clone, Copy)]
+struct Overload {
+    joint: usize,
+    s: f64,
+    /// The static load `g` there, from the centre of the torque range (for symmetric limits,
+    /// the load itself), and the range's half-width (the symmetric limit).
+    load: f64,
+    half: f64,
+}
+
+/// Per joint, the point where its static load lies farthest outside its torque range.
+fn overloaded_joints(cons: &Constraints) -> Vec<Overload> {
+    let mut worst: Vec<(f64, Overload)> = Vec::new();
+    for k in 0..cons.intervals() {
+        for row in cons.interval_rows(k) {
+            // Rows are `τ_min − g ≤ α a + β b̂ ≤ τ_max − g`: `a = b = 0` is outside iff
+            // `lo > 0` or `hi < 0`.
+            if row.kind != LimitKind::Torque || !(row.lo > 0.0 || row.hi < 0.0) {
+                continue;
+            }
+            let half = 0.5 * (row.hi - row.lo);
+            let o = Overload {
+                joint: row.joint,
+                s: cons.s[k],
+                load: -0.5 * (row.hi + row.lo),
+                half,
+            };
+            let miss = o.load.abs() / half.max(f64::MIN_POSITIVE);
+            match worst.iter_mut().find(|w| w.1.joint == row.joint) {
+                Some(w) if w.0 >= miss => {}
+                Some(w) => *w = (miss, o),
+                None => worst.push((miss, o)),
+            }
+        }
+    }
+    worst.sort_by_key(|w| w.1.joint);
+    worst.into_iter().map(|w| w.1).collect()
+}
+
+/// Every limit present in the rows, and the velocity limits if they cap any speed.
+fn candidates(cons: &Constraints) -> Vec<Candidate> {
+    let mut out: Vec<Candidate> = Vec::new();
+    for row in &cons.rows {
+        let c = match row.kind {
+            LimitKind::Torque => Candidate::Torque(row.joint),
+            LimitKind::Acceleration => Candidate::Acceleration(row.joint),
+            _ => continue,
+        };
+        if !out.contains(&c) {
+            out.push(c);
+        }
+    }
+    if cons.b_max.iter().any(|b| b.is_finite()) {
+        out.push(Candidate::Velocity);
+    }
+    out
+}
+
+/// The rows with candidate `c` widened by `factor` (ranges about their centre, velocity
+/// limits by `factor`, i.e. the caps by `factor²`).
+fn widened(cons: &Constraints, c: Candidate, factor: f64) -> Constraints {
+    let mut out = cons.clone();
+    for row in out.rows.iter_mut().filter(|r| c.applies(r)) {
+        let grow = 0.5 * (factor - 1.0) * (row.hi - row.lo);
+        if grow.is_finite() {
+            row.lo -= grow;
+            row.hi += grow;
+        }
+    }
+    if c == Candidate::Velocity {
+        for b in &mut out.b_max {
+            *b *= factor * factor;
+        }
+    }
+    out
+}
+
+/// The smallest factor (to [`FACTOR_PRECISION`], rounded up) by which widening `c` alone makes
+/// the problem feasible, or `None` if not even [`MAX_FACTOR`] does.
+fn smallest_factor(cons: &Constraints, c: Candidate) -> Option<f64> {
+    if !feasible(&widened(cons, c, MAX_FACTOR)) {
+        return None;
+    }
+    let (mut lo, mut hi) = (1.0f64, MAX_FACTOR);
+    while hi / lo > 1.0 + FACTOR_PRECISION {
+        let mid = (lo * hi).sqrt();
+        if feasible(&widened(cons, c, mid)) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Some(hi)
+}
+
+/// "joint i cannot hold its static load", for messages.
+fn overload_text(o: &Overload) -> String {
+    format!(
+        "joint {}'s static (gravity/friction) load {:.6} at s = {:.6} exceeds its torque limit {:.6} (from the range's centre), so it cannot even hold the arm still there; ",
+        o.joint + 1,
+        o.load,
+        o.s,
+        o.half
+    )
+}
+
+/// The message for candidate `c`, widened by `factor`.
+fn advice(
+    cons: &Constraints,
+    c: Candidate,
+    factor: f64,
+    overloaded: &[Overload],
+    local: &InfeasibleAt,
+) -> String {
+    let half = |kind: LimitKind, i: usize| {
+        cons.rows
+            .iter()
+            .find(|r| r.kind == kind && r.joint == i)
+            .map_or(f64::NAN, |r| 0.5 * (r.hi - r.lo))
+    };
+    let tested = "(tested: with that change alone the problem is feasible)";
+    match c {
+        Candidate::Torque(i) => {
+            let now = half(LimitKind::Torque, i);
+            let need = round_up(now * factor);
+            let load = overloaded
+                .iter()
+                .find(|o| o.joint == i)
+                .map(overload_text)
+                .unwrap_or_default();
+            format!(
+                "{load}joint {}'s torque limit (half-range {now:.6}) would have to be at least {need} (×{factor:.4}) {tested}",
+                i + 1
+            )
+        }
+        Candidate::Acceleration(i) => {
+            let now = half(LimitKind::Acceleration, i);
+            format!(
+                "joint {}'s acceleration limit {now:.6} would have to be at least {} (×{factor:.4}) {tested}",
+                i + 1,
+                round_up(now * factor)
+            )
+        }
+        Candidate::Velocity => format!(
+            "the velocity limits{} would have to be at least {factor:.4} times larger {tested}; at the first empty set: {}",
+            local
+                .joint
+                .map_or(String::new(), |j| format!(" (joint {} binds first)", j + 1)),
+            local.detail
+        ),
+    }
+}
+
+/// `v` rounded up to 4 significant digits, so that the advised value is on the feasible side.
+fn round_up(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return format!("{v}");
+    }
+    let digits = 3 - v.log10().floor() as i32;
+    let scale = 10f64.powi(digits);
+    let up = (v * scale).ceil() / scale;
+    if digits > 0 {
+        format!("{up:.*}", digits as usize)
+    } else {
+        format!("{up:.0}")
+    }
 }
 
 /// `K_k` is empty although `K_{k+1} = next` is not: name the limit that binds at interval k.
