@@ -310,3 +310,36 @@ fn following_the_advice_makes_the_problem_feasible_and_less_does_not() {
         ));
     }
 }
+
+// ---- the grid must resolve the path (near-singular paths) ----
+
+use std::sync::Arc;
+
+/// The demo SCARA on a line from `start` to `end` (a tool path), on `points` grid points.
+fn line_problem(start: [f64; 3], end: [f64; 3], points: usize) -> ctopp::Result<ctopp::Problem> {
+    let mut problem = demo_problem(points)?;
+    let line = ctopp::Line::new(start, end, 0.0, 0.0)?;
+    problem.path = Arc::new(ctopp::IkPath::new(problem.robot.clone(), Arc::new(line))?);
+    Ok(problem)
+}
+
+fn samples_of(problem: &ctopp::Problem) -> ctopp::PathSamples {
+    ctopp::PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
+        .unwrap()
+}
+
+#[test]
+fn a_path_ending_just_short_of_full_stretch_is_not_resolved() {
+    // Reach is 0.5 m: ending 1e-7 short passes the singularity threshold but q'' grows ~1e5×
+    // over the last interval.
+    let problem = line_problem([0.0, 0.3, 0.2], [0.0, 0.4999999, 0.2], 1001).unwrap();
+    let e = check::check_resolution(&samples_of(&problem)).unwrap_err();
+    assert!(e.s > 0.99, "{e}");
+    assert!(e.to_string().contains("singular"), "{e}");
+    // Away from the singularity the same line is resolved, as is the demo.
+    let fine = line_problem([0.0, 0.3, 0.2], [0.0, 0.45, 0.2], 1001).unwrap();
+    assert!(check::check_resolution(&samples_of(&fine)).is_ok());
+    assert!(check::check_resolution(&samples_of(&demo_problem(1001).unwrap())).is_ok());
+    // The demo's ellipse on 3 points is not resolved either (q'' ∝ cos 2πs).
+    assert!(check::check_resolution(&samples_of(&demo_problem(3).unwrap())).is_err());
+}

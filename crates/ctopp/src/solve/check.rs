@@ -227,6 +227,52 @@ pub fn check_rows(
     })
 }
 
+/// Largest relative change of `q'` or `q''` inside one interval (midpoint against the mean of
+/// its ends) that the grid is taken to resolve; beyond it the rows at the midpoints say
+/// nothing reliable about the motion in between.
+pub const RESOLUTION: f64 = 0.25;
+
+/// Checks that the grid resolves the path's derivatives: on every interval, `q'` and `q''` at
+/// the midpoint must agree with the mean of their values at the ends to [`RESOLUTION`] of
+/// their size there. Near a singular configuration `q''` grows like `1/w³` (manipulability
+/// `w`) and changes by orders of magnitude within one interval: the solution would hold the
+/// limits at the midpoints while the trajectory exceeds them thousands of times over.
+pub fn check_resolution(samples: &PathSamples) -> Result<(), CheckFailure> {
+    let n = samples.dof;
+    let floor = |values: &[f64]| 1e-9 * values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let (floor_d, floor_dd) = (floor(&samples.dq), floor(&samples.ddq));
+    for k in 0..samples.intervals() {
+        for i in 0..n {
+            let (a, b, m) = (k * n + i, (k + 1) * n + i, k * n + i);
+            for (name, ends, mid, floor) in [
+                ("q'", &samples.dq, &samples.mid_dq, floor_d),
+                ("q''", &samples.ddq, &samples.mid_ddq, floor_dd),
+            ] {
+                let (x0, x1, xm) = (ends[a], ends[b], mid[m]);
+                let size = x0.abs().max(x1.abs()).max(xm.abs()).max(floor);
+                let change = (xm - 0.5 * (x0 + x1)).abs() / size.max(f64::MIN_POSITIVE);
+                if !within(change, RESOLUTION) {
+                    return Err(CheckFailure {
+                        s: samples.s[k],
+                        interval: k,
+                        joint: Some(i),
+                        limit: LimitKind::Torque,
+                        what: format!(
+                            "on [{:.6}, {:.6}] joint {}'s {name} is {x0:.3e} and {x1:.3e} at the ends but {xm:.3e} at the midpoint: the path changes faster than the grid of {} points resolves, so limits kept at the midpoints would not hold in between",
+                            samples.s[k],
+                            samples.s[k + 1],
+                            i + 1,
+                            samples.s.len()
+                        ),
+                        advice: "near a singular configuration (an arm stretched out or folded) the joint motion grows without bound: move the path away from it; otherwise use more grid points".into(),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// `x ≤ tolerance`, false for NaN (a NaN never passes a check).
 fn within(x: f64, tolerance: f64) -> bool {
     x <= tolerance
