@@ -3,6 +3,7 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
@@ -232,7 +233,7 @@ fn check_bench(sizes: &[usize], repeats: usize) -> Result<()> {
 /// The number of RK4 steps a simulation of `solution` takes at `step`, refused above
 /// [`MAX_SIMULATION_STEPS`].
 fn check_simulation_steps(solution: &ctopp::Solution, step: f64) -> Result<()> {
-    let times = solution.profile.interval_times()?;
+    let times = solution.profile().interval_times()?;
     let steps: f64 = times.iter().map(|dt| (dt / step).ceil().max(1.0)).sum();
     let records = times.iter().sum::<f64>() / 1e-3;
     if steps > MAX_SIMULATION_STEPS || records > MAX_SIMULATION_STEPS {
@@ -266,20 +267,25 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     let guarantee = options.guarantee.clone().filter(|_| !flags.plain);
     let solved = || -> Result<_> {
         ctopp::budget::check_problem_size(&problem, &settings)?;
-        Ok(match &guarantee {
+        let discrete = Arc::new(problem.discretize()?);
+        ctopp::solve::check::check_resolution(discrete.samples())?;
+        let solver = settings.solver();
+        Ok(match guarantee {
             Some(g) => {
-                let (s, t, r) =
-                    ctopp::solve_within_limits(&problem, &settings, g, options.rate_hz)?;
-                (s, t, Some(r))
+                let g = ctopp::LimitGuarantee {
+                    rate_hz: options.rate_hz,
+                    ..g
+                };
+                ctopp::solve_within_limits(discrete, solver.as_ref(), &g)?
             }
             None => {
-                let s = ctopp::solve(&problem, &settings)?;
-                let t = s.trajectory(&problem, options.rate_hz)?;
-                (s, t, None)
+                let s = ctopp::Solution::solve(discrete, solver.as_ref(), None)?;
+                let t = s.trajectory(options.rate_hz)?;
+                (s, t)
             }
         })
     };
-    let (solution, trajectory, report) =
+    let (solution, trajectory) =
         solved().map_err(|e| problem_file::locate_library_error(e, &options.source))?;
     let mut summary = output::Summary::new(
         &problem,
@@ -288,7 +294,8 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         options.rate_hz,
         &options.limit_sources,
     );
-    summary.guarantee = report.as_ref().map(output::GuaranteeSummary::from);
+    summary.guarantee = solution.guarantee().map(output::GuaranteeSummary::from);
+    summary.solver_reason = output::solver_reason(options.solver, &problem, &solution);
     let simulations = match flags.verify {
         Some((step, omega)) => {
             check_simulation_steps(&solution, step)?;
@@ -349,7 +356,7 @@ fn simulate_both(
                 record_every: 1e-3,
                 controller,
             };
-            Ok(simulate(problem, &solution.profile, &settings)?)
+            Ok(simulate(problem, solution.profile(), &settings)?)
         })
         .collect()
 }
@@ -383,25 +390,34 @@ fn print_summary(
         "  time          solve {:.2} ms, build {:.2} ms, {} grid points",
         s.solve_time_ms, s.build_time_ms, s.grid_points
     )?;
-    let ratios = |r: &[f64]| {
+    writeln!(w, "  solver        {}", s.solver_reason)?;
+    let ratios = |kind: ctopp::LimitKind, r: &[f64]| {
+        if output::is_tool_kind(kind) {
+            return r
+                .iter()
+                .map(|v| format!("{v:.4}"))
+                .collect::<Vec<_>>()
+                .join(", ");
+        }
         r.iter()
             .zip(&s.joint_names)
             .map(|(v, n)| format!("{n} {v:.4}"))
             .collect::<Vec<_>>()
             .join(", ")
     };
-    writeln!(
-        w,
-        "  max |τ|/limit {}   (sampled at {} Hz, {} samples)",
-        ratios(&s.max_torque_ratio),
-        options.rate_hz,
-        tr.len()
-    )?;
-    if let Some(v) = &s.max_velocity_ratio {
-        writeln!(w, "  max |q̇|/limit {}", ratios(v))?;
-    }
-    if let Some(a) = &s.max_acceleration_ratio {
-        writeln!(w, "  max |q̈|/limit {}", ratios(a))?;
+    for (i, (kind, values)) in s.max_ratio.iter().enumerate() {
+        let sampled = format!(
+            "   (sampled at {} Hz, {} samples)",
+            options.rate_hz,
+            tr.len()
+        );
+        writeln!(
+            w,
+            "  {:<13} {}{}",
+            output::ratio_label(kind),
+            ratios(kind, values),
+            if i == 0 { sampled.as_str() } else { "" }
+        )?;
     }
     match &s.guarantee {
         Some(g) if g.satisfied => writeln!(

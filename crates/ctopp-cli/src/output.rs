@@ -13,7 +13,7 @@ use std::sync::{Mutex, PoisonError};
 
 use anyhow::{anyhow, Context, Result};
 use ctopp::simulate::{Controller, SimulationReport};
-use ctopp::{LimitRatios, Problem, Solution, Trajectory};
+use ctopp::{JointSeries, LimitKind, LimitRatios, Problem, Solution, Trajectory};
 use serde::Serialize;
 
 use crate::plots;
@@ -29,6 +29,8 @@ pub struct Summary {
     pub objective_weights: Weights,
     pub status: String,
     pub solver: String,
+    /// Why this solver ran (the `auto` choice explained; see [`solver_reason`]).
+    pub solver_reason: String,
     pub iterations: u32,
     pub certificate: Option<ctopp::solve::Certificate>,
     pub solve_time_ms: f64,
@@ -37,11 +39,15 @@ pub struct Summary {
     pub rate_hz: f64,
     pub samples: usize,
     pub joint_names: Vec<String>,
-    /// Per joint, max |τᵢ|/limit over the sampled trajectory.
+    /// Per limit kind and component, max value/limit over the sampled trajectory.
+    pub max_ratio: LimitRatios,
+    /// Per joint, max |τᵢ|/limit over the sampled trajectory (also in `max_ratio`).
     pub max_torque_ratio: Vec<f64>,
+    /// Per joint, max |q̇ᵢ|/limit, where velocity limits are set.
     pub max_velocity_ratio: Option<Vec<f64>>,
+    /// Per joint, max |q̈ᵢ|/limit, where acceleration limits are set.
     pub max_acceleration_ratio: Option<Vec<f64>>,
-    /// Per joint, the same ratio at the grid's midpoints (what the optimizer constrains).
+    /// Per joint, the torque ratio at the grid's midpoints (what the optimizer constrains).
     pub max_torque_ratio_grid: Vec<f64>,
     pub limits: LimitsUsed,
     /// The guaranteed-limits mode's report; absent for the plain grid solution.
@@ -164,6 +170,8 @@ pub struct LimitsUsed {
     pub torque_max: Vec<f64>,
     pub velocity: Option<Vec<f64>>,
     pub acceleration: Option<Vec<f64>>,
+    /// Tool-space limits (`null` where not set).
+    pub tool: ctopp::ToolLimits,
     /// Where each kind of limit came from: the problem file or the robot model.
     pub sources: std::collections::BTreeMap<String, String>,
 }
@@ -177,36 +185,41 @@ impl Summary {
         rate_hz: f64,
         limit_sources: &[(String, String)],
     ) -> Self {
-        let ratios: LimitRatios = trajectory.limit_ratios(&problem.limits);
+        let ratios: LimitRatios = solution.limit_ratios(trajectory);
         let l = &problem.limits;
+        let (report, terms) = (solution.report(), solution.terms());
+        let of = |kind| ratios.get(kind).map(<[f64]>::to_vec);
         Summary {
-            duration: solution.terms.duration,
-            objective: solution.terms.total,
-            objective_terms: solution.terms,
+            duration: terms.duration,
+            objective: terms.total,
+            objective_terms: terms,
             objective_weights: Weights {
                 energy: problem.objective.energy,
                 torque_variation: problem.objective.torque_variation,
                 torque_scale: problem.objective.scale(l),
             },
-            status: solution.report.status.to_string(),
-            solver: solution.report.solver.to_string(),
-            iterations: solution.report.iterations,
-            certificate: solution.report.certificate,
-            solve_time_ms: solution.report.solve_time.as_secs_f64() * 1e3,
-            build_time_ms: solution.build_time.as_secs_f64() * 1e3,
-            grid_points: solution.profile.s.len(),
+            status: report.status.to_string(),
+            solver: report.solver.to_string(),
+            solver_reason: String::new(),
+            iterations: report.iterations,
+            certificate: report.certificate,
+            solve_time_ms: report.solve_time.as_secs_f64() * 1e3,
+            build_time_ms: solution.build_time().as_secs_f64() * 1e3,
+            grid_points: solution.profile().s().len(),
             rate_hz,
             samples: trajectory.len(),
             joint_names: problem.robot.joints().into_iter().map(|j| j.name).collect(),
-            max_torque_ratio: ratios.torque,
-            max_velocity_ratio: ratios.velocity,
-            max_acceleration_ratio: ratios.acceleration,
+            max_torque_ratio: of(LimitKind::Torque).unwrap_or_default(),
+            max_velocity_ratio: of(LimitKind::Velocity),
+            max_acceleration_ratio: of(LimitKind::Acceleration),
             max_torque_ratio_grid: grid_torque_ratios(problem, solution),
+            max_ratio: ratios,
             limits: LimitsUsed {
                 torque_min: l.torque_min.clone(),
                 torque_max: l.torque_max.clone(),
                 velocity: l.velocity.clone(),
                 acceleration: l.acceleration.clone(),
+                tool: l.tool,
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,
@@ -217,15 +230,13 @@ impl Summary {
 }
 
 fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
-    let n = problem.robot.dof();
-    let tau = ctopp::objective::midpoint_torques(&solution.profile, &solution.samples);
+    let tau = ctopp::objective::midpoint_torques(solution.profile(), solution.samples());
     let l = &problem.limits;
-    (0..n)
+    (0..problem.robot.dof())
         .map(|i| {
-            tau.iter()
-                .skip(i)
-                .step_by(n)
-                .map(|t| ctopp::trajectory::torque_ratio(*t, l.torque_min[i], l.torque_max[i]))
+            tau.joint(i)
+                .into_iter()
+                .map(|t| ctopp::constraints::range_ratio(t, l.torque_min[i], l.torque_max[i]))
                 .fold(0.0, f64::max)
         })
         .collect()
@@ -256,7 +267,7 @@ pub fn write_trajectory_csv(tr: &Trajectory, to: impl Write) -> Result<()> {
                 .map(|v| v.to_string()),
         );
         for values in [&tr.q, &tr.qd, &tr.qdd, &tr.tau] {
-            row.extend(values[j * n..(j + 1) * n].iter().map(|v| v.to_string()));
+            row.extend(values.at(j).iter().map(|v| v.to_string()));
         }
         w.write_record(&row)?;
     }
@@ -264,21 +275,82 @@ pub fn write_trajectory_csv(tr: &Trajectory, to: impl Write) -> Result<()> {
     Ok(())
 }
 
+/// The tool's pose and speeds at one trajectory sample.
+#[derive(Debug, Clone, Copy)]
+pub struct ToolRecord {
+    /// Tip position (m, base frame).
+    pub position: [f64; 3],
+    /// Tip orientation as a unit quaternion `(w, x, y, z)`.
+    pub quaternion: [f64; 4],
+    /// `‖ṗ‖` (m/s), `‖ω‖` (rad/s), `‖p̈‖` (m/s²).
+    pub speed: f64,
+    pub angular_speed: f64,
+    pub acceleration: f64,
+}
+
+/// The tool motion at every trajectory sample, for robots with tool kinematics: the robot's
+/// [`ctopp::Robot::tool_motion`] at `(q, q̇, q̈)` gives `(p, ṗ, p̈, ω, ω̇)` directly.
+pub fn tool_samples(problem: &Problem, tr: &Trajectory) -> Option<Vec<ToolRecord>> {
+    (0..tr.len())
+        .map(|j| {
+            let m = problem
+                .robot
+                .tool_motion(tr.q.at(j), tr.qd.at(j), tr.qdd.at(j))?;
+            let q = m.rotation.quaternion();
+            Some(ToolRecord {
+                position: m.position.into(),
+                quaternion: [q.w, q.i, q.j, q.k],
+                speed: m.dp.norm(),
+                angular_speed: m.omega.norm(),
+                acceleration: m.ddp.norm(),
+            })
+        })
+        .collect()
+}
+
+/// `t,x,y,z,qw,qx,qy,qz,speed,angular_speed,acceleration`: the tip pose (base frame, unit
+/// quaternion) and its linear speed, angular speed and linear acceleration magnitude.
+pub fn tool_csv(tr: &Trajectory, tool: &[ToolRecord]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "t",
+        "x",
+        "y",
+        "z",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "speed",
+        "angular_speed",
+        "acceleration",
+    ])?;
+    for (t, r) in tr.t.iter().zip(tool) {
+        let values = [*t]
+            .into_iter()
+            .chain(r.position)
+            .chain(r.quaternion)
+            .chain([r.speed, r.angular_speed, r.acceleration]);
+        w.write_record(values.map(|v| v.to_string()))?;
+    }
+    w.into_inner().map_err(|e| anyhow!("writing tool.csv: {e}"))
+}
+
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
 /// (empty on the last point).
 pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
-    let p = &solution.profile;
+    let p = solution.profile();
     let times = p.times()?;
     let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["k", "s", "t", "b", "sd", "a"])?;
     for (k, t) in times.iter().enumerate() {
-        let a = p.a.get(k).map(|a| a.to_string()).unwrap_or_default();
+        let a = p.a().get(k).map(|a| a.to_string()).unwrap_or_default();
         w.write_record([
             k.to_string(),
-            p.s[k].to_string(),
+            p.s()[k].to_string(),
             t.to_string(),
-            p.b[k].to_string(),
-            p.b[k].sqrt().to_string(),
+            p.b()[k].to_string(),
+            p.b()[k].sqrt().to_string(),
             a,
         ])?;
     }
@@ -292,6 +364,7 @@ pub const OUTPUT_NAMES: &[&str] = &[
     "profile.csv",
     "summary.json",
     "tracking.csv",
+    "tool.csv",
     "joints.svg",
     "joints.png",
     "torques.svg",
@@ -536,6 +609,11 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Written> {
             Ok(w.write_all(&tracking_csv(out.simulations)?)?)
         })?;
     }
+    if let Some(tool) = tool_samples(out.problem, out.trajectory) {
+        put("tool.csv", &|w| {
+            Ok(w.write_all(&tool_csv(out.trajectory, &tool)?)?)
+        })?;
+    }
     if out.plots {
         let shown = thinned(out.trajectory, MAX_PLOT_SAMPLES);
         match plots::write_all(&stage, out.problem, out.solution, &shown, out.simulations) {
@@ -575,10 +653,10 @@ fn thinned(tr: &Trajectory, max: usize) -> Cow<'_, Trajectory> {
     }
     let n = tr.dof;
     let pick = |v: &[f64]| keep.iter().map(|&j| v[j]).collect::<Vec<_>>();
-    let rows = |v: &[f64]| {
-        keep.iter()
-            .flat_map(|&j| v[j * n..(j + 1) * n].iter().copied())
-            .collect::<Vec<_>>()
+    let rows = |v: &JointSeries| {
+        let mut out = JointSeries::with_capacity(keep.len(), n);
+        keep.iter().for_each(|&j| out.push(v.at(j)));
+        out
     };
     Cow::Owned(Trajectory {
         dof: n,
@@ -591,4 +669,58 @@ fn thinned(tr: &Trajectory, max: usize) -> Cow<'_, Trajectory> {
         qdd: rows(&tr.qdd),
         tau: rows(&tr.tau),
     })
+}
+
+/// Why the solver that produced `solution` ran: the problem file's choice, or what made `auto`
+/// pick it (a cone limit and a non-time objective need the SOCP; otherwise reachability, kept
+/// when its certified gap is small).
+pub fn solver_reason(
+    choice: ctopp::SolverChoice,
+    problem: &Problem,
+    solution: &Solution,
+) -> String {
+    let ran = solution.report().solver;
+    if choice != ctopp::SolverChoice::Auto {
+        return format!("{ran}: chosen in the problem file");
+    }
+    let cones: Vec<String> = solution
+        .limits()
+        .iter()
+        .filter(|c| c.has_cones())
+        .map(|c| c.kind().to_string())
+        .collect();
+    let time_only = problem.objective.energy == 0.0 && problem.objective.torque_variation == 0.0;
+    if !cones.is_empty() {
+        format!(
+            "auto chose the SOCP: the {} limit is a second-order cone in (s̈, ṡ²), which the reachability solver cannot take",
+            cones.join(" and ")
+        )
+    } else if !time_only {
+        "auto chose the SOCP: the objective has energy or torque-variation terms, which the reachability solver cannot take".into()
+    } else if ran == "reachability" {
+        "auto chose reachability: a time-only objective with linear rows and speed caps, solved exactly (certified gap within 0.1 %)".into()
+    } else {
+        "auto chose the SOCP: the reachability profile's certified gap exceeded 0.1 %".into()
+    }
+}
+
+/// Whether a limit kind bounds the tool (one component) rather than each joint.
+pub fn is_tool_kind(kind: LimitKind) -> bool {
+    matches!(
+        kind,
+        LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration
+    )
+}
+
+/// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
+pub fn ratio_label(kind: LimitKind) -> String {
+    match kind {
+        LimitKind::Torque => "max |τ|/limit".into(),
+        LimitKind::Velocity => "max |q̇|/limit".into(),
+        LimitKind::Acceleration => "max |q̈|/limit".into(),
+        LimitKind::ToolSpeed => "max ‖ṗ‖/limit".into(),
+        LimitKind::ToolAngularSpeed => "max ‖ω‖/limit".into(),
+        LimitKind::ToolAcceleration => "max ‖p̈‖/limit".into(),
+        other => format!("max {other}/limit"),
+    }
 }

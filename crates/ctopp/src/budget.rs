@@ -6,7 +6,8 @@
 //! `ctopp solve --plain` at 10⁵ and 4·10⁵ points) and rounded up: the SOCP's interior-point
 //! factorization dominates; the reachability solver keeps a few copies of the rows.
 
-use crate::error::{Error, Result};
+use crate::constraints::Row;
+use crate::error::{Error, LimitKind, Result};
 use crate::problem::Problem;
 use crate::solve::{SolverChoice, SolverSettings};
 use crate::Solution;
@@ -89,9 +90,9 @@ pub fn gib(bytes: u64) -> String {
 /// Refuses to sample `solution` at `rate_hz` when the samples would not fit
 /// [`MEMORY_BUDGET`], naming what makes the trajectory so long where it is slowest (a tiny
 /// limit, or a path that moves a joint enormously there) rather than the rate.
-pub fn check_sample_count(problem: &Problem, solution: &Solution, rate_hz: f64) -> Result<()> {
-    let dof = problem.robot.dof();
-    let times = solution.profile.interval_times()?;
+pub fn check_sample_count(solution: &Solution, rate_hz: f64) -> Result<()> {
+    let dof = solution.problem().robot.dof();
+    let times = solution.profile().interval_times()?;
     let duration: f64 = times.iter().sum();
     let count = duration * rate_hz;
     let max = max_samples(dof) as f64;
@@ -101,7 +102,7 @@ pub fn check_sample_count(problem: &Problem, solution: &Solution, rate_hz: f64) 
     let slowest = (0..times.len())
         .max_by(|&a, &b| times[a].total_cmp(&times[b]))
         .unwrap_or(0);
-    let (field, cause) = slow_cause(problem, solution, slowest);
+    let (field, cause) = slow_cause(solution, slowest);
     Err(Error::invalid(
         field,
         format!(
@@ -113,13 +114,15 @@ pub fn check_sample_count(problem: &Problem, solution: &Solution, rate_hz: f64) 
 
 /// Why the profile is slow on interval `k`: the limit that holds the speed down there, and
 /// the path's largest joint derivative, with the field to change.
-fn slow_cause(problem: &Problem, solution: &Solution, k: usize) -> (String, String) {
-    let c = &solution.constraints;
-    let samples = &solution.samples;
-    let p = &solution.profile;
-    let b_hat = 0.5 * (p.b[k] + p.b[k + 1]);
-    let dq = samples.at(&samples.mid_dq, k);
-    let (big_joint, big_dq) = dq
+fn slow_cause(solution: &Solution, k: usize) -> (String, String) {
+    let c = solution.constraints();
+    let samples = solution.samples();
+    let limits = &solution.problem().limits;
+    let p = solution.profile();
+    let b_hat = p.b_mid(k);
+    let (big_joint, big_dq) = samples
+        .mid_dq
+        .at(k)
         .iter()
         .enumerate()
         .map(|(i, v)| (i, v.abs()))
@@ -136,46 +139,85 @@ fn slow_cause(problem: &Problem, solution: &Solution, k: usize) -> (String, Stri
     );
     let capped = [k, k + 1]
         .into_iter()
-        .find(|&j| c.b_max[j].is_finite() && p.b[j] >= c.b_max[j] * (1.0 - 1e-6));
-    if let Some(j) = capped {
-        if let (Some(i), Some(v)) = (c.b_max_joint[j], &problem.limits.velocity) {
-            return (
-                format!("limits.velocity[{i}]"),
-                format!(
-                    "{speed}, held down by joint {}'s velocity limit {:.3e}; {path}. Check that limit's units, or the path there",
-                    i + 1,
-                    v[i]
-                ),
-            );
-        }
+        .find(|&j| c.b_max()[j].is_finite() && p.b()[j] >= c.b_max()[j] * (1.0 - 1e-6));
+    if let Some(source) = capped.and_then(|j| c.b_max_source(j)) {
+        let i = source.component;
+        let value = match (source.kind, &limits.velocity) {
+            (LimitKind::Velocity, Some(v)) => format!(" {:.3e}", v[i]),
+            _ => String::new(),
+        };
+        return (
+            field_at(source.kind, i),
+            format!(
+                "{speed}, held down by {}'s {} limit{value}; {path}. Check that limit's units, or the path there",
+                component_name(source.kind, i),
+                source.kind
+            ),
+        );
     }
     let rows = c.interval_rows(k);
-    let a = p.a[k];
-    let slack = |r: &crate::constraints::Row| {
+    let a = p.a()[k];
+    let slack = |r: &Row| {
         let v = r.alpha * a + r.beta * b_hat;
         let scale = r.lo.abs().max(r.hi.abs()).max(f64::MIN_POSITIVE);
         ((r.hi - v).min(v - r.lo)) / scale
     };
     match rows.iter().min_by(|x, y| slack(x).total_cmp(&slack(y))) {
         Some(r) => {
-            let i = r.joint;
-            let l = &problem.limits;
-            let (key, value) = match (r.kind, &l.acceleration) {
-                (crate::error::LimitKind::Acceleration, Some(acc)) => ("acceleration", acc[i]),
-                _ => ("torque", l.torque_max[i].abs().max(l.torque_min[i].abs())),
+            let i = r.component;
+            let value = match (r.kind, &limits.acceleration) {
+                (LimitKind::Acceleration, Some(acc)) => format!(" {:.3e}", acc[i]),
+                (LimitKind::Torque, _) => format!(
+                    " {:.3e}",
+                    limits.torque_max[i].abs().max(limits.torque_min[i].abs())
+                ),
+                _ => String::new(),
             };
             (
-                format!("limits.{key}[{i}]"),
+                field_at(r.kind, i),
                 format!(
-                    "{speed}, held down by joint {}'s {} limit {value:.3e}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
-                    i + 1,
+                    "{speed}, held down by {}'s {} limit{value}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
+                    component_name(r.kind, i),
                     r.kind
                 ),
             )
         }
         None => (
             "output.rate_hz".to_string(),
-            format!("{speed}; {path}. Lower output.rate_hz, or check the path"),
+            format!("{speed}; {path}. Lower the sampling rate, or check the path"),
         ),
+    }
+}
+
+/// The field of [`Limits`](crate::Limits) a limit kind is set by.
+fn field_of(kind: LimitKind) -> &'static str {
+    match kind {
+        LimitKind::Torque => "limits.torque",
+        LimitKind::Velocity => "limits.velocity",
+        LimitKind::Acceleration => "limits.acceleration",
+        LimitKind::ToolSpeed => "limits.tool_speed",
+        LimitKind::ToolAngularSpeed => "limits.tool_angular_speed",
+        LimitKind::ToolAcceleration => "limits.tool_acceleration",
+        _ => "boundary",
+    }
+}
+
+/// The field of component `i` of a limit kind (`limits.torque[2]`, `limits.tool_speed`).
+fn field_at(kind: LimitKind, i: usize) -> String {
+    match kind {
+        LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration => {
+            field_of(kind).to_string()
+        }
+        _ => format!("{}[{i}]", field_of(kind)),
+    }
+}
+
+/// "joint i+1" for joint limits, "the tool" for tool limits.
+fn component_name(kind: LimitKind, i: usize) -> String {
+    match kind {
+        LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration => {
+            "the tool".into()
+        }
+        _ => format!("joint {}", i + 1),
     }
 }

@@ -148,10 +148,7 @@ fn endless_or_binary_files_fail_fast() {
     let big = dir.join("big.txt");
     std::fs::write(&big, vec![b' '; 2048]).unwrap();
     let e = ctopp::input::read_text(&big, 1024).unwrap_err();
-    assert!(matches!(
-        e,
-        ctopp::input::ReadError::TooLarge { limit: 1024 }
-    ));
+    assert_eq!(e.kind(), std::io::ErrorKind::FileTooLarge);
     assert_eq!(ctopp::input::read_text(&big, 2048).unwrap().len(), 2048);
 }
 
@@ -164,13 +161,14 @@ fn tempfile_dir() -> PathBuf {
 // ---- solver results checked against their own rows, the limits and the certificate ----
 
 use ctopp::solve::check::{self, ROW_TOLERANCE};
-use ctopp::{demo_problem, solve, Limits, SolverChoice, SolverSettings};
+use ctopp::{demo_problem, solve, Limits, SolveOptions, SolverChoice, SolverSettings};
 
-fn settings(solver: SolverChoice) -> SolverSettings {
-    SolverSettings {
+/// The plain grid solution with `solver`.
+fn settings(solver: SolverChoice) -> SolveOptions {
+    SolveOptions::plain(SolverSettings {
         solver,
         ..SolverSettings::default()
-    }
+    })
 }
 
 #[test]
@@ -178,15 +176,8 @@ fn good_results_pass_the_check_with_a_stated_margin() {
     let problem = demo_problem(1001).unwrap();
     for solver in [SolverChoice::Reachability, SolverChoice::Socp] {
         let s = solve(&problem, &settings(solver)).unwrap();
-        let r = check::check_solution(
-            &s.samples,
-            &problem.limits,
-            &s.constraints,
-            &s.profile,
-            &s.report,
-            ROW_TOLERANCE,
-        )
-        .unwrap();
+        let r =
+            check::check_solution(s.discrete(), s.profile(), s.report(), ROW_TOLERANCE).unwrap();
         // Rows are active at the optimum: the largest excess is ~0, not far inside.
         assert!(r.max_relative_excess.abs() < 1e-6, "{solver:?}: {r:?}");
     }
@@ -197,9 +188,10 @@ fn a_profile_over_a_limit_is_named_by_joint_interval_and_kind() {
     let problem = demo_problem(201).unwrap();
     let s = solve(&problem, &settings(SolverChoice::Reachability)).unwrap();
     // 1 % faster everywhere: some torque row breaks.
-    let mut fast = s.profile.clone();
-    fast = ctopp::Profile::from_b(fast.s.clone(), fast.b.iter().map(|b| b * 1.01).collect());
-    let e = check::check_rows(&s.constraints, &fast, ROW_TOLERANCE).unwrap_err();
+    let p = s.profile();
+    let fast =
+        ctopp::Profile::from_b(p.s().to_vec(), p.b().iter().map(|b| b * 1.01).collect()).unwrap();
+    let e = check::check_rows(s.constraints(), &fast, ROW_TOLERANCE).unwrap_err();
     assert_eq!(e.limit, ctopp::LimitKind::Torque);
     assert!(e.joint.is_some() && e.interval < 200, "{e:?}");
     let msg = e.to_string();
@@ -208,9 +200,9 @@ fn a_profile_over_a_limit_is_named_by_joint_interval_and_kind() {
         "{msg}"
     );
     let e = check::check_limits(
-        &s.samples,
-        &problem.limits,
-        &s.constraints,
+        s.samples(),
+        s.limits(),
+        s.constraints(),
         &fast,
         ROW_TOLERANCE,
     )
@@ -218,10 +210,11 @@ fn a_profile_over_a_limit_is_named_by_joint_interval_and_kind() {
     assert_eq!(e.limit, ctopp::LimitKind::Torque);
     // Within round-off of the rows: passes.
     let nudged = ctopp::Profile::from_b(
-        s.profile.s.clone(),
-        s.profile.b.iter().map(|b| b * (1.0 + 1e-9)).collect(),
-    );
-    assert!(check::check_rows(&s.constraints, &nudged, ROW_TOLERANCE).is_ok());
+        p.s().to_vec(),
+        p.b().iter().map(|b| b * (1.0 + 1e-9)).collect(),
+    )
+    .unwrap();
+    assert!(check::check_rows(s.constraints(), &nudged, ROW_TOLERANCE).is_ok());
 }
 
 #[test]
@@ -231,16 +224,13 @@ fn badly_scaled_limits_cannot_pass_as_optimal() {
     // over its limit at the midpoints. The check names joint 4 and says to rescale.
     let mut problem = demo_problem(1001).unwrap();
     problem.limits = Limits::symmetric(&[1e12; 4]);
-    let s = solve(&problem, &settings(SolverChoice::Socp)).unwrap();
-    let e = check::check_solution(
-        &s.samples,
-        &problem.limits,
-        &s.constraints,
-        &s.profile,
-        &s.report,
-        ROW_TOLERANCE,
-    )
-    .unwrap_err();
+    let e = match solve(&problem, &settings(SolverChoice::Socp)) {
+        Err(Error::Unreliable(e)) => e,
+        other => panic!(
+            "expected an unreliable result, got {:?}",
+            other.map(|s| s.terms())
+        ),
+    };
     assert_eq!(
         (e.joint, e.limit),
         (Some(3), ctopp::LimitKind::Torque),
@@ -257,7 +247,7 @@ fn infeasible_with(torque: [f64; 4]) -> ctopp::InfeasibleAt {
     problem.limits = Limits::symmetric(&torque);
     match solve(&problem, &settings(SolverChoice::Auto)) {
         Err(Error::Infeasible(at)) => at,
-        other => panic!("expected infeasible, got {:?}", other.map(|s| s.terms)),
+        other => panic!("expected infeasible, got {:?}", other.map(|s| s.terms())),
     }
 }
 
@@ -336,6 +326,10 @@ fn a_path_ending_just_short_of_full_stretch_is_not_resolved() {
     let e = check::check_resolution(&samples_of(&problem)).unwrap_err();
     assert!(e.s > 0.99, "{e}");
     assert!(e.to_string().contains("singular"), "{e}");
+    assert!(matches!(
+        solve(&problem, &SolveOptions::default()),
+        Err(Error::Unreliable(_))
+    ));
     // Away from the singularity the same line is resolved, as is the demo.
     let fine = line_problem([0.0, 0.3, 0.2], [0.0, 0.45, 0.2], 1001).unwrap();
     assert!(check::check_resolution(&samples_of(&fine)).is_ok());

@@ -9,9 +9,9 @@
 
 use std::fmt;
 
-use crate::constraints::{Constraints, Row};
+use crate::constraints::{ConeRow, Constraints, LimitSet, Row};
+use crate::discrete::DiscreteProblem;
 use crate::error::LimitKind;
-use crate::problem::Limits;
 use crate::profile::Profile;
 use crate::samples::PathSamples;
 use crate::solve::{SolveStatus, SolverReport};
@@ -61,19 +61,25 @@ impl fmt::Display for CheckFailure {
 
 impl std::error::Error for CheckFailure {}
 
-/// The whole check of a solver's result: its own rows and caps ([`check_rows`]), the
-/// problem's limits at the midpoints recomputed from the samples ([`check_limits`], which
-/// also catches a row the build left out), and the certificate ([`check_certificate`]).
+/// The whole check of a solver's result: its own rows, cones and caps ([`check_rows`]), the
+/// problem's limits recomputed from the samples by every constraint of the set
+/// ([`check_limits`], which also catches a row the build left out), and the certificate
+/// ([`check_certificate`]).
 pub fn check_solution(
-    samples: &PathSamples,
-    limits: &Limits,
-    cons: &Constraints,
+    problem: &DiscreteProblem,
     profile: &Profile,
     report: &SolverReport,
     tolerance: f64,
 ) -> Result<RowCheck, CheckFailure> {
+    let cons = problem.constraints();
     let rows = check_rows(cons, profile, tolerance)?;
-    let limits = check_limits(samples, limits, cons, profile, tolerance)?;
+    let limits = check_limits(
+        problem.samples(),
+        problem.limits(),
+        cons,
+        profile,
+        tolerance,
+    )?;
     check_certificate(cons, report)?;
     Ok(RowCheck {
         max_relative_excess: rows.max_relative_excess.max(limits.max_relative_excess),
@@ -81,66 +87,56 @@ pub fn check_solution(
     })
 }
 
-/// Checks the torque and acceleration limits at every interval midpoint, from the samples'
-/// path coefficients (`τ = m a + c b̂ + g`, `q̈ = q' a + q'' b̂`), relative to each limit's
-/// scale. `cons` only supplies the advice.
+/// Checks every constraint of `set` at every interval from the rows and cones it gives on the
+/// samples (before the builder drops any), relative to each row's scale. `cons` only supplies
+/// the advice.
 pub fn check_limits(
     samples: &PathSamples,
-    limits: &Limits,
+    set: &LimitSet,
     cons: &Constraints,
     profile: &Profile,
     tolerance: f64,
 ) -> Result<RowCheck, CheckFailure> {
-    let n = samples.dof;
     let mut worst = f64::NEG_INFINITY;
+    let (mut rows, mut cones) = (Vec::new(), Vec::new());
     for k in 0..samples.intervals() {
-        let (a, b_hat) = (profile.a[k], 0.5 * (profile.b[k] + profile.b[k + 1]));
-        for i in 0..n {
-            let j = k * n + i;
-            let g = samples.g[j];
-            let mut rows = vec![Row {
-                alpha: samples.m[j],
-                beta: samples.c[j],
-                lo: limits.torque_min[i] - g,
-                hi: limits.torque_max[i] - g,
-                kind: LimitKind::Torque,
-                joint: i,
-            }];
-            if let Some(acc) = &limits.acceleration {
-                rows.push(Row {
-                    alpha: samples.mid_dq[j],
-                    beta: samples.mid_ddq[j],
-                    lo: -acc[i],
-                    hi: acc[i],
-                    kind: LimitKind::Acceleration,
-                    joint: i,
-                });
+        let (a, b_hat) = (profile.a()[k], profile.b_mid(k));
+        for c in set.iter() {
+            rows.clear();
+            cones.clear();
+            let reference = c.needs_reference().then(|| profile.b());
+            if c.rows(samples, k, reference, &mut rows).is_err()
+                || c.cones(samples, k, &mut cones).is_err()
+            {
+                continue;
             }
-            for row in rows {
-                let (excess, value, bound) = row_excess(&row, a, b_hat);
+            for row in &rows {
+                let (excess, value, bound) = row_excess(row, a, b_hat);
                 worst = worst.max(excess);
                 if !within(excess, tolerance) {
-                    let offset = if row.kind == LimitKind::Torque {
-                        g
-                    } else {
-                        0.0
-                    };
                     return Err(CheckFailure {
                         s: samples.s_mid[k],
                         interval: k,
-                        joint: Some(i),
+                        joint: Some(row.component),
                         limit: row.kind,
                         what: format!(
-                            "at s = {:.6} joint {}'s {} is {:.6e} against its limit {:.6e}, outside by {:.2e} of the limit's scale (tolerance {tolerance:.0e})",
+                            "at s = {:.6} {}'s {} is {:.6e} against its limit {:.6e}, outside by {:.2e} of the limit's scale (tolerance {tolerance:.0e})",
                             samples.s_mid[k],
-                            i + 1,
+                            c.component_name(row.component),
                             row.kind,
-                            value + offset,
-                            bound + offset,
+                            value + row.offset,
+                            bound + row.offset,
                             excess.max(0.0)
                         ),
                         advice: advice(cons),
                     });
+                }
+            }
+            for cone in &cones {
+                let excess = cone_excess(cone, a, b_hat);
+                worst = worst.max(excess);
+                if !within(excess, tolerance) {
+                    return Err(cone_failure(cons, cone, k, excess, tolerance));
                 }
             }
         }
@@ -149,6 +145,44 @@ pub fn check_limits(
         max_relative_excess: worst,
         tolerance,
     })
+}
+
+/// `(‖p a + r b̂‖ − limit)/scale` with the scale the larger of the limit and the terms.
+fn cone_excess(cone: &ConeRow, a: f64, b_hat: f64) -> f64 {
+    let norm = cone.norm(a, b_hat);
+    let terms: f64 = cone
+        .p
+        .iter()
+        .zip(&cone.r)
+        .map(|(p, r)| (p * a).abs() + (r * b_hat).abs())
+        .fold(0.0, f64::max);
+    if !norm.is_finite() {
+        return f64::INFINITY;
+    }
+    (norm - cone.limit) / cone.limit.abs().max(terms).max(f64::MIN_POSITIVE)
+}
+
+fn cone_failure(
+    cons: &Constraints,
+    cone: &ConeRow,
+    k: usize,
+    excess: f64,
+    tolerance: f64,
+) -> CheckFailure {
+    CheckFailure {
+        s: cons.s()[k],
+        interval: k,
+        joint: None,
+        limit: cone.kind,
+        what: format!(
+            "on [{:.6}, {:.6}] the {} norm exceeds its limit {:.6e} by {excess:.2e} of its scale (tolerance {tolerance:.0e})",
+            cons.s()[k],
+            cons.s()[k + 1],
+            cone.kind,
+            cone.limit
+        ),
+        advice: advice(cons),
+    }
 }
 
 /// Checks every row and cap of `cons` on `profile` to `tolerance` (relative to each row's
@@ -160,20 +194,21 @@ pub fn check_rows(
 ) -> Result<RowCheck, CheckFailure> {
     let mut worst = f64::NEG_INFINITY;
     let advice = || advice(cons);
+    let (b, s) = (profile.b(), cons.s());
     for k in 0..cons.intervals() {
-        let (a, b_hat) = (profile.a[k], 0.5 * (profile.b[k] + profile.b[k + 1]));
-        let slope = (profile.b[k + 1] - profile.b[k]) / (2.0 * cons.ds[k]);
+        let (a, b_hat) = (profile.a()[k], profile.b_mid(k));
+        let slope = (b[k + 1] - b[k]) / (2.0 * cons.ds()[k]);
         let slope_scale = slope.abs().max(a.abs()).max(f64::MIN_POSITIVE);
         if !within((a - slope).abs(), tolerance * slope_scale) {
             return Err(CheckFailure {
-                s: cons.s[k],
+                s: s[k],
                 interval: k,
                 joint: None,
                 limit: LimitKind::Boundary,
                 what: format!(
                     "on [{:.6}, {:.6}] the acceleration s̈ = {a:e} disagrees with the speeds (which give {slope:e})",
-                    cons.s[k],
-                    cons.s[k + 1]
+                    s[k],
+                    s[k + 1]
                 ),
                 advice: advice(),
             });
@@ -183,24 +218,31 @@ pub fn check_rows(
             worst = worst.max(excess);
             if !within(excess, tolerance) {
                 return Err(CheckFailure {
-                    s: cons.s[k],
+                    s: s[k],
                     interval: k,
-                    joint: Some(row.joint),
+                    joint: Some(row.component),
                     limit: row.kind,
                     what: format!(
-                        "on [{:.6}, {:.6}] joint {}'s {} row is {value:.6e} against its bound {bound:.6e}, outside by {:.2e} of the row's scale (tolerance {tolerance:.0e})",
-                        cons.s[k],
-                        cons.s[k + 1],
-                        row.joint + 1,
+                        "on [{:.6}, {:.6}] the {} row of joint {} (component) is {value:.6e} against its bound {bound:.6e}, outside by {:.2e} of the row's scale (tolerance {tolerance:.0e})",
+                        s[k],
+                        s[k + 1],
                         row.kind,
+                        row.component + 1,
                         excess.max(0.0)
                     ),
                     advice: advice(),
                 });
             }
         }
+        for cone in cons.interval_cones(k) {
+            let excess = cone_excess(cone, a, b_hat);
+            worst = worst.max(excess);
+            if !within(excess, tolerance) {
+                return Err(cone_failure(cons, cone, k, excess, tolerance));
+            }
+        }
     }
-    for (k, (&b, &cap)) in profile.b.iter().zip(&cons.b_max).enumerate() {
+    for (k, (&b, &cap)) in b.iter().zip(cons.b_max()).enumerate() {
         let excess = if cap.is_finite() {
             (b - cap) / cap.max(b).max(f64::MIN_POSITIVE)
         } else {
@@ -208,14 +250,15 @@ pub fn check_rows(
         };
         worst = worst.max(excess);
         if !(b.is_finite() && b >= 0.0 && excess <= tolerance) {
+            let source = cons.b_max_source(k);
             return Err(CheckFailure {
-                s: cons.s[k],
+                s: s[k],
                 interval: k,
-                joint: cons.b_max_joint[k],
-                limit: LimitKind::Velocity,
+                joint: source.map(|c| c.component),
+                limit: source.map_or(LimitKind::Velocity, |c| c.kind),
                 what: format!(
-                    "at s = {:.6} the squared speed b = {b:.6e} is outside [0, {cap:.6e}] (the velocity limits' cap)",
-                    cons.s[k]
+                    "at s = {:.6} the squared speed b = {b:.6e} is outside [0, {cap:.6e}] (the speed limits' cap)",
+                    s[k]
                 ),
                 advice: advice(),
             });
@@ -240,15 +283,14 @@ pub const RESOLUTION: f64 = 0.25;
 pub fn check_resolution(samples: &PathSamples) -> Result<(), CheckFailure> {
     let n = samples.dof;
     let floor = |values: &[f64]| 1e-9 * values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let (floor_d, floor_dd) = (floor(&samples.dq), floor(&samples.ddq));
+    let (floor_d, floor_dd) = (floor(samples.dq.as_slice()), floor(samples.ddq.as_slice()));
     for k in 0..samples.intervals() {
         for i in 0..n {
-            let (a, b, m) = (k * n + i, (k + 1) * n + i, k * n + i);
             for (name, ends, mid, floor) in [
                 ("q'", &samples.dq, &samples.mid_dq, floor_d),
                 ("q''", &samples.ddq, &samples.mid_ddq, floor_dd),
             ] {
-                let (x0, x1, xm) = (ends[a], ends[b], mid[m]);
+                let (x0, x1, xm) = (ends.at(k)[i], ends.at(k + 1)[i], mid.at(k)[i]);
                 let size = x0.abs().max(x1.abs()).max(xm.abs()).max(floor);
                 let change = (xm - 0.5 * (x0 + x1)).abs() / size.max(f64::MIN_POSITIVE);
                 if !within(change, RESOLUTION) {
@@ -339,7 +381,7 @@ pub fn check_certificate(cons: &Constraints, report: &SolverReport) -> Result<()
 
 /// What to change when a solver's answer fails the check: the likely cause first.
 fn advice(cons: &Constraints) -> String {
-    let points = cons.s.len();
+    let points = cons.s().len();
     let spread = scale_spread(cons);
     let mut causes = Vec::new();
     if spread > 1e8 {
@@ -369,7 +411,7 @@ pub fn scale_spread(cons: &Constraints) -> f64 {
             hi = hi.max(v);
         }
     };
-    for r in &cons.rows {
+    for r in cons.rows() {
         see(r.lo);
         see(r.hi);
         see(r.alpha.abs().max(r.beta.abs()));

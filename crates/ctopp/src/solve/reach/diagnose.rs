@@ -31,11 +31,11 @@ const MAX_SEARCH_ROWS: usize = 400_000;
 /// `K_k` is empty although `K_{k+1} = next` is not: the limit whose widening alone makes the
 /// problem feasible (static loads first), else the local explanation at interval k.
 pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> InfeasibleAt {
-    if k + 1 == cons.intervals() && cons.b_end > 0.0 {
+    if k + 1 == cons.intervals() && cons.b_end() > 0.0 {
         return end_speed(cons, k);
     }
     let local = empty_set(cons, k, next);
-    if cons.rows.len() > MAX_SEARCH_ROWS {
+    if cons.rows().len() > MAX_SEARCH_ROWS {
         return local;
     }
     let overloaded = overloaded_joints(cons);
@@ -44,7 +44,7 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
     } else {
         overloaded
             .iter()
-            .map(|o| Candidate::Torque(o.joint))
+            .map(|o| Candidate::Rows(LimitKind::Torque, o.joint))
             .collect()
     };
     let best = candidates
@@ -55,10 +55,10 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
         Some((c, factor)) => InfeasibleAt {
             s: overloaded
                 .iter()
-                .find(|o| Candidate::Torque(o.joint) == c)
+                .find(|o| Candidate::Rows(LimitKind::Torque, o.joint) == c)
                 .map_or(local.s, |o| o.s),
-            joint: c.joint().or(local.joint),
-            limit: c.kind(),
+            joint: c.component().or(local.joint),
+            limit: c.kind(local.limit),
             detail: advice(cons, c, factor, &overloaded, &local),
         },
         None if !overloaded.is_empty() => {
@@ -82,35 +82,35 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
 /// A limit the search may widen.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Candidate {
-    /// Joint i's torque range, widened about its centre.
-    Torque(usize),
-    /// Joint i's acceleration range.
-    Acceleration(usize),
-    /// Every velocity limit (the cap `b̄` keeps only the smallest, so they scale together).
-    Velocity,
+    /// The rows of one kind and component (a joint's torque or acceleration range), widened
+    /// about their centre.
+    Rows(LimitKind, usize),
+    /// Every speed cap `b̄` (it keeps only the smallest of the velocity and tool-speed limits,
+    /// so they scale together).
+    Caps,
 }
 
 impl Candidate {
-    fn joint(self) -> Option<usize> {
+    fn component(self) -> Option<usize> {
         match self {
-            Candidate::Torque(i) | Candidate::Acceleration(i) => Some(i),
-            Candidate::Velocity => None,
+            Candidate::Rows(_, i) => Some(i),
+            Candidate::Caps => None,
         }
     }
 
-    fn kind(self) -> LimitKind {
+    fn kind(self, caps: LimitKind) -> LimitKind {
         match self {
-            Candidate::Torque(_) => LimitKind::Torque,
-            Candidate::Acceleration(_) => LimitKind::Acceleration,
-            Candidate::Velocity => LimitKind::Velocity,
+            Candidate::Rows(kind, _) => kind,
+            Candidate::Caps => caps,
         }
     }
 
-    fn applies(self, row: &Row) -> bool {
+    /// The constraints with this candidate widened by `factor` (caps by `factor²`, as they
+    /// are squared speeds).
+    fn widened(self, cons: &Constraints, factor: f64) -> Constraints {
         match self {
-            Candidate::Torque(i) => row.kind == LimitKind::Torque && row.joint == i,
-            Candidate::Acceleration(i) => row.kind == LimitKind::Acceleration && row.joint == i,
-            Candidate::Velocity => false,
+            Candidate::Rows(kind, i) => cons.widened(Some((kind, i)), factor, 1.0),
+            Candidate::Caps => cons.widened(None, 1.0, factor * factor),
         }
     }
 }
@@ -138,13 +138,13 @@ fn overloaded_joints(cons: &Constraints) -> Vec<Overload> {
             }
             let half = 0.5 * (row.hi - row.lo);
             let o = Overload {
-                joint: row.joint,
-                s: cons.s[k],
+                joint: row.component,
+                s: cons.s()[k],
                 load: -0.5 * (row.hi + row.lo),
                 half,
             };
             let miss = o.load.abs() / half.max(f64::MIN_POSITIVE);
-            match worst.iter_mut().find(|w| w.1.joint == row.joint) {
+            match worst.iter_mut().find(|w| w.1.joint == row.component) {
                 Some(w) if w.0 >= miss => {}
                 Some(w) => *w = (miss, o),
                 None => worst.push((miss, o)),
@@ -155,40 +155,17 @@ fn overloaded_joints(cons: &Constraints) -> Vec<Overload> {
     worst.into_iter().map(|w| w.1).collect()
 }
 
-/// Every limit present in the rows, and the velocity limits if they cap any speed.
+/// Every (kind, component) present in the rows, and the speed caps if any is finite.
 fn candidates(cons: &Constraints) -> Vec<Candidate> {
     let mut out: Vec<Candidate> = Vec::new();
-    for row in &cons.rows {
-        let c = match row.kind {
-            LimitKind::Torque => Candidate::Torque(row.joint),
-            LimitKind::Acceleration => Candidate::Acceleration(row.joint),
-            _ => continue,
-        };
+    for row in cons.rows() {
+        let c = Candidate::Rows(row.kind, row.component);
         if !out.contains(&c) {
             out.push(c);
         }
     }
-    if cons.b_max.iter().any(|b| b.is_finite()) {
-        out.push(Candidate::Velocity);
-    }
-    out
-}
-
-/// The rows with candidate `c` widened by `factor` (ranges about their centre, velocity
-/// limits by `factor`, i.e. the caps by `factor²`).
-fn widened(cons: &Constraints, c: Candidate, factor: f64) -> Constraints {
-    let mut out = cons.clone();
-    for row in out.rows.iter_mut().filter(|r| c.applies(r)) {
-        let grow = 0.5 * (factor - 1.0) * (row.hi - row.lo);
-        if grow.is_finite() {
-            row.lo -= grow;
-            row.hi += grow;
-        }
-    }
-    if c == Candidate::Velocity {
-        for b in &mut out.b_max {
-            *b *= factor * factor;
-        }
+    if cons.b_max().iter().any(|b| b.is_finite()) {
+        out.push(Candidate::Caps);
     }
     out
 }
@@ -196,13 +173,13 @@ fn widened(cons: &Constraints, c: Candidate, factor: f64) -> Constraints {
 /// The smallest factor (to [`FACTOR_PRECISION`], rounded up) by which widening `c` alone makes
 /// the problem feasible, or `None` if not even [`MAX_FACTOR`] does.
 fn smallest_factor(cons: &Constraints, c: Candidate) -> Option<f64> {
-    if !feasible(&widened(cons, c, MAX_FACTOR)) {
+    if !feasible(&c.widened(cons, MAX_FACTOR)) {
         return None;
     }
     let (mut lo, mut hi) = (1.0f64, MAX_FACTOR);
     while hi / lo > 1.0 + FACTOR_PRECISION {
         let mid = (lo * hi).sqrt();
-        if feasible(&widened(cons, c, mid)) {
+        if feasible(&c.widened(cons, mid)) {
             hi = mid;
         } else {
             lo = mid;
@@ -230,37 +207,29 @@ fn advice(
     overloaded: &[Overload],
     local: &InfeasibleAt,
 ) -> String {
-    let half = |kind: LimitKind, i: usize| {
-        cons.rows
-            .iter()
-            .find(|r| r.kind == kind && r.joint == i)
-            .map_or(f64::NAN, |r| 0.5 * (r.hi - r.lo))
-    };
     let tested = "(tested: with that change alone the problem is feasible)";
     match c {
-        Candidate::Torque(i) => {
-            let now = half(LimitKind::Torque, i);
-            let need = round_up(now * factor);
+        Candidate::Rows(kind, i) => {
+            let now = cons
+                .rows()
+                .iter()
+                .find(|r| r.kind == kind && r.component == i)
+                .map_or(f64::NAN, |r| 0.5 * (r.hi - r.lo));
             let load = overloaded
                 .iter()
+                .filter(|_| kind == LimitKind::Torque)
                 .find(|o| o.joint == i)
                 .map(overload_text)
                 .unwrap_or_default();
             format!(
-                "{load}joint {}'s torque limit (half-range {now:.6}) would have to be at least {need} (×{factor:.4}) {tested}",
-                i + 1
-            )
-        }
-        Candidate::Acceleration(i) => {
-            let now = half(LimitKind::Acceleration, i);
-            format!(
-                "joint {}'s acceleration limit {now:.6} would have to be at least {} (×{factor:.4}) {tested}",
+                "{load}joint {}'s {kind} limit (half-range {now:.6}) would have to be at least {} (×{factor:.4}) {tested}",
                 i + 1,
                 round_up(now * factor)
             )
         }
-        Candidate::Velocity => format!(
-            "the velocity limits{} would have to be at least {factor:.4} times larger {tested}; at the first empty set: {}",
+        Candidate::Caps => format!(
+            "the {} limits{} would have to be at least {factor:.4} times larger {tested}; at the first empty set: {}",
+            local.limit,
             local
                 .joint
                 .map_or(String::new(), |j| format!(" (joint {} binds first)", j + 1)),
@@ -286,7 +255,7 @@ fn round_up(v: f64) -> String {
 
 /// `K_k` is empty although `K_{k+1} = next` is not: name the limit that binds at interval k.
 pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> InfeasibleAt {
-    if k + 1 == cons.intervals() && cons.b_end > 0.0 {
+    if k + 1 == cons.intervals() && cons.b_end() > 0.0 {
         return end_speed(cons, k);
     }
     let mut scratch = Scratch::new(cons);
@@ -294,7 +263,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
     scratch.push_continuation(next);
     let planes = scratch.planes.clone();
     let rows = cons.interval_rows(k);
-    let half_inv = 0.5 / cons.ds[k];
+    let half_inv = 0.5 / cons.ds()[k];
     let mut culprits: Vec<Culprit> = (0..rows.len())
         .filter_map(|i| row_culprit(&planes, &rows[i], i, half_inv))
         .collect();
@@ -304,7 +273,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
     } else {
         format!(
             "none of the speeds at s = {:.6} from which the rest of the path can still be followed (ṡ ∈ [{:.6}, {:.6}]) can be reached",
-            cons.s[k + 1],
+            cons.s()[k + 1],
             next.lo.max(0.0).sqrt(),
             next.hi.max(0.0).sqrt()
         )
@@ -314,24 +283,24 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
         .min_by(|a, b| a.relative.total_cmp(&b.relative));
     match best {
         Some(c) => InfeasibleAt {
-            s: cons.s[k],
+            s: cons.s()[k],
             joint: c.joint,
             limit: c.kind,
             detail: format!(
                 "on [{:.6}, {:.6}] {reason}; {}",
-                cons.s[k],
-                cons.s[k + 1],
+                cons.s()[k],
+                cons.s()[k + 1],
                 c.advice
             ),
         },
         None => InfeasibleAt {
-            s: cons.s[k],
-            joint: rows.first().map(|r| r.joint),
+            s: cons.s()[k],
+            joint: rows.first().map(|r| r.component),
             limit: rows.first().map_or(LimitKind::Torque, |r| r.kind),
             detail: format!(
                 "on [{:.6}, {:.6}] {reason}; several limits conflict there, relaxing any one of them alone does not help",
-                cons.s[k],
-                cons.s[k + 1]
+                cons.s()[k],
+                cons.s()[k + 1]
             ),
         },
     }
@@ -340,12 +309,12 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
 /// The last interval cannot end at the requested end speed.
 fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
     InfeasibleAt {
-        s: cons.s[k],
+        s: cons.s()[k],
         joint: None,
         limit: LimitKind::Boundary,
         detail: format!(
-            "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower boundary.end_speed (0 stops at the end)",
-            cons.b_end.sqrt()
+            "the end speed ṡ_T = {:.6} cannot be reached at s = 1 within the limits of the last interval; lower the end speed (0 stops at the end)",
+            cons.b_end().sqrt()
         ),
     }
 }
@@ -353,24 +322,24 @@ fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
 /// The start speed lies outside `K_0 = k0`: say which bound and which row limits it.
 pub(super) fn start_speed(cons: &Constraints, sets: &[Interval]) -> InfeasibleAt {
     let k0 = sets[0];
-    let too_fast = cons.b_start > k0.hi;
+    let too_fast = cons.b_start() > k0.hi;
     let bound = if too_fast { k0.hi } else { k0.lo };
     let binding = binding_row(cons, sets[1], too_fast);
     let by = match binding {
         Some(row) => format!(
             " (bound by joint {}'s {} limit on the first interval)",
-            row.joint + 1,
+            row.component + 1,
             row.kind
         ),
         None => String::new(),
     };
     InfeasibleAt {
-        s: cons.s[0],
-        joint: binding.map(|r| r.joint),
+        s: cons.s()[0],
+        joint: binding.map(|r| r.component),
         limit: LimitKind::Boundary,
         detail: format!(
-            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set boundary.start_speed accordingly",
-            cons.b_start.sqrt(),
+            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set the start speed accordingly",
+            cons.b_start().sqrt(),
             if too_fast { "high" } else { "low" },
             if too_fast { "≤" } else { "≥" },
             bound.max(0.0).sqrt()
@@ -434,11 +403,11 @@ fn row_culprit(planes: &[HalfPlane], row: &Row, index: usize, half_inv: f64) -> 
         _ => "",
     };
     Some(Culprit {
-        joint: Some(row.joint),
+        joint: Some(row.component),
         kind: row.kind,
         advice: format!(
             "joint {}'s {} limit binds: its {side} bound would have to move outwards by at least {change:.6} {unit} there",
-            row.joint + 1,
+            row.component + 1,
             row.kind
         ),
         relative: change / scale,
@@ -447,7 +416,7 @@ fn row_culprit(planes: &[HalfPlane], row: &Row, index: usize, half_inv: f64) -> 
 
 /// If dropping `b_k ≤ b̄_k` makes the interval feasible, the velocity-limit factor needed.
 fn velocity_culprit(cons: &Constraints, planes: &[HalfPlane], k: usize) -> Option<Culprit> {
-    let max = cons.b_max[k];
+    let max = cons.b_max()[k];
     if !max.is_finite() {
         return None;
     }
@@ -457,14 +426,16 @@ fn velocity_culprit(cons: &Constraints, planes: &[HalfPlane], k: usize) -> Optio
         return None;
     }
     let factor = (reach.lo / max).sqrt();
-    let joint = cons.b_max_joint[k];
+    let source = cons.b_max_source(k);
+    let joint = source.map(|c| c.component);
+    let kind = source.map_or(LimitKind::Velocity, |c| c.kind);
     Some(Culprit {
         joint,
-        kind: LimitKind::Velocity,
+        kind,
         advice: format!(
-            "the velocity limit{} binds at s = {:.6}: it would have to be at least {factor:.6} times larger",
+            "the {kind} limit{} binds at s = {:.6}: it would have to be at least {factor:.6} times larger",
             joint.map_or(String::new(), |j| format!(" of joint {}", j + 1)),
-            cons.s[k]
+            cons.s()[k]
         ),
         relative: factor - 1.0,
     })
