@@ -288,8 +288,10 @@ fn write_files(folder: &std::path::Path, live: &Live, plots: bool) -> anyhow::Re
             summary: &s.summary,
             plots,
             simulations: &[],
+            inputs: &[],
         },
     )
+    .map(|written| written.names)
 }
 
 /// A trajectory sampled in time: t, s, sd, sdd of shape (n,) and q, qd, qdd, tau of shape

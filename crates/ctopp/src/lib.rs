@@ -16,10 +16,12 @@
 //! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
+pub mod budget;
 pub mod constraints;
 pub mod discrete;
 pub mod error;
 pub mod guarantee;
+pub mod input;
 pub mod objective;
 pub mod path;
 pub mod problem;

@@ -507,6 +507,26 @@ impl Constraints {
         out
     }
 
+    /// A copy with the rows of `kind` and `component` widened by `factor` about their centre,
+    /// and every speed cap by `caps` (a what-if of the infeasibility diagnosis: "would this
+    /// limit, raised alone, make the problem feasible?").
+    pub fn widened(&self, rows: Option<(LimitKind, usize)>, factor: f64, caps: f64) -> Constraints {
+        let mut out = self.clone();
+        for r in &mut out.rows {
+            if rows == Some((r.kind, r.component)) {
+                let grow = 0.5 * (factor - 1.0) * (r.hi - r.lo);
+                if grow.is_finite() {
+                    r.lo -= grow;
+                    r.hi += grow;
+                }
+            }
+        }
+        for b in &mut out.b_max {
+            *b *= caps;
+        }
+        out
+    }
+
     fn check_boundary_speeds(&self) -> Result<()> {
         let last = self.b_max.len() - 1;
         for (k, b, name) in [(0, self.b_start, "start"), (last, self.b_end, "end")] {

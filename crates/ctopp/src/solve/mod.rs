@@ -2,6 +2,7 @@
 //! objective) into a [`Profile`] with a [`SolverReport`]. [`Auto`] combines reachability and
 //! the SOCP; [`solve`] is the library's entry point (guaranteed limits by default).
 
+pub mod check;
 pub mod reach;
 pub mod socp;
 
@@ -244,7 +245,9 @@ impl SolveOptions {
 /// Solves `problem`: discretizes it, runs the chosen solver and, unless `options.guarantee`
 /// is `None`, tightens and re-solves until the sampled trajectory keeps every limit.
 pub fn solve(problem: &Problem, options: &SolveOptions) -> Result<Solution> {
+    crate::budget::check_problem_size(problem, &options.solver)?;
     let discrete = Arc::new(problem.discretize()?);
+    check::check_resolution(discrete.samples())?;
     let solver = options.solver.solver();
     match &options.guarantee {
         None => Solution::solve(discrete, solver.as_ref(), None),
