@@ -1,6 +1,7 @@
 //! Solvers behind one interface: each turns constraint rows (and, for the SOCP, the
 //! objective's torque data) into a [`Profile`] with a [`SolverReport`].
 
+pub mod ipm;
 pub mod reach;
 pub mod socp;
 

@@ -1,0 +1,430 @@
+//! The Newton systems of the interior point, reduced to the normal equations and solved by a
+//! sparse LDLᵀ whose cost is linear in the number of grid points.
+//!
+//! The KKT system `[0 Aᵀ; A −W²] [Δx; Δz] = [r_x; r_z]` is reduced by eliminating
+//! `Δz = W⁻²(A Δx − r_z)` to `(Aᵀ W⁻² A + δI) Δx = r_x + Aᵀ W⁻² r_z`. `W⁻²` is block diagonal
+//! by cone, so `Aᵀ W⁻² A` is a sum of one small dense block per cone over the variables of its
+//! rows. In the path SOCP every row and cone touches the variables of at most three
+//! neighbouring grid points, so the matrix is banded in grid order; an approximate minimum
+//! degree ordering (computed once) finds that order — or a better one — from the pattern
+//! alone, whatever rows and cones the program has, and the LDLᵀ fill stays O(N).
+//! Iterative refinement on the unreduced system removes the effect of `δ` and of rounding.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
+
+use super::cones::{dot, Block, Cones};
+
+/// Static regularization `δ` of the normal matrix.
+const REGULARIZATION: f64 = 1e-9;
+/// Refinement stops when the unreduced residual is below this times the right-hand side.
+const REFINE_TOLERANCE: f64 = 1e-13;
+/// At most this many refinement steps per solve.
+const REFINE_STEPS: usize = 4;
+
+/// A sparse matrix in compressed-row form (the rows of `A`).
+#[derive(Debug, Clone)]
+pub(crate) struct Csr {
+    pub(crate) rowptr: Vec<usize>,
+    pub(crate) colval: Vec<usize>,
+    pub(crate) nzval: Vec<f64>,
+}
+
+impl Csr {
+    pub(crate) fn from_csc(a: &CscMatrix<f64>) -> Csr {
+        let mut rowptr = vec![0usize; a.m + 1];
+        for &i in &a.rowval {
+            rowptr[i + 1] += 1;
+        }
+        for i in 0..a.m {
+            rowptr[i + 1] += rowptr[i];
+        }
+        let mut next = rowptr.clone();
+        let mut colval = vec![0; a.rowval.len()];
+        let mut nzval = vec![0.0; a.rowval.len()];
+        for j in 0..a.n {
+            for p in a.colptr[j]..a.colptr[j + 1] {
+                let i = a.rowval[p];
+                colval[next[i]] = j;
+                nzval[next[i]] = a.nzval[p];
+                next[i] += 1;
+            }
+        }
+        Csr {
+            rowptr,
+            colval,
+            nzval,
+        }
+    }
+
+    fn row(&self, i: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let r = self.rowptr[i]..self.rowptr[i + 1];
+        self.colval[r.clone()]
+            .iter()
+            .copied()
+            .zip(self.nzval[r].iter().copied())
+    }
+}
+
+/// `out = A x` (overwrites).
+pub(crate) fn mul_a(a: &Csr, x: &[f64], out: &mut [f64]) {
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = a.row(i).map(|(j, v)| v * x[j]).sum();
+    }
+}
+
+/// `out = Aᵀ z` (overwrites).
+pub(crate) fn mul_at(a: &CscMatrix<f64>, z: &[f64], out: &mut [f64]) {
+    for (j, o) in out.iter_mut().enumerate() {
+        let r = a.colptr[j]..a.colptr[j + 1];
+        *o = a.rowval[r.clone()]
+            .iter()
+            .zip(&a.nzval[r])
+            .map(|(&i, v)| v * z[i])
+            .sum();
+    }
+}
+
+/// One nonnegative row's contribution `h aᵀa`: the pairs of its entries.
+#[derive(Debug, Clone)]
+struct RowTerm {
+    row: usize,
+    pairs: std::ops::Range<usize>,
+}
+
+/// One second-order cone's contribution `Aᵢᵀ W⁻² Aᵢ = η⁻²(2 g gᵀ − Aᵢᵀ J Aᵢ)`, `g = Aᵢᵀ u`.
+#[derive(Debug, Clone)]
+struct ConeTerm {
+    start: usize,
+    dim: usize,
+    /// Number `k` of variables its rows touch.
+    vars: usize,
+    /// Its rows restricted to those variables, dense `dim × k` row-major, into `cone_rows`.
+    rows: std::ops::Range<usize>,
+    /// Upper pairs `(p ≤ q)` of its variables, into `pair_target` / `pair_coef` (`Aᵢᵀ J Aᵢ`).
+    pairs: std::ops::Range<usize>,
+}
+
+/// The reduced KKT system: pattern, values, factorization and workspace.
+pub(crate) struct Normal {
+    n: usize,
+    /// `A` by columns (for `Aᵀ z`) and by rows (for `A x`).
+    a: CscMatrix<f64>,
+    rows: Csr,
+    /// Values of the upper triangle of `Aᵀ W⁻² A + δI` in the pattern's order.
+    values: Vec<f64>,
+    all: Vec<usize>,
+    diagonal: Vec<usize>,
+    row_terms: Vec<RowTerm>,
+    cone_terms: Vec<ConeTerm>,
+    cone_rows: Vec<f64>,
+    pair_target: Vec<usize>,
+    pair_coef: Vec<f64>,
+    ldl: QDLDLFactorisation<f64>,
+    /// Scratch of the assembly (size `max cone dim` / `max cone vars`) and of the solves.
+    u: Vec<f64>,
+    g: Vec<f64>,
+    work: Work,
+}
+
+/// Size of the factorization, for reports and the band check.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct FactorStats {
+    /// Variables (order of the normal matrix).
+    pub order: usize,
+    /// Nonzeros of its upper triangle.
+    pub nnz_matrix: usize,
+    /// Nonzeros of the strict lower factor `L`.
+    pub nnz_factor: usize,
+}
+
+/// Why the reduced system could not be set up or factored.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct FactorError(pub(crate) String);
+
+impl Normal {
+    /// Builds the pattern of `Aᵀ W⁻² A + δI`, its ordering and symbolic factorization.
+    pub(crate) fn new(a: &CscMatrix<f64>, cones: &Cones) -> Result<Normal, FactorError> {
+        let (n, m) = (a.n, a.m);
+        let rows = Csr::from_csc(a);
+        let mut pairs: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
+        let mut row_terms = Vec::new();
+        let mut cone_terms = Vec::new();
+        let mut cone_rows = Vec::new();
+        // (i, j) positions of every contribution, and its constant coefficient
+        let mut slots: Vec<(usize, usize, f64)> = Vec::new();
+        let mut max_dim = 1;
+        let mut max_vars = 1;
+        for block in &cones.blocks {
+            match *block {
+                Block::Nonnegative { start, dim } => {
+                    for r in start..start + dim {
+                        let entries: Vec<(usize, f64)> = rows.row(r).collect();
+                        let first = slots.len();
+                        for (p, &(i, vi)) in entries.iter().enumerate() {
+                            for &(j, vj) in &entries[p..] {
+                                slots.push((i.min(j), i.max(j), vi * vj));
+                            }
+                        }
+                        row_terms.push(RowTerm {
+                            row: r,
+                            pairs: first..slots.len(),
+                        });
+                    }
+                }
+                Block::SecondOrder { start, dim } => {
+                    let mut vars: Vec<usize> = (start..start + dim)
+                        .flat_map(|r| rows.row(r).map(|(j, _)| j))
+                        .collect();
+                    vars.sort_unstable();
+                    vars.dedup();
+                    let k = vars.len();
+                    let dense_start = cone_rows.len();
+                    cone_rows.resize(dense_start + dim * k, 0.0);
+                    for (i, r) in (start..start + dim).enumerate() {
+                        for (j, v) in rows.row(r) {
+                            if let Ok(p) = vars.binary_search(&j) {
+                                cone_rows[dense_start + i * k + p] += v;
+                            }
+                        }
+                    }
+                    let dense = &cone_rows[dense_start..];
+                    let first = slots.len();
+                    for p in 0..k {
+                        for q in p..k {
+                            // (Aᵢᵀ J Aᵢ)_pq
+                            let jaa: f64 = (0..dim)
+                                .map(|i| {
+                                    let sign = if i == 0 { 1.0 } else { -1.0 };
+                                    sign * dense[i * k + p] * dense[i * k + q]
+                                })
+                                .sum();
+                            let (i, j) = (vars[p], vars[q]);
+                            slots.push((i.min(j), i.max(j), jaa));
+                        }
+                    }
+                    cone_terms.push(ConeTerm {
+                        start,
+                        dim,
+                        vars: k,
+                        rows: dense_start..cone_rows.len(),
+                        pairs: first..slots.len(),
+                    });
+                    max_dim = max_dim.max(dim);
+                    max_vars = max_vars.max(k);
+                }
+            }
+        }
+        pairs.extend(slots.iter().map(|&(i, j, _)| (i, j)));
+        // pattern of the upper triangle, by column then row
+        pairs.sort_unstable_by_key(|&(i, j)| (j, i));
+        pairs.dedup();
+        let mut colptr = vec![0usize; n + 1];
+        for &(_, j) in &pairs {
+            colptr[j + 1] += 1;
+        }
+        for j in 0..n {
+            colptr[j + 1] += colptr[j];
+        }
+        let rowval: Vec<usize> = pairs.iter().map(|&(i, _)| i).collect();
+        let index = |i: usize, j: usize| -> usize {
+            let col = &rowval[colptr[j]..colptr[j + 1]];
+            // every slot is in the pattern by construction
+            colptr[j] + col.binary_search(&i).unwrap_or(0)
+        };
+        let diagonal: Vec<usize> = (0..n).map(|j| index(j, j)).collect();
+        let pair_target: Vec<usize> = slots.iter().map(|&(i, j, _)| index(i, j)).collect();
+        let pair_coef: Vec<f64> = slots.iter().map(|s| s.2).collect();
+        let nnz = rowval.len();
+        let mut values = vec![0.0; nnz];
+        for &d in &diagonal {
+            values[d] = 1.0;
+        }
+        let pattern = CscMatrix::new(n, n, colptr, rowval, values.clone());
+        let settings = QDLDLSettingsBuilder::default()
+            .regularize_eps(1e-14)
+            .regularize_delta(1e-7)
+            .build()
+            .map_err(|e| FactorError(e.to_string()))?;
+        let ldl = QDLDLFactorisation::new(&pattern, Some(settings))
+            .map_err(|e| FactorError(format!("{e:?}")))?;
+        Ok(Normal {
+            n,
+            a: a.clone(),
+            rows,
+            values,
+            all: (0..nnz).collect(),
+            diagonal,
+            row_terms,
+            cone_terms,
+            cone_rows,
+            pair_target,
+            pair_coef,
+            ldl,
+            u: vec![0.0; max_dim],
+            g: vec![0.0; max_vars],
+            work: Work {
+                t: vec![0.0; m],
+                ez: vec![0.0; m],
+                cz: vec![0.0; m],
+                ex: vec![0.0; n],
+                cx: vec![0.0; n],
+            },
+        })
+    }
+
+    /// Sizes of the normal matrix and its factor.
+    pub(crate) fn stats(&self) -> FactorStats {
+        FactorStats {
+            order: self.n,
+            nnz_matrix: self.values.len(),
+            nnz_factor: self.ldl.nnzL(),
+        }
+    }
+
+    pub(crate) fn rows(&self) -> &Csr {
+        &self.rows
+    }
+
+    pub(crate) fn columns(&self) -> &CscMatrix<f64> {
+        &self.a
+    }
+
+    /// Assembles `Aᵀ W⁻² A + δI` at the current scaling (`W = I` when `cones` is `None`) and
+    /// factors it.
+    pub(crate) fn factor(&mut self, cones: Option<&Cones>) -> Result<(), FactorError> {
+        self.values.iter_mut().for_each(|v| *v = 0.0);
+        for &d in &self.diagonal {
+            self.values[d] = REGULARIZATION;
+        }
+        for t in &self.row_terms {
+            let h = cones.map_or(1.0, |c| c.h_diag(t.row));
+            for p in t.pairs.clone() {
+                self.values[self.pair_target[p]] += h * self.pair_coef[p];
+            }
+        }
+        for t in &self.cone_terms {
+            let u = &mut self.u[..t.dim];
+            let e2 = match cones {
+                Some(c) => c.h_soc(t.start, u),
+                None => {
+                    // W = I: W⁻² = I = 2 e eᵀ − J
+                    u.iter_mut().for_each(|x| *x = 0.0);
+                    u[0] = 1.0;
+                    1.0
+                }
+            };
+            let k = t.vars;
+            let dense = &self.cone_rows[t.rows.clone()];
+            let g = &mut self.g[..k];
+            for (p, gp) in g.iter_mut().enumerate() {
+                *gp = (0..t.dim).map(|i| u[i] * dense[i * k + p]).sum();
+            }
+            let mut slot = t.pairs.start;
+            for p in 0..k {
+                for q in p..k {
+                    self.values[self.pair_target[slot]] +=
+                        e2 * (2.0 * g[p] * g[q] - self.pair_coef[slot]);
+                    slot += 1;
+                }
+            }
+        }
+        if self.values.iter().any(|v| !v.is_finite()) {
+            return Err(FactorError("non-finite normal matrix".into()));
+        }
+        self.ldl.update_values(&self.all, &self.values);
+        self.ldl
+            .refactor()
+            .map_err(|e| FactorError(format!("{e:?}")))
+    }
+
+    /// Solves `[0 Aᵀ; A −W²] [Δx; Δz] = [r_x; r_z]` with iterative refinement.
+    pub(crate) fn solve(
+        &mut self,
+        cones: Option<&Cones>,
+        rx: &[f64],
+        rz: &[f64],
+        dx: &mut [f64],
+        dz: &mut [f64],
+    ) {
+        let w = &mut self.work;
+        let (a, rows, ldl) = (&self.a, &self.rows, &mut self.ldl);
+        reduced_solve(a, rows, ldl, cones, rx, rz, dx, dz, &mut w.t);
+        let scale = 1.0 + inf_norm(rx).max(inf_norm(rz));
+        let mut last = f64::INFINITY;
+        for _ in 0..REFINE_STEPS {
+            // residuals e_x = r_x − Aᵀ Δz, e_z = r_z − A Δx + W² Δz
+            mul_at(a, dz, &mut w.ex);
+            w.ex.iter_mut().zip(rx).for_each(|(e, r)| *e = r - *e);
+            mul_a(rows, dx, &mut w.ez);
+            apply_w2(cones, dz, &mut w.t);
+            for ((e, r), w2dz) in w.ez.iter_mut().zip(rz).zip(&w.t) {
+                *e = r - *e + w2dz;
+            }
+            let err = inf_norm(&w.ex).max(inf_norm(&w.ez));
+            if err <= REFINE_TOLERANCE * scale || err >= 0.5 * last {
+                break;
+            }
+            last = err;
+            reduced_solve(
+                a, rows, ldl, cones, &w.ex, &w.ez, &mut w.cx, &mut w.cz, &mut w.t,
+            );
+            dx.iter_mut().zip(&w.cx).for_each(|(d, c)| *d += c);
+            dz.iter_mut().zip(&w.cz).for_each(|(d, c)| *d += c);
+        }
+    }
+}
+
+/// Scratch vectors of [`Normal::solve`].
+struct Work {
+    t: Vec<f64>,
+    ez: Vec<f64>,
+    cz: Vec<f64>,
+    ex: Vec<f64>,
+    cx: Vec<f64>,
+}
+
+/// One reduced solve: `Δx = M⁻¹(r_x + Aᵀ H r_z)`, `Δz = H(A Δx − r_z)`, `H = W⁻²`.
+#[allow(clippy::too_many_arguments)]
+fn reduced_solve(
+    a: &CscMatrix<f64>,
+    rows: &Csr,
+    ldl: &mut QDLDLFactorisation<f64>,
+    cones: Option<&Cones>,
+    rx: &[f64],
+    rz: &[f64],
+    dx: &mut [f64],
+    dz: &mut [f64],
+    t: &mut [f64],
+) {
+    apply_h(cones, rz, t);
+    mul_at(a, t, dx);
+    dx.iter_mut().zip(rx).for_each(|(d, r)| *d += r);
+    ldl.solve(dx);
+    mul_a(rows, dx, t);
+    t.iter_mut().zip(rz).for_each(|(v, r)| *v -= r);
+    apply_h(cones, t, dz);
+}
+
+fn apply_h(cones: Option<&Cones>, v: &[f64], out: &mut [f64]) {
+    match cones {
+        Some(c) => c.mul_h(v, out),
+        None => out.copy_from_slice(v),
+    }
+}
+
+fn apply_w2(cones: Option<&Cones>, v: &[f64], out: &mut [f64]) {
+    match cones {
+        Some(c) => c.mul_w2(v, out),
+        None => out.copy_from_slice(v),
+    }
+}
+
+pub(crate) fn inf_norm(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+#[allow(dead_code)]
+pub(crate) fn norm2(v: &[f64]) -> f64 {
+    dot(v, v).sqrt()
+}

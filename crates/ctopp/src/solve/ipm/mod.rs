@@ -1,0 +1,532 @@
+//! ctopp's own primal–dual interior point for the path SOCP (the [`ConicProgram`] that
+//! [`super::socp::build`] makes), with O(N) work per iteration.
+//!
+//! The method is the one of ECOS and Clarabel, specialised to a linear objective and to the
+//! nonnegative and second-order cones: a homogeneous self-dual embedding
+//! (`Aᵀz + qτ = 0`, `Ax + s = bτ`, `qᵀx + bᵀz + κ = 0`, `s, z ∈ K`, `τ, κ ≥ 0`) so that an
+//! infeasible program ends with a Farkas certificate instead of diverging; Nesterov–Todd
+//! scaling; Mehrotra's predictor–corrector with `σ = (1 − α_aff)³`. Each iteration factors
+//! the normal matrix `Aᵀ W⁻² A` once and solves with it three times (the embedding's constant
+//! column, the predictor, the corrector); see [`kkt`] for why that factorization is linear in
+//! the number of grid points.
+
+mod cones;
+mod kkt;
+
+use std::time::Instant;
+
+pub use kkt::FactorStats;
+
+use self::cones::{dot, Cones};
+use self::kkt::{inf_norm, mul_a, mul_at, Normal};
+use super::socp::ConicProgram;
+use super::{SolveStatus, SolverReport, SolverSettings};
+use crate::constraints::Constraints;
+use crate::error::{Error, Result};
+use crate::profile::Profile;
+
+/// Fraction of the step to the cone boundary taken each iteration.
+const STEP_FRACTION: f64 = 0.99;
+/// Farkas certificates are accepted at this relative accuracy.
+const INFEASIBILITY_TOLERANCE: f64 = 1e-8;
+/// Reduced-accuracy stop (as Clarabel's defaults): gap and feasibility.
+const REDUCED_GAP: f64 = 5e-5;
+const REDUCED_FEASIBILITY: f64 = 1e-4;
+/// A step shorter than this means no progress.
+const MIN_STEP: f64 = 1e-10;
+
+/// Settings of the interior point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IpmSettings {
+    /// Iteration limit.
+    pub max_iterations: u32,
+    /// Tolerance on the relative gap and on the scaled residuals of ctopp's certificate.
+    pub tolerance: f64,
+    /// Print one line per iteration to standard error.
+    pub verbose: bool,
+}
+
+impl From<&SolverSettings> for IpmSettings {
+    fn from(s: &SolverSettings) -> Self {
+        IpmSettings {
+            max_iterations: s.max_iterations,
+            tolerance: s.tolerance,
+            verbose: s.verbose,
+        }
+    }
+}
+
+impl Default for IpmSettings {
+    fn default() -> Self {
+        IpmSettings::from(&SolverSettings::default())
+    }
+}
+
+/// How the interior point ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IpmStatus {
+    /// Gap and residuals within the tolerance.
+    Solved,
+    /// Stopped early (no progress or iteration limit) within the reduced tolerances.
+    AlmostSolved,
+    /// `z` is a Farkas certificate: `Aᵀz = 0`, `bᵀz < 0`, `z ∈ K*`.
+    PrimalInfeasible,
+    /// `x` is a certificate of unboundedness: `Ax + s = 0`, `qᵀx < 0`.
+    DualInfeasible,
+    /// The iteration limit without a reduced-accuracy solution.
+    MaxIterations,
+    /// The iterates left the cone or the factorization broke down.
+    NumericalError,
+}
+
+/// The interior point's result: for `Solved`/`AlmostSolved` a primal–dual pair of the
+/// program, for `PrimalInfeasible` the certificate in `z` (normalised to `bᵀz = −1`).
+#[derive(Debug, Clone)]
+pub struct IpmSolution {
+    pub x: Vec<f64>,
+    pub s: Vec<f64>,
+    pub z: Vec<f64>,
+    pub status: IpmStatus,
+    pub iterations: u32,
+    /// Size of the normal matrix and of its LDLᵀ factor.
+    pub factor: FactorStats,
+}
+
+/// The iterate of the embedding.
+struct Iterate {
+    x: Vec<f64>,
+    s: Vec<f64>,
+    z: Vec<f64>,
+    tau: f64,
+    kappa: f64,
+}
+
+/// A search direction.
+struct Direction {
+    x: Vec<f64>,
+    s: Vec<f64>,
+    z: Vec<f64>,
+    tau: f64,
+    kappa: f64,
+}
+
+impl Direction {
+    fn zeros(n: usize, m: usize) -> Self {
+        Direction {
+            x: vec![0.0; n],
+            s: vec![0.0; m],
+            z: vec![0.0; m],
+            tau: 0.0,
+            kappa: 0.0,
+        }
+    }
+}
+
+/// Residuals of the embedding at an iterate.
+struct Residuals {
+    /// `Aᵀz + qτ`.
+    x: Vec<f64>,
+    /// `Ax + s − bτ`.
+    z: Vec<f64>,
+    /// `qᵀx + bᵀz + κ`.
+    tau: f64,
+    qx: f64,
+    bz: f64,
+    /// `Aᵀz` and `Ax + s` (for the infeasibility tests).
+    atz: Vec<f64>,
+    ax_s: Vec<f64>,
+}
+
+/// Solves `min qᵀx  s.t.  Ax + s = b, s ∈ K` for nonnegative and second-order cones.
+///
+/// Errors only when the program has a cone kind not handled here or its normal matrix cannot
+/// be set up; every other outcome is an [`IpmStatus`].
+pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<IpmSolution> {
+    let fail = |status: String| Error::SolverFailed {
+        solver: "ipm".into(),
+        status,
+        iterations: 0,
+    };
+    let a = program.matrix();
+    let (n, m) = (a.n, a.m);
+    let mut cones =
+        Cones::new(&program.cones).map_err(|c| fail(format!("unsupported cone {}", c.0)))?;
+    if cones.rows != m || program.b.len() != m || program.q.len() != n {
+        return Err(fail("inconsistent program dimensions".into()));
+    }
+    let mut kkt = Normal::new(&a, &cones).map_err(|e| fail(e.0))?;
+    let (q, b) = (&program.q, &program.b);
+    let mut it = initial_point(&mut kkt, &cones, q, b).map_err(|e| fail(e.0))?;
+    let tol = settings.tolerance;
+    let (norm_b, norm_q) = (1.0 + inf_norm(b), 1.0 + inf_norm(q));
+
+    let mut d = Direction::zeros(n, m);
+    let mut constant = Direction::zeros(n, m);
+    let mut work = Work::new(q, m);
+    let mut status = IpmStatus::MaxIterations;
+    let mut iterations = 0;
+    let mut last = Quality::worst();
+    for iter in 0..=settings.max_iterations {
+        iterations = iter;
+        let r = residuals(&kkt, &it, q, b);
+        let quality = Quality::of(&it, &r, norm_b, norm_q);
+        if settings.verbose {
+            eprintln!(
+                "ipm {iter:3}  pobj {:+.9e}  dobj {:+.9e}  gap {:.2e}  pres {:.2e}  dres {:.2e}  τ {:.2e}  κ {:.2e}",
+                quality.primal, quality.dual, quality.gap, quality.pres, quality.dres, it.tau, it.kappa
+            );
+        }
+        last = quality;
+        if quality.within(tol, tol) {
+            status = IpmStatus::Solved;
+            break;
+        }
+        if r.bz < 0.0 && inf_norm(&r.atz) <= INFEASIBILITY_TOLERANCE * -r.bz {
+            status = IpmStatus::PrimalInfeasible;
+            break;
+        }
+        if r.qx < 0.0 && inf_norm(&r.ax_s) <= INFEASIBILITY_TOLERANCE * -r.qx {
+            status = IpmStatus::DualInfeasible;
+            break;
+        }
+        if iter == settings.max_iterations {
+            break;
+        }
+        if !cones.update_scaling(&it.s, &it.z) || kkt.factor(Some(&cones)).is_err() {
+            status = IpmStatus::NumericalError;
+            break;
+        }
+        let alpha = step(
+            &mut kkt,
+            &cones,
+            &it,
+            &r,
+            q,
+            b,
+            &mut d,
+            &mut constant,
+            &mut work,
+        );
+        if !(alpha >= MIN_STEP) {
+            status = IpmStatus::NumericalError;
+            break;
+        }
+        it.advance(&d, alpha);
+    }
+    if matches!(status, IpmStatus::MaxIterations | IpmStatus::NumericalError)
+        && last.within(REDUCED_GAP, REDUCED_FEASIBILITY)
+    {
+        status = IpmStatus::AlmostSolved;
+    }
+    let bz = dot(b, &it.z);
+    Ok(finish(it, status, iterations, bz, kkt.stats()))
+}
+
+/// Scales the embedding's iterate back to the program's variables: by `1/τ`, or for a Farkas
+/// certificate by `1/|bᵀz|`.
+fn finish(
+    mut it: Iterate,
+    status: IpmStatus,
+    iterations: u32,
+    bz: f64,
+    factor: FactorStats,
+) -> IpmSolution {
+    let f = match status {
+        IpmStatus::PrimalInfeasible => 1.0 / bz.abs(),
+        _ => 1.0 / it.tau,
+    };
+    for v in it.x.iter_mut().chain(&mut it.s).chain(&mut it.z) {
+        *v *= f;
+    }
+    IpmSolution {
+        x: it.x,
+        s: it.s,
+        z: it.z,
+        status,
+        iterations,
+        factor,
+    }
+}
+
+/// ctopp's certificate figures at the normalised iterate `(x, s, z)/τ`.
+#[derive(Debug, Clone, Copy)]
+struct Quality {
+    primal: f64,
+    dual: f64,
+    gap: f64,
+    pres: f64,
+    dres: f64,
+}
+
+impl Quality {
+    fn worst() -> Self {
+        Quality {
+            primal: f64::NAN,
+            dual: f64::NAN,
+            gap: f64::INFINITY,
+            pres: f64::INFINITY,
+            dres: f64::INFINITY,
+        }
+    }
+
+    fn of(it: &Iterate, r: &Residuals, norm_b: f64, norm_q: f64) -> Self {
+        let (primal, dual) = (r.qx / it.tau, -r.bz / it.tau);
+        Quality {
+            primal,
+            dual,
+            gap: (primal - dual).abs() / primal.abs().max(1.0),
+            pres: inf_norm(&r.z) / it.tau / norm_b,
+            dres: inf_norm(&r.x) / it.tau / norm_q,
+        }
+    }
+
+    fn within(&self, gap: f64, feasibility: f64) -> bool {
+        self.gap <= gap && self.pres <= feasibility && self.dres <= feasibility
+    }
+}
+
+fn residuals(kkt: &Normal, it: &Iterate, q: &[f64], b: &[f64]) -> Residuals {
+    let (n, m) = (q.len(), b.len());
+    let mut atz = vec![0.0; n];
+    mul_at(kkt.columns(), &it.z, &mut atz);
+    let mut ax_s = vec![0.0; m];
+    mul_a(kkt.rows(), &it.x, &mut ax_s);
+    ax_s.iter_mut().zip(&it.s).for_each(|(a, s)| *a += s);
+    let x: Vec<f64> = atz.iter().zip(q).map(|(a, q)| a + q * it.tau).collect();
+    let z: Vec<f64> = ax_s.iter().zip(b).map(|(a, b)| a - b * it.tau).collect();
+    let (qx, bz) = (dot(q, &it.x), dot(b, &it.z));
+    Residuals {
+        x,
+        z,
+        tau: qx + bz + it.kappa,
+        qx,
+        bz,
+        atz,
+        ax_s,
+    }
+}
+
+/// The initial point of ECOS/Clarabel: `x, s` from `min ‖s‖` with `Ax + s = b`, `z` from
+/// `min ‖z‖` with `Aᵀz = −q`, both shifted into the cone; `τ = κ = 1`.
+fn initial_point(
+    kkt: &mut Normal,
+    cones: &Cones,
+    q: &[f64],
+    b: &[f64],
+) -> std::result::Result<Iterate, kkt::FactorError> {
+    let (n, m) = (q.len(), b.len());
+    kkt.factor(None)?;
+    let (mut x, mut s, mut z, mut scratch) =
+        (vec![0.0; n], vec![0.0; m], vec![0.0; m], vec![0.0; n]);
+    // [0 Aᵀ; A −I] [x; −s] = [0; b]
+    kkt.solve(None, &vec![0.0; n], b, &mut x, &mut s);
+    s.iter_mut().for_each(|v| *v = -*v);
+    // [0 Aᵀ; A −I] [·; z] = [−q; 0]
+    let minus_q: Vec<f64> = q.iter().map(|v| -v).collect();
+    kkt.solve(None, &minus_q, &vec![0.0; m], &mut scratch, &mut z);
+    cones.shift_inside(&mut s);
+    cones.shift_inside(&mut z);
+    Ok(Iterate {
+        x,
+        s,
+        z,
+        tau: 1.0,
+        kappa: 1.0,
+    })
+}
+
+/// Scratch of one iteration.
+struct Work {
+    rx: Vec<f64>,
+    rz: Vec<f64>,
+    m1: Vec<f64>,
+    m2: Vec<f64>,
+    /// Complementarity right-hand side and the corrector's cross term.
+    ds: Vec<f64>,
+    cross: Vec<f64>,
+    minus_q: Vec<f64>,
+}
+
+impl Work {
+    fn new(q: &[f64], m: usize) -> Self {
+        Work {
+            rx: vec![0.0; q.len()],
+            rz: vec![0.0; m],
+            m1: vec![0.0; m],
+            m2: vec![0.0; m],
+            ds: vec![0.0; m],
+            cross: vec![0.0; m],
+            minus_q: q.iter().map(|v| -v).collect(),
+        }
+    }
+}
+
+/// One predictor–corrector step: fills `d` with the combined direction and returns the step.
+#[allow(clippy::too_many_arguments)]
+fn step(
+    kkt: &mut Normal,
+    cones: &Cones,
+    it: &Iterate,
+    r: &Residuals,
+    q: &[f64],
+    b: &[f64],
+    d: &mut Direction,
+    constant: &mut Direction,
+    w: &mut Work,
+) -> f64 {
+    let mu = (dot(&it.s, &it.z) + it.tau * it.kappa) / (cones.degree as f64 + 1.0);
+    // the embedding's constant column: K [x₂; z₂] = [−q; b]
+    kkt.solve(Some(cones), &w.minus_q, b, &mut constant.x, &mut constant.z);
+    let denominator = dot(q, &constant.x) + dot(b, &constant.z) - it.kappa / it.tau;
+    let lambda = &cones.lambda;
+    let mut ds = std::mem::take(&mut w.ds);
+
+    // predictor: d_s = −λ∘λ, d_κ = −τκ
+    cones.circ(lambda, lambda, &mut ds);
+    ds.iter_mut().for_each(|v| *v = -*v);
+    let d_kappa = -it.tau * it.kappa;
+    let system = System {
+        it,
+        r,
+        q,
+        b,
+        constant,
+        denominator,
+    };
+    direction(kkt, cones, &system, 1.0, &ds, d_kappa, d, w);
+    let alpha_aff = max_step(cones, it, d, 1.0);
+    let sigma = (1.0 - alpha_aff).powi(3);
+
+    // corrector: d_s = −λ∘λ − (W⁻¹Δs_a)∘(WΔz_a) + σμe, d_κ = −τκ − Δτ_a Δκ_a + σμ
+    cones.mul_winv(&d.s, &mut w.m1);
+    cones.mul_w(&d.z, &mut w.m2);
+    cones.circ(&w.m1, &w.m2, &mut w.cross);
+    for (v, c) in ds.iter_mut().zip(&w.cross) {
+        *v -= c;
+    }
+    cones.add_identity(&mut ds, sigma * mu);
+    let d_kappa = d_kappa - d.tau * d.kappa + sigma * mu;
+    direction(kkt, cones, &system, 1.0 - sigma, &ds, d_kappa, d, w);
+    w.ds = ds;
+    (STEP_FRACTION * max_step(cones, it, d, f64::INFINITY)).min(1.0)
+}
+
+/// What the Newton systems of one iteration share.
+struct System<'a> {
+    it: &'a Iterate,
+    r: &'a Residuals,
+    q: &'a [f64],
+    b: &'a [f64],
+    /// Solution for the embedding's constant column and `qᵀx₂ + bᵀz₂ − κ/τ`.
+    constant: &'a Direction,
+    denominator: f64,
+}
+
+/// Solves the Newton system of the embedding for residual weight `eta` and complementarity
+/// right-hand sides `d_s`, `d_κ`.
+fn direction(
+    kkt: &mut Normal,
+    cones: &Cones,
+    sys: &System,
+    eta: f64,
+    ds: &[f64],
+    d_kappa: f64,
+    d: &mut Direction,
+    w: &mut Work,
+) {
+    let (it, r, constant) = (sys.it, sys.r, sys.constant);
+    // W(λ \ d_s) in m2
+    cones.lambda_solve(ds, &mut w.m1);
+    cones.mul_w(&w.m1, &mut w.m2);
+    for (v, rx) in w.rx.iter_mut().zip(&r.x) {
+        *v = -eta * rx;
+    }
+    for ((v, rz), wl) in w.rz.iter_mut().zip(&r.z).zip(&w.m2) {
+        *v = -eta * rz - wl;
+    }
+    kkt.solve(Some(cones), &w.rx, &w.rz, &mut d.x, &mut d.z);
+    let d_tau =
+        (-eta * r.tau - d_kappa / it.tau - dot(sys.q, &d.x) - dot(sys.b, &d.z)) / sys.denominator;
+    for (v, c) in d.x.iter_mut().zip(&constant.x) {
+        *v += d_tau * c;
+    }
+    for (v, c) in d.z.iter_mut().zip(&constant.z) {
+        *v += d_tau * c;
+    }
+    // Δs = W(λ \ d_s) − W² Δz
+    cones.mul_w2(&d.z, &mut w.m1);
+    for ((s, wl), w2) in d.s.iter_mut().zip(&w.m2).zip(&w.m1) {
+        *s = wl - w2;
+    }
+    d.tau = d_tau;
+    d.kappa = (d_kappa - it.kappa * d_tau) / it.tau;
+}
+
+/// Largest step `≤ cap` keeping `s, z, τ, κ` in their cones.
+fn max_step(cones: &Cones, it: &Iterate, d: &Direction, cap: f64) -> f64 {
+    let mut alpha = cones.max_step(&it.s, &d.s, cap);
+    alpha = cones.max_step(&it.z, &d.z, alpha);
+    for (v, dv) in [(it.tau, d.tau), (it.kappa, d.kappa)] {
+        if dv < 0.0 {
+            alpha = alpha.min(-v / dv);
+        }
+    }
+    alpha
+}
+
+impl Iterate {
+    fn advance(&mut self, d: &Direction, alpha: f64) {
+        for (v, dv) in self.x.iter_mut().zip(&d.x) {
+            *v += alpha * dv;
+        }
+        for (v, dv) in self.s.iter_mut().zip(&d.s) {
+            *v += alpha * dv;
+        }
+        for (v, dv) in self.z.iter_mut().zip(&d.z) {
+            *v += alpha * dv;
+        }
+        self.tau += alpha * d.tau;
+        self.kappa += alpha * d.kappa;
+    }
+}
+
+/// Solves a built program with the interior point and reports as [`super::socp::solve_program`]
+/// does: the profile, ctopp's certificate, infeasibility as [`Error::InfeasibleUnlocated`].
+pub fn solve_profile(
+    program: &ConicProgram,
+    cons: &Constraints,
+    settings: &SolverSettings,
+) -> Result<(Profile, SolverReport)> {
+    let started = Instant::now();
+    let sol = solve_program(program, &IpmSettings::from(settings))?;
+    let solve_time = started.elapsed();
+    let status = match sol.status {
+        IpmStatus::Solved => SolveStatus::Optimal,
+        IpmStatus::AlmostSolved => SolveStatus::AlmostOptimal,
+        IpmStatus::PrimalInfeasible => {
+            return Err(Error::InfeasibleUnlocated {
+                solver: "ipm".into(),
+                status: "primal infeasible (Farkas certificate)".into(),
+            })
+        }
+        other => {
+            return Err(Error::SolverFailed {
+                solver: "ipm".into(),
+                status: format!("{other:?}"),
+                iterations: sol.iterations,
+            })
+        }
+    };
+    let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
+    let profile = Profile::from_b(cons.s.clone(), program.speeds(&sol.x));
+    Ok((
+        profile,
+        SolverReport {
+            solver: "ipm",
+            status,
+            iterations: sol.iterations,
+            certificate: Some(certificate),
+            solve_time,
+        },
+    ))
+}
