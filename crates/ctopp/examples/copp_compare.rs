@@ -2,7 +2,8 @@
 //! (seed SCARA, ellipse, torque limits only), timed in one process on the same machine.
 //!
 //!     cargo run --release -q -p ctopp --example copp_compare -- \
-//!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--json out.json]
+//!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--energy-weight 0.1] \
+//!         [--json out.json]
 //!
 //! Both libraries get the same data: copp's path evaluator hands back ctopp's own samples of
 //! `q, q', q''` at the grid points (exact lookups, no re-evaluation), its inverse dynamics is
@@ -11,8 +12,9 @@
 //! it at every grid point `s_k` with `ṡ²(s_k)` and the accelerations of *both* adjacent
 //! intervals), so each profile is also checked against the other scheme's rows.
 //!
-//! Timed (medians): the solver call alone, on rows built beforehand — ctopp
-//! `reach::solve` / `socp::solve` (the SOCP figure includes assembling the conic program),
+//! Timed (medians, and minima for the SOCP ratios): the solver call alone, on rows built
+//! beforehand — ctopp `reach::solve` / `socp::solve` with Clarabel / ctopp's own interior point
+//! `ipm` on the same program (both SOCP figures include assembling the conic program),
 //! copp `topp2_ra` / `copp2_socp` (same: problem assembly + Clarabel). The row setup of each
 //! library (ctopp `Constraints::build` from `m, c, g`; copp `Robot::with_q_from_path_2nd` +
 //! `with_axial_torque`, four inverse-dynamics calls per point) is timed apart. Every duration
@@ -29,11 +31,13 @@ use copp::solver::copp2_socp::{
     copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
 };
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
-use ctopp::solve::{reach, socp};
+use ctopp::solve::{ipm, reach, socp};
 use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
 
-/// Energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
+/// Default energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
 const ENERGY_WEIGHT: f64 = 0.1;
+/// Torque-variation weight γ₂ of the ctopp-only time + variation runs.
+const VARIATION_WEIGHT: f64 = 0.01;
 
 /// ctopp's robot model as copp's inverse dynamics.
 struct Dynamics(Arc<dyn ctopp::Robot>);
@@ -97,7 +101,13 @@ impl PathEvaluator2nd for Samples {
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
 /// Median wall time (s) of `repeats` calls and the last call's value.
-fn timed<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, T)> {
+fn timed<T>(repeats: usize, f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, T)> {
+    let (median, _, value) = timed_min(repeats, f)?;
+    Ok((median, value))
+}
+
+/// Median and minimum wall time (s) of `repeats` calls and the last call's value.
+fn timed_min<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, f64, T)> {
     let mut times = Vec::with_capacity(repeats);
     let mut last = None;
     for _ in 0..repeats.max(1) {
@@ -113,7 +123,7 @@ fn timed<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f
     } else {
         0.5 * (times[n / 2 - 1] + times[n / 2])
     };
-    Ok((median, last.expect("at least one run")))
+    Ok((median, times[0], last.expect("at least one run")))
 }
 
 /// One solver's figures at one size.
@@ -123,6 +133,7 @@ struct Run {
     solver: &'static str,
     objective: &'static str,
     median_solve_s: f64,
+    min_solve_s: f64,
     /// `T` recomputed from the profile (SPEC formula).
     duration: f64,
     /// Energy `Σ Δt_k Σ τ²/τ̄²` (SPEC midpoint torques) and `T + γ₁ E`.
@@ -134,6 +145,8 @@ struct Run {
     /// The same over copp's scheme: every grid point `s_k` with `ṡ² = b_k` and the path
     /// acceleration of each adjacent interval. ≤ 1 when feasible in copp's discretization.
     peak_torque_ratio_grid: f64,
+    /// The run's own objective (time, time + γ₁E or time + γ₂V) from the profile.
+    own_objective: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -149,6 +162,7 @@ struct Size {
 fn main() -> AnyResult<()> {
     let mut sizes = vec![101usize, 1001, 10001];
     let (mut repeats, mut socp_repeats, mut json) = (15usize, 5usize, None::<String>);
+    let mut energy_weight = ENERGY_WEIGHT;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or(format!("{arg} needs a value"));
@@ -161,6 +175,7 @@ fn main() -> AnyResult<()> {
             }
             "--repeats" => repeats = value()?.parse()?,
             "--socp-repeats" => socp_repeats = value()?.parse()?,
+            "--energy-weight" => energy_weight = value()?.parse()?,
             "--json" => json = Some(value()?),
             other => return Err(format!("unknown argument {other}").into()),
         }
@@ -171,7 +186,7 @@ fn main() -> AnyResult<()> {
     );
     let mut out = Vec::new();
     for &points in &sizes {
-        let size = measure(points, repeats, socp_repeats)?;
+        let size = measure(points, repeats, socp_repeats, energy_weight)?;
         print_size(&size);
         out.push(size);
     }
@@ -186,7 +201,12 @@ fn copp_version() -> &'static str {
     "0.2"
 }
 
-fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size> {
+fn measure(
+    points: usize,
+    repeats: usize,
+    socp_repeats: usize,
+    energy_weight: f64,
+) -> AnyResult<Size> {
     let problem = ctopp::demo_problem(points)?;
     let samples =
         PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
@@ -199,11 +219,15 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
     })?;
     let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, &samples))?;
     let energy = Objective {
-        energy: ENERGY_WEIGHT,
+        energy: energy_weight,
+        ..Objective::default()
+    };
+    let variation = Objective {
+        torque_variation: VARIATION_WEIGHT,
         ..Objective::default()
     };
     let time = Objective::time_only();
-    let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 5])> {
+    let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 6])> {
         let profile = Profile::from_b(samples.s.clone(), b);
         let terms = ctopp::objective::evaluate(&profile, &samples, objective, &problem.limits)?;
         let energy = ctopp::objective::evaluate(&profile, &samples, &energy, &problem.limits)?;
@@ -213,33 +237,47 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
             energy.total,
             peak_ratio_midpoints(&problem, &samples, &profile),
             peak_ratio_grid(&problem, &samples, &profile),
+            terms.total,
         ];
         Ok((profile, figures))
     };
     let mut runs = Vec::new();
-    let mut push = |library, solver, objective, t: f64, figures: [f64; 5]| {
+    let mut push = |library, solver, objective, t: (f64, f64), figures: [f64; 6]| {
         runs.push(Run {
             library,
             solver,
             objective,
-            median_solve_s: t,
+            median_solve_s: t.0,
+            min_solve_s: t.1,
             duration: figures[0],
             energy: figures[1],
             objective_value: figures[2],
             peak_torque_ratio_midpoints: figures[3],
             peak_torque_ratio_grid: figures[4],
+            own_objective: figures[5],
         })
     };
 
     // ctopp reachability and SOCP.
-    let (t, (p, _)) = timed(repeats, || Ok(reach::solve(&cons)?))?;
-    push("ctopp", "reachability", "time", t, check(p.b, &time)?.1);
+    let (t, t_min, (p, _)) = timed_min(repeats, || Ok(reach::solve(&cons)?))?;
+    push(
+        "ctopp",
+        "reachability",
+        "time",
+        (t, t_min),
+        check(p.b, &time)?.1,
+    );
     let settings = SolverSettings {
         solver: SolverChoice::Socp,
         ..SolverSettings::default()
     };
-    for (name, objective) in [("time", &time), ("time+energy", &energy)] {
-        let (t, (p, _)) = timed(socp_repeats, || {
+    let runs_of = [
+        ("time", &time),
+        ("time+energy", &energy),
+        ("time+variation", &variation),
+    ];
+    for (name, objective) in runs_of {
+        let (t, t_min, (p, _)) = timed_min(socp_repeats, || {
             Ok(socp::solve(
                 &samples,
                 &cons,
@@ -248,17 +286,22 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
                 &settings,
             )?)
         })?;
-        push("ctopp", "socp", name, t, check(p.b, objective)?.1);
+        push("ctopp", "socp", name, (t, t_min), check(p.b, objective)?.1);
+        let (t, t_min, (p, _)) = timed_min(socp_repeats, || {
+            let program = socp::build(&samples, &cons, objective, &problem.limits);
+            Ok(ipm::solve_profile(&program, &cons, &settings)?)
+        })?;
+        push("ctopp", "ipm", name, (t, t_min), check(p.b, objective)?.1);
     }
 
     // copp TOPP2-RA and COPP2-SOCP.
     let n = points;
     let options = ReachSet2OptionsBuilder::new().build()?;
-    let (t, a) = timed(repeats, || {
+    let (t, t_min, a) = timed_min(repeats, || {
         let topp = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0)).build()?;
         Ok(topp2_ra(&topp, &options)?)
     })?;
-    push("copp", "TOPP2-RA", "time", t, check(a, &time)?.1);
+    push("copp", "TOPP2-RA", "time", (t, t_min), check(a, &time)?.1);
     let nu: Vec<f64> = energy
         .scale(&problem.limits)
         .iter()
@@ -267,18 +310,24 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
     let socp_options = ClarabelOptionsBuilder::new().build()?;
     for (name, weight, objective) in [
         ("time", 0.0, &time),
-        ("time+energy", ENERGY_WEIGHT, &energy),
+        ("time+energy", energy_weight, &energy),
     ] {
         let mut terms = vec![CoppObjective::Time(1.0)];
         if weight > 0.0 {
             terms.push(CoppObjective::ThermalEnergy(weight, &nu));
         }
-        let (t, a) = timed(socp_repeats, || {
+        let (t, t_min, a) = timed_min(socp_repeats, || {
             let copp_problem =
                 Copp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0), &terms).build()?;
             Ok(copp2_socp(&copp_problem, &socp_options)?)
         })?;
-        push("copp", "COPP2-SOCP", name, t, check(a, objective)?.1);
+        push(
+            "copp",
+            "COPP2-SOCP",
+            name,
+            (t, t_min),
+            check(a, objective)?.1,
+        );
     }
     Ok(Size {
         points,
@@ -376,14 +425,15 @@ fn print_size(size: &Size) {
         ms(size.median_setup_copp_s)
     );
     println!(
-        "{:<26} {:>12} {:>16} {:>14} {:>13} {:>13}",
-        "solver", "solve", "T (s, SPEC)", "T+0.1E", "τ/lim mid", "τ/lim grid"
+        "{:<30} {:>12} {:>12} {:>16} {:>14} {:>13} {:>13}",
+        "solver", "solve", "min", "T (s, SPEC)", "T+γ₁E", "τ/lim mid", "τ/lim grid"
     );
     for r in &size.runs {
         println!(
-            "{:<26} {:>12} {:>16.9} {:>14.9} {:>13.7} {:>13.7}",
+            "{:<30} {:>12} {:>12} {:>16.9} {:>14.9} {:>13.7} {:>13.7}",
             format!("{} {} {}", r.library, r.solver, r.objective),
             ms(r.median_solve_s),
+            ms(r.min_solve_s),
             r.duration,
             r.objective_value,
             r.peak_torque_ratio_midpoints,
@@ -408,6 +458,34 @@ fn print_size(size: &Size) {
             a.1,
             x.median_solve_s / y.median_solve_s,
             (x.duration - y.duration) / y.duration
+        );
+    }
+    // the SOCP targets of issue 12 compare minima
+    for (a, b) in [
+        (
+            ("ctopp", "ipm", "time+energy"),
+            ("copp", "COPP2-SOCP", "time+energy"),
+        ),
+        (
+            ("ctopp", "ipm", "time+energy"),
+            ("ctopp", "socp", "time+energy"),
+        ),
+        (
+            ("ctopp", "ipm", "time+variation"),
+            ("ctopp", "socp", "time+variation"),
+        ),
+        (("ctopp", "ipm", "time"), ("ctopp", "socp", "time")),
+    ] {
+        let (x, y) = (find(a.0, a.1, a.2), find(b.0, b.1, b.2));
+        println!(
+            "speed-up (min) {} {} over {} {} {}: {:.1}×   objective {:+.3e} rel",
+            a.1,
+            a.2,
+            b.0,
+            b.1,
+            b.2,
+            y.min_solve_s / x.min_solve_s,
+            (x.own_objective - y.own_objective) / y.own_objective
         );
     }
 }

@@ -7,6 +7,9 @@
 //! `W² = η² (2 w̄ w̄ᵀ − J)`, `W⁻² = η⁻² (2 u uᵀ − J)` with `u = J w̄` (Vandenberghe, "The
 //! CVXOPT linear and quadratic cone program solvers", §4).
 
+// Kernels index several arrays by the same row; index loops say that more plainly.
+#![allow(clippy::needless_range_loop)]
+
 use clarabel::solver::SupportedConeT;
 
 /// One cone of the product: a block of consecutive rows.
@@ -43,6 +46,9 @@ pub(crate) struct Cones {
     eta: Vec<f64>,
     /// Scaled variable `λ = W z`.
     pub(crate) lambda: Vec<f64>,
+    /// For nonnegative rows, `W⁻² = z/s` and `W² = s/z` (unused entries on cone rows).
+    pub(crate) h: Vec<f64>,
+    pub(crate) w2: Vec<f64>,
 }
 
 /// A cone kind the interior point does not handle (the caller falls back to Clarabel).
@@ -76,7 +82,51 @@ impl Cones {
             w: vec![1.0; start],
             eta: vec![1.0; start],
             lambda: vec![1.0; start],
+            h: vec![1.0; start],
+            w2: vec![1.0; start],
         })
+    }
+
+    /// Resets the scaling to `W = I` (for the initial point's least-squares solves).
+    pub(crate) fn set_identity(&mut self) {
+        for b in &self.blocks {
+            for i in b.range() {
+                self.w[i] = 0.0;
+                self.h[i] = 1.0;
+                self.w2[i] = 1.0;
+                self.eta[i] = 1.0;
+            }
+            match *b {
+                Block::Nonnegative { start, dim } => {
+                    self.w[start..start + dim].iter_mut().for_each(|w| *w = 1.0)
+                }
+                Block::SecondOrder { start, .. } => self.w[start] = 1.0,
+            }
+        }
+    }
+
+    /// `out = W⁻² v` on the second-order block at `start` (`v`, `out` of its length).
+    pub(crate) fn soc_h(&self, start: usize, v: &[f64], out: &mut [f64]) {
+        // η⁻² (2 u (uᵀv) − J v), u = J w̄
+        let w = &self.w[start..start + v.len()];
+        let e2 = 1.0 / (self.eta[start] * self.eta[start]);
+        let uv = w[0] * v[0] - dot(&w[1..], &v[1..]);
+        out[0] = e2 * (2.0 * w[0] * uv - v[0]);
+        for j in 1..v.len() {
+            out[j] = e2 * (v[j] - 2.0 * w[j] * uv);
+        }
+    }
+
+    /// `out = W² v` on the second-order block at `start`.
+    pub(crate) fn soc_w2(&self, start: usize, v: &[f64], out: &mut [f64]) {
+        // η² (2 w̄ (w̄ᵀv) − J v)
+        let w = &self.w[start..start + v.len()];
+        let e2 = self.eta[start] * self.eta[start];
+        let wv = dot(w, v);
+        out[0] = e2 * (2.0 * w[0] * wv - v[0]);
+        for j in 1..v.len() {
+            out[j] = e2 * (2.0 * w[j] * wv + v[j]);
+        }
     }
 
     /// Largest `α` with `v + α e` on the cone's boundary shifted past: `max_i(−λ_min(v))`
@@ -126,6 +176,8 @@ impl Cones {
                         }
                         self.w[i] = (s[i] / z[i]).sqrt();
                         self.lambda[i] = (s[i] * z[i]).sqrt();
+                        self.h[i] = z[i] / s[i];
+                        self.w2[i] = s[i] / z[i];
                     }
                 }
                 Block::SecondOrder { start, dim } => {
@@ -147,50 +199,45 @@ impl Cones {
     }
 
     /// `out = W v`.
+    #[cfg(test)]
     pub(crate) fn mul_w(&self, v: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(v);
         for b in &self.blocks {
             match *b {
                 Block::Nonnegative { start, dim } => {
                     for i in start..start + dim {
-                        out[i] = self.w[i] * v[i];
+                        out[i] *= self.w[i];
                     }
                 }
                 Block::SecondOrder { start, dim } => {
                     let r = start..start + dim;
-                    soc_apply_w(
-                        &self.w[r.clone()],
-                        self.eta[start],
-                        &v[r.clone()],
-                        &mut out[r],
-                    );
+                    soc_w_in_place(&self.w[r.clone()], self.eta[start], &mut out[r]);
                 }
             }
         }
     }
 
     /// `out = W⁻¹ v`.
+    #[cfg(test)]
     pub(crate) fn mul_winv(&self, v: &[f64], out: &mut [f64]) {
+        out.copy_from_slice(v);
         for b in &self.blocks {
             match *b {
                 Block::Nonnegative { start, dim } => {
                     for i in start..start + dim {
-                        out[i] = v[i] / self.w[i];
+                        out[i] /= self.w[i];
                     }
                 }
                 Block::SecondOrder { start, dim } => {
                     let r = start..start + dim;
-                    soc_apply_winv(
-                        &self.w[r.clone()],
-                        self.eta[start],
-                        &v[r.clone()],
-                        &mut out[r],
-                    );
+                    soc_winv_in_place(&self.w[r.clone()], self.eta[start], &mut out[r]);
                 }
             }
         }
     }
 
     /// `out = W² v` (the (2,2) block of the KKT system is `−W²`).
+    #[cfg(test)]
     pub(crate) fn mul_w2(&self, v: &[f64], out: &mut [f64]) {
         for b in &self.blocks {
             match *b {
@@ -216,6 +263,7 @@ impl Cones {
     }
 
     /// `out = W⁻² v`.
+    #[cfg(test)]
     pub(crate) fn mul_h(&self, v: &[f64], out: &mut [f64]) {
         for b in &self.blocks {
             match *b {
@@ -239,11 +287,6 @@ impl Cones {
                 }
             }
         }
-    }
-
-    /// The diagonal of `W⁻²` for a nonnegative row.
-    pub(crate) fn h_diag(&self, row: usize) -> f64 {
-        1.0 / (self.w[row] * self.w[row])
     }
 
     /// For a second-order block starting at `start`: `(u, η⁻²)` with `W⁻² = η⁻²(2uuᵀ − J)`,
@@ -280,6 +323,7 @@ impl Cones {
     }
 
     /// `out = λ \ v`, the solution `x` of `λ ∘ x = v`.
+    #[cfg(test)]
     pub(crate) fn lambda_solve(&self, v: &[f64], out: &mut [f64]) {
         let l = &self.lambda;
         for b in &self.blocks {
@@ -304,7 +348,120 @@ impl Cones {
         }
     }
 
+    /// `out = λ ∘ λ`.
+    pub(crate) fn lambda_squared(&self, out: &mut [f64]) {
+        self.circ(&self.lambda, &self.lambda, out);
+    }
+
+    /// `out = W (λ \ v)` in one pass.
+    pub(crate) fn w_lambda_solve(&self, v: &[f64], out: &mut [f64]) {
+        let l = &self.lambda;
+        for b in &self.blocks {
+            match *b {
+                Block::Nonnegative { start, dim } => {
+                    for i in start..start + dim {
+                        out[i] = self.w[i] * v[i] / l[i];
+                    }
+                }
+                Block::SecondOrder { start, dim } => {
+                    let end = start + dim;
+                    let (l, v, o) = (&l[start..end], &v[start..end], &mut out[start..end]);
+                    let det = l[0] * l[0] - dot(&l[1..], &l[1..]);
+                    let x0 = (l[0] * v[0] - dot(&l[1..], &v[1..])) / det;
+                    o[0] = x0;
+                    for j in 1..dim {
+                        o[j] = (v[j] - x0 * l[j]) / l[0];
+                    }
+                    soc_w_in_place(&self.w[start..end], self.eta[start], o);
+                }
+            }
+        }
+    }
+
+    /// `out = (W⁻¹ a) ∘ (W b)`, the corrector's second-order term, in one pass (`tmp` is
+    /// scratch of the same length).
+    pub(crate) fn scaled_product(&self, a: &[f64], b: &[f64], out: &mut [f64], tmp: &mut [f64]) {
+        for blk in &self.blocks {
+            match *blk {
+                Block::Nonnegative { start, dim } => {
+                    for i in start..start + dim {
+                        out[i] = a[i] * b[i];
+                    }
+                }
+                Block::SecondOrder { start, dim } => {
+                    let end = start + dim;
+                    let (w, eta) = (&self.w[start..end], self.eta[start]);
+                    let (x, y) = (&mut out[start..end], &mut tmp[start..end]);
+                    x.copy_from_slice(&a[start..end]);
+                    soc_winv_in_place(w, eta, x);
+                    y.copy_from_slice(&b[start..end]);
+                    soc_w_in_place(w, eta, y);
+                    let (x0, y0, xy) = (x[0], y[0], dot(x, y));
+                    x[0] = xy;
+                    for j in 1..dim {
+                        x[j] = x0 * y[j] + y0 * x[j];
+                    }
+                }
+            }
+        }
+    }
+
+    /// `out = v − W² d` in one pass.
+    pub(crate) fn minus_w2(&self, v: &[f64], d: &[f64], out: &mut [f64]) {
+        for b in &self.blocks {
+            match *b {
+                Block::Nonnegative { start, dim } => {
+                    for i in start..start + dim {
+                        out[i] = v[i] - self.w2[i] * d[i];
+                    }
+                }
+                Block::SecondOrder { start, dim } => {
+                    let end = start + dim;
+                    let o = &mut out[start..end];
+                    self.soc_w2(start, &d[start..end], o);
+                    for (o, v) in o.iter_mut().zip(&v[start..end]) {
+                        *o = v - *o;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Largest `α ≤ cap` with both `s + α ds` and `z + α dz` in the cone.
+    pub(crate) fn max_step_pair(
+        &self,
+        s: &[f64],
+        ds: &[f64],
+        z: &[f64],
+        dz: &[f64],
+        cap: f64,
+    ) -> f64 {
+        let mut alpha = cap;
+        for b in &self.blocks {
+            match *b {
+                Block::Nonnegative { start, dim } => {
+                    for i in start..start + dim {
+                        if ds[i] < 0.0 {
+                            alpha = alpha.min(-s[i] / ds[i]);
+                        }
+                        if dz[i] < 0.0 {
+                            alpha = alpha.min(-z[i] / dz[i]);
+                        }
+                    }
+                }
+                Block::SecondOrder { start, dim } => {
+                    let r = start..start + dim;
+                    alpha = alpha
+                        .min(soc_max_step(&s[r.clone()], &ds[r.clone()]))
+                        .min(soc_max_step(&z[r.clone()], &dz[r]));
+                }
+            }
+        }
+        alpha.max(0.0)
+    }
+
     /// Largest `α ≤ cap` with `v + α d` in the cone (not strictly).
+    #[cfg(test)]
     pub(crate) fn max_step(&self, v: &[f64], d: &[f64], cap: f64) -> f64 {
         let mut alpha = cap;
         for b in &self.blocks {
@@ -326,8 +483,13 @@ impl Cones {
     }
 }
 
+#[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut sum = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        sum += x * y;
+    }
+    sum
 }
 
 fn norm(a: &[f64]) -> f64 {
@@ -369,14 +531,29 @@ fn soc_apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
     }
 }
 
-/// `out = W⁻¹ v` with `W⁻¹ = η⁻¹ [a −qᵀ; −q I + q qᵀ/(1 + a)]`.
-fn soc_apply_winv(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
+/// `x ← W x` in place (`W = η [a qᵀ; q I + q qᵀ/(1 + a)]`).
+#[inline]
+fn soc_w_in_place(w: &[f64], eta: f64, x: &mut [f64]) {
     let a = w[0];
-    let qv = dot(&w[1..], &v[1..]);
-    out[0] = (a * v[0] - qv) / eta;
-    let f = -v[0] + qv / (1.0 + a);
+    let qx = dot(&w[1..], &x[1..]);
+    let x0 = x[0];
+    x[0] = eta * (a * x0 + qx);
+    let f = x0 + qx / (1.0 + a);
     for j in 1..w.len() {
-        out[j] = (v[j] + f * w[j]) / eta;
+        x[j] = eta * (x[j] + f * w[j]);
+    }
+}
+
+/// `x ← W⁻¹ x` in place (`W⁻¹ = η⁻¹ [a −qᵀ; −q I + q qᵀ/(1 + a)]`).
+#[inline]
+fn soc_winv_in_place(w: &[f64], eta: f64, x: &mut [f64]) {
+    let a = w[0];
+    let qx = dot(&w[1..], &x[1..]);
+    let x0 = x[0];
+    x[0] = (a * x0 - qx) / eta;
+    let f = -x0 + qx / (1.0 + a);
+    for j in 1..w.len() {
+        x[j] = (x[j] + f * w[j]) / eta;
     }
 }
 
@@ -486,5 +663,44 @@ mod tests {
         // and the direction that stays inside is unbounded
         let inward = [1.0, 1.0, 1.0, 0.0, 0.0, 0.0];
         assert_eq!(k.max_step(&s, &inward, f64::INFINITY), f64::INFINITY);
+    }
+
+    #[test]
+    fn fused_kernels_match_their_compositions() {
+        let mut k = cones();
+        let (s, z) = pair();
+        assert!(k.update_scaling(&s, &z));
+        let a = [0.3, -0.7, 1.1, 0.2, 0.5, -0.9];
+        let b = [-0.4, 0.6, 0.8, -1.2, 0.1, 0.7];
+        let (mut x, mut y, mut want, mut got, mut tmp) = (
+            vec![0.0; 6],
+            vec![0.0; 6],
+            vec![0.0; 6],
+            vec![0.0; 6],
+            vec![0.0; 6],
+        );
+        // W(λ \ a)
+        k.lambda_solve(&a, &mut x);
+        k.mul_w(&x, &mut want);
+        k.w_lambda_solve(&a, &mut got);
+        assert!(close(&got, &want));
+        // (W⁻¹a)∘(Wb)
+        k.mul_winv(&a, &mut x);
+        k.mul_w(&b, &mut y);
+        k.circ(&x, &y, &mut want);
+        k.scaled_product(&a, &b, &mut got, &mut tmp);
+        assert!(close(&got, &want));
+        // a − W²b, and the block kernels of W⁻² and W²
+        k.mul_w2(&b, &mut x);
+        let want: Vec<f64> = a.iter().zip(&x).map(|(a, x)| a - x).collect();
+        k.minus_w2(&a, &b, &mut got);
+        assert!(close(&got, &want));
+        k.mul_h(&a, &mut x);
+        k.soc_h(2, &a[2..], &mut y[2..]);
+        assert!(close(&y[2..], &x[2..]));
+        // both steps at once
+        let pair = k.max_step_pair(&s, &a, &z, &b, 10.0);
+        let apart = k.max_step(&s, &a, 10.0).min(k.max_step(&z, &b, 10.0));
+        assert_eq!(pair, apart);
     }
 }

@@ -10,15 +10,18 @@
 //! alone, whatever rows and cones the program has, and the LDLᵀ fill stays O(N).
 //! Iterative refinement on the unreduced system removes the effect of `δ` and of rounding.
 
+// Kernels index several arrays by the same row; index loops say that more plainly.
+#![allow(clippy::needless_range_loop)]
+
 use clarabel::algebra::CscMatrix;
 use clarabel::qdldl::{QDLDLFactorisation, QDLDLSettingsBuilder};
 
-use super::cones::{dot, Block, Cones};
+use super::cones::{Block, Cones};
 
 /// Static regularization `δ` of the normal matrix.
-const REGULARIZATION: f64 = 1e-9;
+const REGULARIZATION: f64 = 1e-13;
 /// Refinement stops when the unreduced residual is below this times the right-hand side.
-const REFINE_TOLERANCE: f64 = 1e-13;
+const REFINE_TOLERANCE: f64 = 1e-10;
 /// At most this many refinement steps per solve.
 const REFINE_STEPS: usize = 4;
 
@@ -66,10 +69,64 @@ impl Csr {
     }
 }
 
+/// The upper-triangle pattern (by column, rows sorted, duplicates merged) of the positions
+/// `(i ≤ j)` in `slots` plus the diagonal, with each slot's and each diagonal's index into it;
+/// a counting sort by column keeps this linear.
+#[allow(clippy::type_complexity)]
+fn pattern_of(
+    n: usize,
+    slots: &[(usize, usize, f64)],
+) -> (Vec<usize>, Vec<usize>, Vec<usize>, Vec<usize>) {
+    let ns = slots.len();
+    // position t < ns is slot t, position ns + j the diagonal (j, j)
+    let at = |t: usize| {
+        if t < ns {
+            (slots[t].0, slots[t].1)
+        } else {
+            (t - ns, t - ns)
+        }
+    };
+    let mut start = vec![0usize; n + 1];
+    for t in 0..ns + n {
+        start[at(t).1 + 1] += 1;
+    }
+    for j in 0..n {
+        start[j + 1] += start[j];
+    }
+    let mut next = start.clone();
+    let mut order = vec![0usize; ns + n];
+    for t in 0..ns + n {
+        let j = at(t).1;
+        order[next[j]] = t;
+        next[j] += 1;
+    }
+    let (mut colptr, mut rowval) = (Vec::with_capacity(n + 1), Vec::new());
+    let (mut target, mut diagonal) = (vec![0usize; ns], vec![0usize; n]);
+    for j in 0..n {
+        let column = &mut order[start[j]..start[j + 1]];
+        column.sort_unstable_by_key(|&t| at(t).0);
+        colptr.push(rowval.len());
+        for &t in column.iter() {
+            let i = at(t).0;
+            if rowval.len() == *colptr.last().unwrap_or(&0) || rowval.last() != Some(&i) {
+                rowval.push(i);
+            }
+            let index = rowval.len() - 1;
+            if t < ns {
+                target[t] = index;
+            } else {
+                diagonal[j] = index;
+            }
+        }
+    }
+    colptr.push(rowval.len());
+    (colptr, rowval, target, diagonal)
+}
+
 /// `out = A x` (overwrites).
 pub(crate) fn mul_a(a: &Csr, x: &[f64], out: &mut [f64]) {
     for (i, o) in out.iter_mut().enumerate() {
-        *o = a.row(i).map(|(j, v)| v * x[j]).sum();
+        *o = row_dot(a, i, x);
     }
 }
 
@@ -147,7 +204,6 @@ impl Normal {
     pub(crate) fn new(a: &CscMatrix<f64>, cones: &Cones) -> Result<Normal, FactorError> {
         let (n, m) = (a.n, a.m);
         let rows = Csr::from_csc(a);
-        let mut pairs: Vec<(usize, usize)> = (0..n).map(|j| (j, j)).collect();
         let mut row_terms = Vec::new();
         let mut cone_terms = Vec::new();
         let mut cone_rows = Vec::new();
@@ -215,25 +271,7 @@ impl Normal {
                 }
             }
         }
-        pairs.extend(slots.iter().map(|&(i, j, _)| (i, j)));
-        // pattern of the upper triangle, by column then row
-        pairs.sort_unstable_by_key(|&(i, j)| (j, i));
-        pairs.dedup();
-        let mut colptr = vec![0usize; n + 1];
-        for &(_, j) in &pairs {
-            colptr[j + 1] += 1;
-        }
-        for j in 0..n {
-            colptr[j + 1] += colptr[j];
-        }
-        let rowval: Vec<usize> = pairs.iter().map(|&(i, _)| i).collect();
-        let index = |i: usize, j: usize| -> usize {
-            let col = &rowval[colptr[j]..colptr[j + 1]];
-            // every slot is in the pattern by construction
-            colptr[j] + col.binary_search(&i).unwrap_or(0)
-        };
-        let diagonal: Vec<usize> = (0..n).map(|j| index(j, j)).collect();
-        let pair_target: Vec<usize> = slots.iter().map(|&(i, j, _)| index(i, j)).collect();
+        let (colptr, rowval, pair_target, diagonal) = pattern_of(n, &slots);
         let pair_coef: Vec<f64> = slots.iter().map(|s| s.2).collect();
         let nnz = rowval.len();
         let mut values = vec![0.0; nnz];
@@ -264,7 +302,7 @@ impl Normal {
             u: vec![0.0; max_dim],
             g: vec![0.0; max_vars],
             work: Work {
-                t: vec![0.0; m],
+                buf: vec![0.0; max_dim],
                 ez: vec![0.0; m],
                 cz: vec![0.0; m],
                 ex: vec![0.0; n],
@@ -290,30 +328,21 @@ impl Normal {
         &self.a
     }
 
-    /// Assembles `Aᵀ W⁻² A + δI` at the current scaling (`W = I` when `cones` is `None`) and
-    /// factors it.
-    pub(crate) fn factor(&mut self, cones: Option<&Cones>) -> Result<(), FactorError> {
+    /// Assembles `Aᵀ W⁻² A + δI` at the current scaling and factors it.
+    pub(crate) fn factor(&mut self, cones: &Cones) -> Result<(), FactorError> {
         self.values.iter_mut().for_each(|v| *v = 0.0);
         for &d in &self.diagonal {
             self.values[d] = REGULARIZATION;
         }
         for t in &self.row_terms {
-            let h = cones.map_or(1.0, |c| c.h_diag(t.row));
+            let h = cones.h[t.row];
             for p in t.pairs.clone() {
                 self.values[self.pair_target[p]] += h * self.pair_coef[p];
             }
         }
         for t in &self.cone_terms {
             let u = &mut self.u[..t.dim];
-            let e2 = match cones {
-                Some(c) => c.h_soc(t.start, u),
-                None => {
-                    // W = I: W⁻² = I = 2 e eᵀ − J
-                    u.iter_mut().for_each(|x| *x = 0.0);
-                    u[0] = 1.0;
-                    1.0
-                }
-            };
+            let e2 = cones.h_soc(t.start, u);
             let k = t.vars;
             let dense = &self.cone_rows[t.rows.clone()];
             let g = &mut self.g[..k];
@@ -338,93 +367,161 @@ impl Normal {
             .map_err(|e| FactorError(format!("{e:?}")))
     }
 
-    /// Solves `[0 Aᵀ; A −W²] [Δx; Δz] = [r_x; r_z]` with iterative refinement.
+    /// Solves `[0 Aᵀ; A −W²] [Δx; Δz] = [r_x; r_z]`; with `refine`, iteratively refined on
+    /// that unreduced system. Returns whether the first solve already met the refinement
+    /// tolerance (or `refine` was off).
     pub(crate) fn solve(
         &mut self,
-        cones: Option<&Cones>,
+        cones: &Cones,
         rx: &[f64],
         rz: &[f64],
         dx: &mut [f64],
         dz: &mut [f64],
-    ) {
+        refine: bool,
+    ) -> bool {
         let w = &mut self.work;
-        let (a, rows, ldl) = (&self.a, &self.rows, &mut self.ldl);
-        reduced_solve(a, rows, ldl, cones, rx, rz, dx, dz, &mut w.t);
+        let (rows, ldl) = (&self.rows, &mut self.ldl);
+        reduced_solve(rows, ldl, cones, rx, rz, dx, dz, &mut w.buf);
+        if !refine {
+            return true;
+        }
         let scale = 1.0 + inf_norm(rx).max(inf_norm(rz));
         let mut last = f64::INFINITY;
-        for _ in 0..REFINE_STEPS {
-            // residuals e_x = r_x − Aᵀ Δz, e_z = r_z − A Δx + W² Δz
-            mul_at(a, dz, &mut w.ex);
-            w.ex.iter_mut().zip(rx).for_each(|(e, r)| *e = r - *e);
-            mul_a(rows, dx, &mut w.ez);
-            apply_w2(cones, dz, &mut w.t);
-            for ((e, r), w2dz) in w.ez.iter_mut().zip(rz).zip(&w.t) {
-                *e = r - *e + w2dz;
+        for step in 0..=REFINE_STEPS {
+            let err = residual(
+                rows, cones, rx, rz, dx, dz, &mut w.ex, &mut w.ez, &mut w.buf,
+            );
+            if err <= REFINE_TOLERANCE * scale {
+                return step == 0;
             }
-            let err = inf_norm(&w.ex).max(inf_norm(&w.ez));
-            if err <= REFINE_TOLERANCE * scale || err >= 0.5 * last {
+            if step == REFINE_STEPS || err >= 0.5 * last {
                 break;
             }
             last = err;
             reduced_solve(
-                a, rows, ldl, cones, &w.ex, &w.ez, &mut w.cx, &mut w.cz, &mut w.t,
+                rows, ldl, cones, &w.ex, &w.ez, &mut w.cx, &mut w.cz, &mut w.buf,
             );
             dx.iter_mut().zip(&w.cx).for_each(|(d, c)| *d += c);
             dz.iter_mut().zip(&w.cz).for_each(|(d, c)| *d += c);
         }
+        false
     }
 }
 
 /// Scratch vectors of [`Normal::solve`].
 struct Work {
-    t: Vec<f64>,
+    buf: Vec<f64>,
     ez: Vec<f64>,
     cz: Vec<f64>,
     ex: Vec<f64>,
     cx: Vec<f64>,
 }
 
-/// One reduced solve: `Δx = M⁻¹(r_x + Aᵀ H r_z)`, `Δz = H(A Δx − r_z)`, `H = W⁻²`.
+/// `Σ_j A_rj x_j` for row `r`.
+#[inline]
+fn row_dot(rows: &Csr, r: usize, x: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for p in rows.rowptr[r]..rows.rowptr[r + 1] {
+        sum += rows.nzval[p] * x[rows.colval[p]];
+    }
+    sum
+}
+
+/// `out += t A_r·` for row `r`.
+#[inline]
+fn row_scatter(rows: &Csr, r: usize, t: f64, out: &mut [f64]) {
+    if t != 0.0 {
+        for p in rows.rowptr[r]..rows.rowptr[r + 1] {
+            out[rows.colval[p]] += rows.nzval[p] * t;
+        }
+    }
+}
+
+/// One reduced solve: `Δx = M⁻¹(r_x + Aᵀ W⁻² r_z)`, `Δz = W⁻²(A Δx − r_z)`, each product in
+/// one pass over the cones' rows.
 #[allow(clippy::too_many_arguments)]
 fn reduced_solve(
-    a: &CscMatrix<f64>,
     rows: &Csr,
     ldl: &mut QDLDLFactorisation<f64>,
-    cones: Option<&Cones>,
+    cones: &Cones,
     rx: &[f64],
     rz: &[f64],
     dx: &mut [f64],
     dz: &mut [f64],
-    t: &mut [f64],
+    buf: &mut [f64],
 ) {
-    apply_h(cones, rz, t);
-    mul_at(a, t, dx);
-    dx.iter_mut().zip(rx).for_each(|(d, r)| *d += r);
+    dx.copy_from_slice(rx);
+    for b in &cones.blocks {
+        match *b {
+            Block::Nonnegative { start, dim } => {
+                for r in start..start + dim {
+                    row_scatter(rows, r, cones.h[r] * rz[r], dx);
+                }
+            }
+            Block::SecondOrder { start, dim } => {
+                let t = &mut buf[..dim];
+                cones.soc_h(start, &rz[start..start + dim], t);
+                for (i, &ti) in t.iter().enumerate() {
+                    row_scatter(rows, start + i, ti, dx);
+                }
+            }
+        }
+    }
     ldl.solve(dx);
-    mul_a(rows, dx, t);
-    t.iter_mut().zip(rz).for_each(|(v, r)| *v -= r);
-    apply_h(cones, t, dz);
-}
-
-fn apply_h(cones: Option<&Cones>, v: &[f64], out: &mut [f64]) {
-    match cones {
-        Some(c) => c.mul_h(v, out),
-        None => out.copy_from_slice(v),
+    for b in &cones.blocks {
+        match *b {
+            Block::Nonnegative { start, dim } => {
+                for r in start..start + dim {
+                    dz[r] = cones.h[r] * (row_dot(rows, r, dx) - rz[r]);
+                }
+            }
+            Block::SecondOrder { start, dim } => {
+                let t = &mut buf[..dim];
+                for (i, ti) in t.iter_mut().enumerate() {
+                    *ti = row_dot(rows, start + i, dx) - rz[start + i];
+                }
+                cones.soc_h(start, t, &mut dz[start..start + dim]);
+            }
+        }
     }
 }
 
-fn apply_w2(cones: Option<&Cones>, v: &[f64], out: &mut [f64]) {
-    match cones {
-        Some(c) => c.mul_w2(v, out),
-        None => out.copy_from_slice(v),
+/// Residuals `e_x = r_x − Aᵀ Δz`, `e_z = r_z − A Δx + W² Δz` in one pass; their largest entry.
+#[allow(clippy::too_many_arguments)]
+fn residual(
+    rows: &Csr,
+    cones: &Cones,
+    rx: &[f64],
+    rz: &[f64],
+    dx: &[f64],
+    dz: &[f64],
+    ex: &mut [f64],
+    ez: &mut [f64],
+    buf: &mut [f64],
+) -> f64 {
+    ex.copy_from_slice(rx);
+    for b in &cones.blocks {
+        match *b {
+            Block::Nonnegative { start, dim } => {
+                for r in start..start + dim {
+                    ez[r] = rz[r] - row_dot(rows, r, dx) + cones.w2[r] * dz[r];
+                    row_scatter(rows, r, -dz[r], ex);
+                }
+            }
+            Block::SecondOrder { start, dim } => {
+                let t = &mut buf[..dim];
+                cones.soc_w2(start, &dz[start..start + dim], t);
+                for (i, &ti) in t.iter().enumerate() {
+                    let r = start + i;
+                    ez[r] = rz[r] - row_dot(rows, r, dx) + ti;
+                    row_scatter(rows, r, -dz[r], ex);
+                }
+            }
+        }
     }
+    inf_norm(ex).max(inf_norm(ez))
 }
 
 pub(crate) fn inf_norm(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
-}
-
-#[allow(dead_code)]
-pub(crate) fn norm2(v: &[f64]) -> f64 {
-    dot(v, v).sqrt()
 }

@@ -156,7 +156,7 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
     }
     let mut kkt = Normal::new(&a, &cones).map_err(|e| fail(e.0))?;
     let (q, b) = (&program.q, &program.b);
-    let mut it = initial_point(&mut kkt, &cones, q, b).map_err(|e| fail(e.0))?;
+    let mut it = initial_point(&mut kkt, &mut cones, q, b).map_err(|e| fail(e.0))?;
     let tol = settings.tolerance;
     let (norm_b, norm_q) = (1.0 + inf_norm(b), 1.0 + inf_norm(q));
 
@@ -192,7 +192,7 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
         if iter == settings.max_iterations {
             break;
         }
-        if !cones.update_scaling(&it.s, &it.z) || kkt.factor(Some(&cones)).is_err() {
+        if !cones.update_scaling(&it.s, &it.z) || kkt.factor(&cones).is_err() {
             status = IpmStatus::NumericalError;
             break;
         }
@@ -207,7 +207,7 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
             &mut constant,
             &mut work,
         );
-        if !(alpha >= MIN_STEP) {
+        if alpha.is_nan() || alpha < MIN_STEP {
             status = IpmStatus::NumericalError;
             break;
         }
@@ -310,20 +310,21 @@ fn residuals(kkt: &Normal, it: &Iterate, q: &[f64], b: &[f64]) -> Residuals {
 /// `min ‖z‖` with `Aᵀz = −q`, both shifted into the cone; `τ = κ = 1`.
 fn initial_point(
     kkt: &mut Normal,
-    cones: &Cones,
+    cones: &mut Cones,
     q: &[f64],
     b: &[f64],
 ) -> std::result::Result<Iterate, kkt::FactorError> {
     let (n, m) = (q.len(), b.len());
-    kkt.factor(None)?;
+    cones.set_identity();
+    kkt.factor(cones)?;
     let (mut x, mut s, mut z, mut scratch) =
         (vec![0.0; n], vec![0.0; m], vec![0.0; m], vec![0.0; n]);
     // [0 Aᵀ; A −I] [x; −s] = [0; b]
-    kkt.solve(None, &vec![0.0; n], b, &mut x, &mut s);
+    kkt.solve(cones, &vec![0.0; n], b, &mut x, &mut s, true);
     s.iter_mut().for_each(|v| *v = -*v);
     // [0 Aᵀ; A −I] [·; z] = [−q; 0]
     let minus_q: Vec<f64> = q.iter().map(|v| -v).collect();
-    kkt.solve(None, &minus_q, &vec![0.0; m], &mut scratch, &mut z);
+    kkt.solve(cones, &minus_q, &vec![0.0; m], &mut scratch, &mut z, true);
     cones.shift_inside(&mut s);
     cones.shift_inside(&mut z);
     Ok(Iterate {
@@ -376,13 +377,14 @@ fn step(
 ) -> f64 {
     let mu = (dot(&it.s, &it.z) + it.tau * it.kappa) / (cones.degree as f64 + 1.0);
     // the embedding's constant column: K [x₂; z₂] = [−q; b]
-    kkt.solve(Some(cones), &w.minus_q, b, &mut constant.x, &mut constant.z);
+    // Refinement is checked on this solve; the two directions are refined only when this one
+    // needed it (late iterations, when W is ill-conditioned).
+    let accurate = kkt.solve(cones, &w.minus_q, b, &mut constant.x, &mut constant.z, true);
     let denominator = dot(q, &constant.x) + dot(b, &constant.z) - it.kappa / it.tau;
-    let lambda = &cones.lambda;
     let mut ds = std::mem::take(&mut w.ds);
 
     // predictor: d_s = −λ∘λ, d_κ = −τκ
-    cones.circ(lambda, lambda, &mut ds);
+    cones.lambda_squared(&mut ds);
     ds.iter_mut().for_each(|v| *v = -*v);
     let d_kappa = -it.tau * it.kappa;
     let system = System {
@@ -392,15 +394,14 @@ fn step(
         b,
         constant,
         denominator,
+        refine: !accurate,
     };
     direction(kkt, cones, &system, 1.0, &ds, d_kappa, d, w);
     let alpha_aff = max_step(cones, it, d, 1.0);
     let sigma = (1.0 - alpha_aff).powi(3);
 
     // corrector: d_s = −λ∘λ − (W⁻¹Δs_a)∘(WΔz_a) + σμe, d_κ = −τκ − Δτ_a Δκ_a + σμ
-    cones.mul_winv(&d.s, &mut w.m1);
-    cones.mul_w(&d.z, &mut w.m2);
-    cones.circ(&w.m1, &w.m2, &mut w.cross);
+    cones.scaled_product(&d.s, &d.z, &mut w.cross, &mut w.m1);
     for (v, c) in ds.iter_mut().zip(&w.cross) {
         *v -= c;
     }
@@ -420,10 +421,13 @@ struct System<'a> {
     /// Solution for the embedding's constant column and `qᵀx₂ + bᵀz₂ − κ/τ`.
     constant: &'a Direction,
     denominator: f64,
+    /// Whether the direction solves are refined.
+    refine: bool,
 }
 
 /// Solves the Newton system of the embedding for residual weight `eta` and complementarity
 /// right-hand sides `d_s`, `d_κ`.
+#[allow(clippy::too_many_arguments)]
 fn direction(
     kkt: &mut Normal,
     cones: &Cones,
@@ -436,15 +440,14 @@ fn direction(
 ) {
     let (it, r, constant) = (sys.it, sys.r, sys.constant);
     // W(λ \ d_s) in m2
-    cones.lambda_solve(ds, &mut w.m1);
-    cones.mul_w(&w.m1, &mut w.m2);
+    cones.w_lambda_solve(ds, &mut w.m2);
     for (v, rx) in w.rx.iter_mut().zip(&r.x) {
         *v = -eta * rx;
     }
     for ((v, rz), wl) in w.rz.iter_mut().zip(&r.z).zip(&w.m2) {
         *v = -eta * rz - wl;
     }
-    kkt.solve(Some(cones), &w.rx, &w.rz, &mut d.x, &mut d.z);
+    kkt.solve(cones, &w.rx, &w.rz, &mut d.x, &mut d.z, sys.refine);
     let d_tau =
         (-eta * r.tau - d_kappa / it.tau - dot(sys.q, &d.x) - dot(sys.b, &d.z)) / sys.denominator;
     for (v, c) in d.x.iter_mut().zip(&constant.x) {
@@ -454,18 +457,14 @@ fn direction(
         *v += d_tau * c;
     }
     // Δs = W(λ \ d_s) − W² Δz
-    cones.mul_w2(&d.z, &mut w.m1);
-    for ((s, wl), w2) in d.s.iter_mut().zip(&w.m2).zip(&w.m1) {
-        *s = wl - w2;
-    }
+    cones.minus_w2(&w.m2, &d.z, &mut d.s);
     d.tau = d_tau;
     d.kappa = (d_kappa - it.kappa * d_tau) / it.tau;
 }
 
 /// Largest step `≤ cap` keeping `s, z, τ, κ` in their cones.
 fn max_step(cones: &Cones, it: &Iterate, d: &Direction, cap: f64) -> f64 {
-    let mut alpha = cones.max_step(&it.s, &d.s, cap);
-    alpha = cones.max_step(&it.z, &d.z, alpha);
+    let mut alpha = cones.max_step_pair(&it.s, &d.s, &it.z, &d.z, cap);
     for (v, dv) in [(it.tau, d.tau), (it.kappa, d.kappa)] {
         if dv < 0.0 {
             alpha = alpha.min(-v / dv);
