@@ -1,9 +1,16 @@
 //! ctopp's interior point against Clarabel on the same conic program (SPEC §2 as
 //! `socp::build` makes it): same optimum, a valid certificate, infeasibility detected.
 
+use std::f64::consts::PI;
+use std::sync::Arc;
+
 use ctopp::solve::ipm::{self, IpmSettings, IpmStatus};
 use ctopp::solve::socp::{self, ConicProgram};
-use ctopp::{demo_problem, Constraints, Limits, Objective, PathSamples, Problem, SolverSettings};
+use ctopp::{
+    demo_problem, Boundary, Constraints, EllipticArc, Grid, IkPath, Limits, Objective, PathSamples,
+    Problem, Robot, Scara, ScaraParams, SolverSettings,
+};
+use proptest::prelude::*;
 
 fn program_of(problem: &Problem) -> (ConicProgram, Constraints) {
     let samples =
@@ -24,6 +31,16 @@ fn demo(points: usize, energy: f64, torque_variation: f64) -> Problem {
     problem
 }
 
+/// Clarabel as the reference, to a tighter tolerance than the 1e-8 asked of the interior
+/// point: at 1e-8 its objective can be 4e-7 off on torque-variation problems (its residuals
+/// are small in its equilibrated scaling, not in ours; seen in the property test below).
+fn reference() -> SolverSettings {
+    SolverSettings {
+        tolerance: 1e-10,
+        ..SolverSettings::default()
+    }
+}
+
 fn verbose() -> IpmSettings {
     IpmSettings {
         verbose: std::env::var_os("IPM_VERBOSE").is_some(),
@@ -42,7 +59,7 @@ fn agree(problem: &Problem, tol: f64) {
         sol.iterations
     );
     let ours = program.certificate(&sol.x, &sol.s, &sol.z);
-    let (_, clarabel) = socp::solve_program(&program, &cons, &SolverSettings::default()).unwrap();
+    let (_, clarabel) = socp::solve_program(&program, &cons, &reference()).unwrap();
     let theirs = clarabel.certificate.unwrap();
     let rel = (ours.primal_objective - theirs.primal_objective).abs() / theirs.primal_objective;
     println!(
@@ -87,4 +104,179 @@ fn gravity_beyond_the_force_limit_is_detected_infeasible() {
     let (program, _) = program_of(&problem);
     let sol = ipm::solve_program(&program, &verbose()).unwrap();
     assert_eq!(sol.status, IpmStatus::PrimalInfeasible);
+}
+
+/// A random problem: SCARA links and masses, a vertical ellipse inside its workspace (from
+/// full size down to a tiny motion), torque limits from generous down to just above what
+/// gravity needs (near-infeasible), optional joint velocity/acceleration limits, a start
+/// speed, and random energy and torque-variation weights.
+#[derive(Debug, Clone)]
+pub struct Case {
+    pub l1: f64,
+    pub ratio: f64,
+    pub masses: [f64; 4],
+    pub radius: f64,
+    pub azimuth: f64,
+    pub size: f64,
+    pub torque: [f64; 3],
+    /// Joint 4's force limit over the tool's weight (1 + margin).
+    pub force_margin: f64,
+    pub joint_limits: Option<(f64, f64)>,
+    pub start_speed: f64,
+    pub energy: f64,
+    pub variation: f64,
+}
+
+fn cases() -> impl Strategy<Value = Case> {
+    (
+        (
+            0.2..0.4f64,
+            0.3..0.9f64,
+            1.0..3.0f64,
+            0.5..2.0f64,
+            0.1..1.0f64,
+        ),
+        (
+            0.0..1.0f64,
+            -PI..PI,
+            prop::sample::select(vec![1.0, 0.3, 1e-2, 1e-3]),
+        ),
+        (0.3..2.0f64, 0.3..2.0f64, 0.3..2.0f64),
+        prop::sample::select(vec![1.0, 0.2, 1e-2]),
+        prop::option::of((0.6..1.5f64, 0.6..1.5f64)),
+        prop::sample::select(vec![0.0, 0.0, 0.05]),
+        (
+            prop::sample::select(vec![0.0, 0.1, 1.0, 10.0]),
+            prop::sample::select(vec![0.0, 0.0, 0.01, 0.1]),
+        ),
+    )
+        .prop_map(
+            |(
+                (l1, ratio, m1, m2, m4),
+                (radius, azimuth, size),
+                (t1, t2, t3),
+                force_margin,
+                joint_limits,
+                start_speed,
+                (energy, variation),
+            )| Case {
+                l1,
+                ratio,
+                masses: [m1, m2, 0.3, m4],
+                radius,
+                azimuth,
+                size,
+                torque: [8.0 * t1, 4.0 * t2, 1.0 * t3],
+                force_margin,
+                joint_limits,
+                start_speed,
+                energy,
+                variation,
+            },
+        )
+}
+
+pub fn random_problem(case: &Case, points: usize) -> Problem {
+    let l2 = case.l1 * case.ratio;
+    let params = ScaraParams {
+        lengths: [case.l1, l2],
+        masses: case.masses,
+        inertias: ScaraParams::default_inertias([case.l1, l2], case.masses),
+        ..ScaraParams::default()
+    };
+    let robot: Arc<dyn Robot> = Arc::new(Scara::new(params.clone()).unwrap());
+    let (inner, outer) = (case.l1 - l2, case.l1 + l2);
+    let span = outer - inner;
+    let centre_r = inner + span * (0.35 + 0.3 * case.radius);
+    let (c, s) = (case.azimuth.cos(), case.azimuth.sin());
+    let height = params.l0 + params.stroke.0 + 0.15;
+    let centre = [-s * centre_r, c * centre_r, height];
+    let half_x = span * 0.2 * case.size;
+    let half_z = 0.04 * case.size;
+    let tool = EllipticArc::ellipse(
+        centre,
+        [c * half_x, s * half_x, 0.0],
+        [0.0, 0.0, half_z],
+        0.3,
+    )
+    .unwrap();
+    let path = IkPath::new(robot.clone(), Arc::new(tool)).unwrap();
+    let weight = case.masses[3] * params.gravity;
+    let [t1, t2, t3] = case.torque;
+    let mut limits = Limits::symmetric(&[t1, t2, t3, weight * (1.0 + case.force_margin)]);
+    if let Some((v, a)) = case.joint_limits {
+        limits = limits
+            .with_velocity(&[4.0 * v, 4.0 * v, 8.0, 0.5 * v])
+            .with_acceleration(&[30.0 * a, 60.0 * a, 200.0, 10.0 * a]);
+    }
+    Problem {
+        robot,
+        path: Arc::new(path),
+        limits,
+        objective: Objective {
+            energy: case.energy,
+            torque_variation: case.variation,
+            torque_scale: None,
+        },
+        boundary: Boundary {
+            start_speed: case.start_speed,
+            end_speed: 0.0,
+        },
+        grid: Grid::uniform(points).unwrap(),
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+    /// On the same program, the interior point and Clarabel agree: both infeasible, or both
+    /// optimal with the objective within 1e-7 of Clarabel's and the interior point's
+    /// certificate within 1e-8.
+    #[test]
+    fn random_problems_agree_with_clarabel(case in cases()) {
+        let problem = random_problem(&case, 101);
+        let (program, cons) = program_of(&problem);
+        let ours = ipm::solve_program(&program, &IpmSettings::default()).unwrap();
+        // Clarabel at its default tolerance and tighter: at 1e-10 it is usually closer, but
+        // on a few near-infeasible cases it stops early there with rows violated by 6e-8
+        let runs: Vec<_> = [1e-8, 1e-10]
+            .iter()
+            .map(|&tolerance| {
+                let settings = SolverSettings { tolerance, ..SolverSettings::default() };
+                socp::solve_program(&program, &cons, &settings)
+            })
+            .collect();
+        if runs.iter().all(|r| matches!(r, Err(ctopp::Error::InfeasibleUnlocated { .. }))) {
+            prop_assert_eq!(ours.status, IpmStatus::PrimalInfeasible);
+            return Ok(());
+        }
+        prop_assert_eq!(ours.status, IpmStatus::Solved, "{} iterations", ours.iterations);
+        let c = program.certificate(&ours.x, &ours.s, &ours.z);
+        prop_assert!(c.relative_gap <= 1e-8 && c.primal_residual <= 1e-8 && c.dual_residual <= 1e-8, "{:?}", c);
+        // the profile satisfies every row (an independent check of primal feasibility)
+        let p = ctopp::Profile::from_b(cons.s.clone(), program.speeds(&ours.x));
+        for k in 0..cons.intervals() {
+            let b_mid = 0.5 * (p.b[k] + p.b[k + 1]);
+            for r in cons.interval_rows(k) {
+                let v = r.alpha * p.a[k] + r.beta * b_mid;
+                let tol = 1e-9 * (1.0 + r.lo.abs().max(r.hi.abs()).min(1e6));
+                prop_assert!(v >= r.lo - tol && v <= r.hi + tol, "interval {}: {:?} gives {}", k, r, v);
+            }
+            prop_assert!(p.b[k] <= cons.b_max[k] * (1.0 + 1e-9) + 1e-12);
+        }
+        // within 1e-7 of a Clarabel run's certified interval [dual, primal] (≈ its optimum
+        // where its gap is tight)
+        let intervals: Vec<(f64, f64)> = runs
+            .iter()
+            .filter_map(|r| r.as_ref().ok())
+            .filter_map(|(_, report)| report.certificate)
+            .map(|c| (c.dual_objective, c.primal_objective))
+            .collect();
+        prop_assert!(!intervals.is_empty(), "clarabel failed: {:?}", runs.iter().map(|r| r.as_ref().err()).collect::<Vec<_>>());
+        let near = |&(lo, hi): &(f64, f64)| {
+            let tol = 1e-7 * hi.abs();
+            c.primal_objective >= lo - tol && c.primal_objective <= hi + tol
+        };
+        prop_assert!(intervals.iter().any(near), "ipm {:?} vs clarabel {:?}", c, intervals);
+    }
 }

@@ -20,8 +20,9 @@ use super::cones::{Block, Cones};
 
 /// Static regularization `δ` of the normal matrix.
 const REGULARIZATION: f64 = 1e-13;
-/// Refinement stops when the unreduced residual is below this times the right-hand side.
-const REFINE_TOLERANCE: f64 = 1e-10;
+/// Refinement stops when each block of the unreduced residual is below this times its
+/// right-hand side.
+const REFINE_TOLERANCE: f64 = 1e-12;
 /// At most this many refinement steps per solve.
 const REFINE_STEPS: usize = 4;
 
@@ -385,13 +386,16 @@ impl Normal {
         if !refine {
             return true;
         }
-        let scale = 1.0 + inf_norm(rx).max(inf_norm(rz));
+        // each block of the residual relative to its right-hand side: one huge entry of b
+        // (an inactive row's bound) must not loosen the test on the others
+        let scale = (1.0 + inf_norm(rx), 1.0 + inf_norm(rz));
         let mut last = f64::INFINITY;
         for step in 0..=REFINE_STEPS {
-            let err = residual(
+            residual(
                 rows, cones, rx, rz, dx, dz, &mut w.ex, &mut w.ez, &mut w.buf,
             );
-            if err <= REFINE_TOLERANCE * scale {
+            let err = (inf_norm(&w.ex) / scale.0).max(inf_norm(&w.ez) / scale.1);
+            if err <= REFINE_TOLERANCE {
                 return step == 0;
             }
             if step == REFINE_STEPS || err >= 0.5 * last {
@@ -486,7 +490,7 @@ fn reduced_solve(
     }
 }
 
-/// Residuals `e_x = r_x − Aᵀ Δz`, `e_z = r_z − A Δx + W² Δz` in one pass; their largest entry.
+/// Residuals `e_x = r_x − Aᵀ Δz`, `e_z = r_z − A Δx + W² Δz` in one pass.
 #[allow(clippy::too_many_arguments)]
 fn residual(
     rows: &Csr,
@@ -498,7 +502,7 @@ fn residual(
     ex: &mut [f64],
     ez: &mut [f64],
     buf: &mut [f64],
-) -> f64 {
+) {
     ex.copy_from_slice(rx);
     for b in &cones.blocks {
         match *b {
@@ -519,7 +523,6 @@ fn residual(
             }
         }
     }
-    inf_norm(ex).max(inf_norm(ez))
 }
 
 pub(crate) fn inf_norm(v: &[f64]) -> f64 {

@@ -32,6 +32,8 @@ const INFEASIBILITY_TOLERANCE: f64 = 1e-8;
 /// Reduced-accuracy stop (as Clarabel's defaults): gap and feasibility.
 const REDUCED_GAP: f64 = 5e-5;
 const REDUCED_FEASIBILITY: f64 = 1e-4;
+/// The relative gap is taken relative to `max(|primal|, GAP_FLOOR)`.
+const GAP_FLOOR: f64 = 1e-6;
 /// A step shorter than this means no progress.
 const MIN_STEP: f64 = 1e-10;
 
@@ -40,7 +42,8 @@ const MIN_STEP: f64 = 1e-10;
 pub struct IpmSettings {
     /// Iteration limit.
     pub max_iterations: u32,
-    /// Tolerance on the relative gap and on the scaled residuals of ctopp's certificate.
+    /// Tolerance on the gap relative to the objective and on the scaled residuals of ctopp's
+    /// certificate.
     pub tolerance: f64,
     /// Print one line per iteration to standard error.
     pub verbose: bool,
@@ -93,6 +96,7 @@ pub struct IpmSolution {
 }
 
 /// The iterate of the embedding.
+#[derive(Clone)]
 struct Iterate {
     x: Vec<f64>,
     s: Vec<f64>,
@@ -159,13 +163,23 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
     let mut it = initial_point(&mut kkt, &mut cones, q, b).map_err(|e| fail(e.0))?;
     let tol = settings.tolerance;
     let (norm_b, norm_q) = (1.0 + inf_norm(b), 1.0 + inf_norm(q));
+    if settings.verbose {
+        eprintln!(
+            "ipm: {n} variables, {m} rows, {} cones, ‖b‖∞ {:.2e}, ‖q‖∞ {:.2e}; normal matrix {:?}",
+            program.cones.len(),
+            inf_norm(b),
+            norm_q - 1.0,
+            kkt.stats()
+        );
+    }
 
     let mut d = Direction::zeros(n, m);
     let mut constant = Direction::zeros(n, m);
     let mut work = Work::new(q, m);
     let mut status = IpmStatus::MaxIterations;
     let mut iterations = 0;
-    let mut last = Quality::worst();
+    // the best iterate within the reduced tolerances, for a stop without full accuracy
+    let mut best: Option<(Quality, Iterate)> = None;
     for iter in 0..=settings.max_iterations {
         iterations = iter;
         let r = residuals(&kkt, &it, q, b);
@@ -176,7 +190,13 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
                 quality.primal, quality.dual, quality.gap, quality.pres, quality.dres, it.tau, it.kappa
             );
         }
-        last = quality;
+        if quality.within(REDUCED_GAP, REDUCED_FEASIBILITY)
+            && best
+                .as_ref()
+                .is_none_or(|(q, _)| quality.worst_of() < q.worst_of())
+        {
+            best = Some((quality, it.clone()));
+        }
         if quality.within(tol, tol) {
             status = IpmStatus::Solved;
             break;
@@ -213,10 +233,15 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
         }
         it.advance(&d, alpha);
     }
-    if matches!(status, IpmStatus::MaxIterations | IpmStatus::NumericalError)
-        && last.within(REDUCED_GAP, REDUCED_FEASIBILITY)
-    {
-        status = IpmStatus::AlmostSolved;
+    if matches!(status, IpmStatus::MaxIterations | IpmStatus::NumericalError) {
+        if let Some((quality, saved)) = best {
+            it = saved;
+            status = if quality.within(tol, tol) {
+                IpmStatus::Solved
+            } else {
+                IpmStatus::AlmostSolved
+            };
+        }
     }
     let bz = dot(b, &it.z);
     Ok(finish(it, status, iterations, bz, kkt.stats()))
@@ -248,7 +273,8 @@ fn finish(
     }
 }
 
-/// ctopp's certificate figures at the normalised iterate `(x, s, z)/τ`.
+/// ctopp's certificate figures at the normalised iterate `(x, s, z)/τ` (the gap relative to
+/// the objective, which implies the certificate's).
 #[derive(Debug, Clone, Copy)]
 struct Quality {
     primal: f64,
@@ -259,25 +285,22 @@ struct Quality {
 }
 
 impl Quality {
-    fn worst() -> Self {
-        Quality {
-            primal: f64::NAN,
-            dual: f64::NAN,
-            gap: f64::INFINITY,
-            pres: f64::INFINITY,
-            dres: f64::INFINITY,
-        }
-    }
-
     fn of(it: &Iterate, r: &Residuals, norm_b: f64, norm_q: f64) -> Self {
         let (primal, dual) = (r.qx / it.tau, -r.bz / it.tau);
         Quality {
             primal,
             dual,
-            gap: (primal - dual).abs() / primal.abs().max(1.0),
+            // relative to the objective itself, not to max(1, |primal|) as in ctopp's
+            // certificate (which this implies): a tiny motion's duration is ≪ 1
+            gap: (primal - dual).abs() / primal.abs().max(GAP_FLOOR),
             pres: inf_norm(&r.z) / it.tau / norm_b,
             dres: inf_norm(&r.x) / it.tau / norm_q,
         }
+    }
+
+    /// The largest of the three measures.
+    fn worst_of(&self) -> f64 {
+        self.gap.max(self.pres).max(self.dres)
     }
 
     fn within(&self, gap: f64, feasibility: f64) -> bool {
