@@ -12,9 +12,9 @@
 //! it at every grid point `s_k` with `ṡ²(s_k)` and the accelerations of *both* adjacent
 //! intervals), so each profile is also checked against the other scheme's rows.
 //!
-//! Timed (medians, and minima for the SOCP ratios): the solver call alone, on rows built
-//! beforehand — ctopp `reach::solve` / `socp::solve` with Clarabel / ctopp's own interior point
-//! `ipm` on the same program (both SOCP figures include assembling the conic program),
+//! Timed (medians; minima for the SOCP speed-ups): the solver call alone, on rows built
+//! beforehand — ctopp `reach::solve`, the SOCP by Clarabel (`Socp`, "socp") and by ctopp's own
+//! interior point (`Ipm`, "ipm") on the same program (both include assembling it),
 //! copp `topp2_ra` / `copp2_socp` (same: problem assembly + Clarabel). The row setup of each
 //! library (ctopp `Constraints::build` from `m, c, g`; copp `Robot::with_q_from_path_2nd` +
 //! `with_axial_torque`, four inverse-dynamics calls per point) is timed apart. Every duration
@@ -31,7 +31,7 @@ use copp::solver::copp2_socp::{
     copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
 };
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
-use ctopp::solve::{ipm, reach, socp};
+use ctopp::solve::{reach, Ipm, Socp, Solver};
 use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
 
 /// Default energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
@@ -208,16 +208,18 @@ fn measure(
     energy_weight: f64,
 ) -> AnyResult<Size> {
     let problem = ctopp::demo_problem(points)?;
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)?;
+    let discrete = problem.discretize()?;
+    let samples = discrete.samples();
+    let limits = problem.limit_set();
     let (setup_ctopp, cons) = timed(repeats, || {
         Ok(Constraints::build(
-            &samples,
-            &problem.limits,
+            samples,
+            &limits,
             &problem.boundary,
+            None,
         )?)
     })?;
-    let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, &samples))?;
+    let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, samples))?;
     let energy = Objective {
         energy: energy_weight,
         ..Objective::default()
@@ -228,15 +230,15 @@ fn measure(
     };
     let time = Objective::time_only();
     let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 6])> {
-        let profile = Profile::from_b(samples.s.clone(), b);
-        let terms = ctopp::objective::evaluate(&profile, &samples, objective, &problem.limits)?;
-        let energy = ctopp::objective::evaluate(&profile, &samples, &energy, &problem.limits)?;
+        let profile = Profile::from_b(samples.s.clone(), b)?;
+        let terms = ctopp::objective::evaluate(&profile, samples, objective, &problem.limits)?;
+        let energy = ctopp::objective::evaluate(&profile, samples, &energy, &problem.limits)?;
         let figures = [
             terms.duration,
             energy.energy,
             energy.total,
-            peak_ratio_midpoints(&problem, &samples, &profile),
-            peak_ratio_grid(&problem, &samples, &profile),
+            peak_ratio_midpoints(&problem, samples, &profile),
+            peak_ratio_grid(&problem, samples, &profile),
             terms.total,
         ];
         Ok((profile, figures))
@@ -265,33 +267,28 @@ fn measure(
         "reachability",
         "time",
         (t, t_min),
-        check(p.b, &time)?.1,
+        check(p.b().to_vec(), &time)?.1,
     );
     let settings = SolverSettings {
         solver: SolverChoice::Socp,
         ..SolverSettings::default()
     };
-    let runs_of = [
+    // Clarabel and ctopp's interior point on the same program (both figures include building it)
+    let clarabel = Socp::new(settings.clone());
+    let ipm = Ipm::new(settings);
+    let objectives = [
         ("time", &time),
         ("time+energy", &energy),
         ("time+variation", &variation),
     ];
-    for (name, objective) in runs_of {
-        let (t, t_min, (p, _)) = timed_min(socp_repeats, || {
-            Ok(socp::solve(
-                &samples,
-                &cons,
-                objective,
-                &problem.limits,
-                &settings,
-            )?)
-        })?;
-        push("ctopp", "socp", name, (t, t_min), check(p.b, objective)?.1);
-        let (t, t_min, (p, _)) = timed_min(socp_repeats, || {
-            let program = socp::build(&samples, &cons, objective, &problem.limits);
-            Ok(ipm::solve_profile(&program, &cons, &settings)?)
-        })?;
-        push("ctopp", "ipm", name, (t, t_min), check(p.b, objective)?.1);
+    for (name, objective) in objectives {
+        let with_objective = discrete.with_objective(objective.clone())?;
+        for (label, solver) in [("socp", &clarabel as &dyn Solver), ("ipm", &ipm)] {
+            let (t, t_min, (p, _)) =
+                timed_min(socp_repeats, || Ok(solver.solve(&with_objective, None)?))?;
+            let figures = check(p.b().to_vec(), objective)?.1;
+            push("ctopp", label, name, (t, t_min), figures);
+        }
     }
 
     // copp TOPP2-RA and COPP2-SOCP.
@@ -346,9 +343,9 @@ fn copp_robot(problem: &Problem, samples: &PathSamples) -> AnyResult<CoppRobot<D
         Samples {
             dof: samples.dof,
             s: samples.s.clone(),
-            q: samples.q.clone(),
-            dq: samples.dq.clone(),
-            ddq: samples.ddq.clone(),
+            q: samples.q.as_slice().to_vec(),
+            dq: samples.dq.as_slice().to_vec(),
+            ddq: samples.ddq.as_slice().to_vec(),
         },
         0.0,
         1.0,
@@ -374,10 +371,8 @@ fn ratio(problem: &Problem, i: usize, tau: f64) -> f64 {
 /// Peak torque ratio at the midpoints (SPEC §2), from ctopp's own midpoint torques.
 fn peak_ratio_midpoints(problem: &Problem, samples: &PathSamples, profile: &Profile) -> f64 {
     let tau = ctopp::objective::midpoint_torques(profile, samples);
-    let n = samples.dof;
     tau.iter()
-        .enumerate()
-        .map(|(j, &t)| ratio(problem, j % n, t))
+        .flat_map(|point| point.iter().enumerate().map(|(i, &t)| ratio(problem, i, t)))
         .fold(f64::NEG_INFINITY, f64::max)
 }
 
@@ -388,14 +383,12 @@ fn peak_ratio_grid(problem: &Problem, samples: &PathSamples, profile: &Profile) 
     let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let mut peak = f64::NEG_INFINITY;
     for k in 0..samples.s.len() {
-        let (q, dq, ddq) = (
-            samples.at(&samples.q, k),
-            samples.at(&samples.dq, k),
-            samples.at(&samples.ddq, k),
-        );
-        let b = profile.b[k];
+        let (q, dq, ddq) = (samples.q.at(k), samples.dq.at(k), samples.ddq.at(k));
+        let b = profile.b()[k];
         for j in [k.wrapping_sub(1), k] {
-            let Some(&a) = profile.a.get(j) else { continue };
+            let Some(&a) = profile.a().get(j) else {
+                continue;
+            };
             for i in 0..n {
                 qd[i] = dq[i] * b.sqrt();
                 qdd[i] = dq[i] * a + ddq[i] * b;

@@ -7,18 +7,15 @@ use std::sync::Arc;
 use ctopp::solve::ipm::{self, IpmSettings, IpmStatus};
 use ctopp::solve::socp::{self, ConicProgram};
 use ctopp::{
-    demo_problem, Boundary, Constraints, EllipticArc, Grid, IkPath, Limits, Objective, PathSamples,
-    Problem, Robot, Scara, ScaraParams, SolverSettings,
+    demo_problem, Boundary, Constraints, EllipticArc, Grid, IkPath, Limits, Objective, Problem,
+    Robot, Scara, ScaraParams, SolverSettings,
 };
 use proptest::prelude::*;
 
 fn program_of(problem: &Problem) -> (ConicProgram, Constraints) {
-    let samples =
-        PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-            .unwrap();
-    let cons = Constraints::build(&samples, &problem.limits, &problem.boundary).unwrap();
-    let program = socp::build(&samples, &cons, &problem.objective, &problem.limits);
-    (program, cons)
+    let discrete = problem.discretize().unwrap();
+    let program = socp::build(&discrete, None);
+    (program, discrete.constraints().clone())
 }
 
 fn demo(points: usize, energy: f64, torque_variation: f64) -> Problem {
@@ -254,15 +251,15 @@ proptest! {
         let c = program.certificate(&ours.x, &ours.s, &ours.z);
         prop_assert!(c.relative_gap <= 1e-8 && c.primal_residual <= 1e-8 && c.dual_residual <= 1e-8, "{:?}", c);
         // the profile satisfies every row (an independent check of primal feasibility)
-        let p = ctopp::Profile::from_b(cons.s.clone(), program.speeds(&ours.x));
+        let p = ctopp::Profile::from_b(cons.s().to_vec(), program.squared_speeds(&ours.x)).unwrap();
         for k in 0..cons.intervals() {
-            let b_mid = 0.5 * (p.b[k] + p.b[k + 1]);
+            let b_mid = 0.5 * (p.b()[k] + p.b()[k + 1]);
             for r in cons.interval_rows(k) {
-                let v = r.alpha * p.a[k] + r.beta * b_mid;
+                let v = r.alpha * p.a()[k] + r.beta * b_mid;
                 let tol = 1e-9 * (1.0 + r.lo.abs().max(r.hi.abs()).min(1e6));
                 prop_assert!(v >= r.lo - tol && v <= r.hi + tol, "interval {}: {:?} gives {}", k, r, v);
             }
-            prop_assert!(p.b[k] <= cons.b_max[k] * (1.0 + 1e-9) + 1e-12);
+            prop_assert!(p.b()[k] <= cons.b_max()[k] * (1.0 + 1e-9) + 1e-12);
         }
         // within 1e-7 of a Clarabel run's certified interval [dual, primal] (≈ its optimum
         // where its gap is tight)

@@ -19,10 +19,11 @@ pub use kkt::FactorStats;
 
 use self::cones::{dot, Cones};
 use self::kkt::{inf_norm, mul_a, mul_at, Normal};
-use super::socp::ConicProgram;
-use super::{SolveStatus, SolverReport, SolverSettings};
+use super::socp::{self, ConicProgram};
+use super::{locate_infeasibility, SolveStatus, Solver, SolverReport, SolverSettings};
 use crate::constraints::Constraints;
-use crate::error::{Error, Result};
+use crate::discrete::DiscreteProblem;
+use crate::error::{Error, Result, Stage, Termination};
 use crate::profile::Profile;
 
 /// Fraction of the step to the cone boundary taken each iteration.
@@ -146,10 +147,9 @@ struct Residuals {
 /// Errors only when the program has a cone kind not handled here or its normal matrix cannot
 /// be set up; every other outcome is an [`IpmStatus`].
 pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<IpmSolution> {
-    let fail = |status: String| Error::SolverFailed {
-        solver: "ipm".into(),
-        status,
-        iterations: 0,
+    let fail = |why: String| Error::Numerical {
+        stage: Stage::ConicSetup,
+        why: format!("ctopp's interior point: {why}"),
     };
     let a = program.matrix();
     let (n, m) = (a.n, a.m);
@@ -512,7 +512,7 @@ impl Iterate {
     }
 }
 
-/// Solves a built program with the interior point and reports as [`super::socp::solve_program`]
+/// Solves a built program with the interior point and reports as [`socp::solve_program`]
 /// does: the profile, ctopp's certificate, infeasibility as [`Error::InfeasibleUnlocated`].
 pub fn solve_profile(
     program: &ConicProgram,
@@ -527,28 +527,117 @@ pub fn solve_profile(
         IpmStatus::AlmostSolved => SolveStatus::AlmostOptimal,
         IpmStatus::PrimalInfeasible => {
             return Err(Error::InfeasibleUnlocated {
-                solver: "ipm".into(),
-                status: "primal infeasible (Farkas certificate)".into(),
+                solver: "socp",
+                status: Termination::PrimalInfeasible,
             })
         }
         other => {
             return Err(Error::SolverFailed {
-                solver: "ipm".into(),
-                status: format!("{other:?}"),
+                solver: "socp",
+                status: match other {
+                    IpmStatus::DualInfeasible => Termination::DualInfeasible,
+                    IpmStatus::MaxIterations => Termination::MaxIterations,
+                    _ => Termination::NumericalError,
+                },
                 iterations: sol.iterations,
             })
         }
     };
     let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
-    let profile = Profile::from_b(cons.s.clone(), program.speeds(&sol.x));
+    let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
     Ok((
         profile,
         SolverReport {
-            solver: "ipm",
+            solver: "socp",
             status,
             iterations: sol.iterations,
             certificate: Some(certificate),
             solve_time,
         },
     ))
+}
+
+/// The SOCP of SPEC §2 solved by ctopp's interior point, as a [`Solver`] (`solver = "socp"`):
+/// the program [`socp::build`] makes, so every objective term and cone row. When the interior
+/// point fails numerically (or meets a cone kind it does not handle), Clarabel solves the same
+/// program and the report names it (`"clarabel"`).
+#[derive(Debug, Clone)]
+pub struct Ipm {
+    settings: SolverSettings,
+}
+
+impl Ipm {
+    /// The interior point with these settings (iterations, tolerance, log).
+    pub fn new(settings: SolverSettings) -> Self {
+        Ipm { settings }
+    }
+}
+
+impl Solver for Ipm {
+    fn name(&self) -> &'static str {
+        "socp"
+    }
+
+    fn check(&self, _problem: &DiscreteProblem) -> Result<()> {
+        Ok(())
+    }
+
+    fn solve(
+        &self,
+        problem: &DiscreteProblem,
+        reference: Option<&Profile>,
+    ) -> Result<(Profile, SolverReport)> {
+        let program = socp::build(problem, reference);
+        let cons = problem.constraints();
+        match solve_profile(&program, cons, &self.settings) {
+            Ok(solved) => Ok(solved),
+            Err(e @ Error::InfeasibleUnlocated { .. }) => Err(locate_infeasibility(e, cons)),
+            Err(_) => clarabel(&program, cons, &self.settings),
+        }
+    }
+}
+
+/// Clarabel on a built program, the report naming it.
+fn clarabel(
+    program: &ConicProgram,
+    cons: &Constraints,
+    settings: &SolverSettings,
+) -> Result<(Profile, SolverReport)> {
+    let (profile, mut report) =
+        socp::solve_program(program, cons, settings).map_err(|e| locate_infeasibility(e, cons))?;
+    report.solver = "clarabel";
+    Ok((profile, report))
+}
+
+/// The same SOCP solved by Clarabel (`solver = "clarabel"`): the reference the interior point
+/// is tested against, and its fallback.
+#[derive(Debug, Clone)]
+pub struct Clarabel {
+    settings: SolverSettings,
+}
+
+impl Clarabel {
+    /// Clarabel with these settings.
+    pub fn new(settings: SolverSettings) -> Self {
+        Clarabel { settings }
+    }
+}
+
+impl Solver for Clarabel {
+    fn name(&self) -> &'static str {
+        "clarabel"
+    }
+
+    fn check(&self, _problem: &DiscreteProblem) -> Result<()> {
+        Ok(())
+    }
+
+    fn solve(
+        &self,
+        problem: &DiscreteProblem,
+        reference: Option<&Profile>,
+    ) -> Result<(Profile, SolverReport)> {
+        let program = socp::build(problem, reference);
+        clarabel(&program, problem.constraints(), &self.settings)
+    }
 }
