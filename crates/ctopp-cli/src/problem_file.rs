@@ -242,6 +242,7 @@ enum SolverName {
     #[default]
     Auto,
     Socp,
+    Clarabel,
     Reachability,
 }
 
@@ -368,6 +369,7 @@ fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
             solver: match file.solver.name {
                 SolverName::Auto => SolverChoice::Auto,
                 SolverName::Socp => SolverChoice::Socp,
+                SolverName::Clarabel => SolverChoice::Clarabel,
                 SolverName::Reachability => SolverChoice::Reachability,
             },
             guarantee: guarantee_settings(&file.guarantee)?,

@@ -30,7 +30,7 @@ pub fn solve_bytes(problem: &Problem, settings: &SolverSettings) -> u64 {
     let per = match settings.solver {
         SolverChoice::Reachability => REACH_BYTES,
         _ if !time_only => SOCP_WEIGHTED_BYTES,
-        SolverChoice::Socp => SOCP_BYTES,
+        SolverChoice::Socp | SolverChoice::Clarabel => SOCP_BYTES,
         // Auto runs reachability and the SOCP only when its gap is too large: budget both.
         SolverChoice::Auto => REACH_BYTES + SOCP_BYTES,
     };
@@ -77,6 +77,7 @@ fn solver_name(problem: &Problem, settings: &SolverSettings) -> &'static str {
     match settings.solver {
         SolverChoice::Reachability => "reachability",
         SolverChoice::Socp => "SOCP",
+        SolverChoice::Clarabel => "Clarabel SOCP",
         SolverChoice::Auto if problem.objective.is_time_only() => "auto (reachability + SOCP)",
         SolverChoice::Auto => "SOCP",
     }

@@ -18,8 +18,18 @@ pub fn median(values: &mut [f64]) -> f64 {
 #[allow(dead_code)] // not every example times closures
 pub fn timed<T>(
     repeats: usize,
-    mut f: impl FnMut() -> Result<T, Box<dyn std::error::Error>>,
+    f: impl FnMut() -> Result<T, Box<dyn std::error::Error>>,
 ) -> Result<(f64, T), Box<dyn std::error::Error>> {
+    let (median, _, last) = timed_min(repeats, f)?;
+    Ok((median, last))
+}
+
+/// Median and minimum wall time (s) of `repeats` calls (at least one) and the last call's value.
+#[allow(dead_code)] // not every example needs the minimum
+pub fn timed_min<T>(
+    repeats: usize,
+    mut f: impl FnMut() -> Result<T, Box<dyn std::error::Error>>,
+) -> Result<(f64, f64, T), Box<dyn std::error::Error>> {
     let mut times = Vec::with_capacity(repeats.max(1));
     let started = Instant::now();
     let mut last = f()?;
@@ -29,5 +39,6 @@ pub fn timed<T>(
         last = f()?;
         times.push(started.elapsed().as_secs_f64());
     }
-    Ok((median(&mut times), last))
+    let min = times.iter().copied().fold(f64::INFINITY, f64::min);
+    Ok((median(&mut times), min, last))
 }
