@@ -13,6 +13,8 @@ target="${CARGO_TARGET_DIR:-$root/target}"
 venv="${CTOPP_PY_VENV:-$target/python-venv}"
 python="${PYTHON:-python3}"
 
+step() { echo "run-tests.sh: $1 ($SECONDS s so far)" >&2; }
+step "virtual environment $venv"
 if [ ! -x "$venv/bin/python" ]; then
   "$python" -m venv "$venv"
 fi
@@ -23,14 +25,18 @@ extras=()
 if [ "${CTOPP_PY_NO_DASK:-0}" != 1 ]; then
   extras+=("dask[distributed]")
 fi
+step "installing maturin, numpy, pytest${extras:+ and ${extras[*]}}"
 "$py" -m pip install --quiet --disable-pip-version-check "maturin>=1.9.4,<2" numpy pytest "${extras[@]}"
+step "building and installing the ctopp package"
 # The package itself, built in release mode by maturin into the shared Cargo target folder.
 "$py" -m pip install --quiet --disable-pip-version-check --no-build-isolation --no-deps \
   --force-reinstall "$here"
+step "building the ctopp CLI"
 # The CLI, which the suite runs to check that Python and the CLI give the same numbers.
 cargo build --quiet --release -p ctopp-cli --bin ctopp
 export CTOPP_CLI="$target/release/ctopp"
 
+step "running pytest"
 # From tests/, so that the source folder ctopp/ (without the compiled extension) does not
 # shadow the installed package.
 cd "$here/tests"

@@ -6,7 +6,7 @@ library's solve, the trajectory at the problem's rate and the summary, exactly w
 `Problem.solve` runs with the GIL released). Then `solve_many` against a Python loop, and a
 numpy inverse-dynamics callback against the built-in model.
 
-    python overhead.py [--repeats 30]
+    python overhead.py [--repeats 30] [--batch 200]
 """
 
 import argparse
@@ -47,6 +47,7 @@ def spline():
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--batch", type=int, default=200, help="problems for solve_many")
     args = parser.parse_args()
     r = args.repeats
     print(f"ctopp {ctopp.__version__}, best of {r} runs each\n")
@@ -66,11 +67,11 @@ def main():
         print(f"{name:44} {native * 1e3:8.3f} ms {python * 1e3:8.3f} ms "
               f"{(python - native) * 1e6:7.1f} µs ({(python / native - 1) * 100:+.1f} %)")
 
-    batch = [seed_problem(guarantee=False) for _ in range(200)]
+    batch = [seed_problem(guarantee=False) for _ in range(args.batch)]
     loop = best_seconds(lambda: [p.solve() for p in batch], max(3, r // 10))
     many = best_seconds(lambda: ctopp.solve_many(batch), max(3, r // 10))
     one = best_seconds(lambda: ctopp.solve_many(batch, workers=1), max(3, r // 10))
-    print(f"\n200 seed problems (1001 pts, plain): Python loop {loop * 1e3:.1f} ms, "
+    print(f"\n{args.batch} seed problems (1001 pts, plain): Python loop {loop * 1e3:.1f} ms, "
           f"solve_many(workers=1) {one * 1e3:.1f} ms, solve_many() {many * 1e3:.1f} ms "
           f"({os.cpu_count()} cores: {loop / many:.2f}× the loop)")
 
