@@ -343,9 +343,34 @@ fn non_positive_definite_inertia_is_refused_by_name() {
     let bad = LINK_OK.replace(r#"iyy="0.1""#, r#"iyy="-0.1""#);
     let msg = urdf_error(&two_joint("revolute", "", &bad));
     assert!(
-        msg.contains("link `b`") && msg.contains("positive definite"),
+        msg.contains("link `b`") && msg.contains("positive semi-definite"),
         "{msg}"
     );
+    // Positive moments but a product of inertia that makes the tensor indefinite.
+    let bad = LINK_OK.replace(r#"ixy="0""#, r#"ixy="0.2""#);
+    let msg = urdf_error(&two_joint("revolute", "", &bad));
+    assert!(msg.contains("link `b`") && msg.contains("ixy=0.2"), "{msg}");
+}
+
+/// Vendor files give sensors and flanges a mass with an all-zero inertia tensor: a point mass,
+/// whose torque about a joint at distance r is m r² q̈ and m g r against gravity, nothing more.
+#[test]
+fn a_point_mass_link_loads_with_point_mass_dynamics() {
+    let point = r#"<inertial><origin xyz="0.3 0 0"/><mass value="2"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#;
+    let robot = load_str(&two_joint("revolute", "", point)).unwrap();
+    let mut tau = vec![0.0; 2];
+    let no_gravity = UrdfRobot::from_urdf_str(
+        &two_joint("revolute", "", point),
+        &UrdfOptions {
+            gravity: [0.0; 3],
+            ..UrdfOptions::default()
+        },
+    )
+    .unwrap();
+    no_gravity.inverse_dynamics(&[0.0, 0.0], &[0.0, 0.0], &[0.0, 1.0], &mut tau);
+    assert!((tau[1] - 2.0 * 0.3 * 0.3).abs() < 1e-14, "{tau:?}");
+    robot.inverse_dynamics(&[0.0, 0.0], &[0.0, 0.0], &[0.0, 0.0], &mut tau);
+    assert!((tau[1].abs() - 2.0 * 9.81 * 0.3).abs() < 1e-12, "{tau:?}");
 }
 
 #[test]

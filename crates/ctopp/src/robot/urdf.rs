@@ -554,7 +554,17 @@ fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> 
     Ok(d.friction)
 }
 
-/// A link's inertia in its own frame; massless links without inertia are allowed.
+/// Whether a symmetric inertia tensor has no negative principal moment (beyond rounding of
+/// the file's digits, relative to the largest). Singular tensors are physical: a point mass
+/// (all zero, as vendor files write sensor or flange masses) or a thin rod.
+fn is_positive_semidefinite(m: &Matrix3<f64>) -> bool {
+    let moments = m.symmetric_eigenvalues();
+    let largest = moments.amax();
+    moments.iter().all(|&l| l >= -1e-9 * largest)
+}
+
+/// A link's inertia in its own frame; massless links and point masses (zero inertia tensor)
+/// are allowed.
 fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
     let at = format!("link `{}`", link.name);
     let inertial = &link.inertial;
@@ -572,10 +582,9 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<BodyInertia> {
     if !m.iter().all(|x| x.is_finite()) {
         return Err(urdf_err(at, "has a non-finite inertia entry"));
     }
-    let massless = mass == 0.0 && m.iter().all(|x| *x == 0.0);
-    if !massless && m.cholesky().is_none() {
+    if !is_positive_semidefinite(&m) {
         return Err(urdf_err(at, format!(
-            "has an inertia tensor that is not positive definite (ixx={}, ixy={}, ixz={}, iyy={}, iyz={}, izz={}); check signs and units",
+            "has an inertia tensor that is not positive semi-definite (ixx={}, ixy={}, ixz={}, iyy={}, iyz={}, izz={}); check signs and units",
             i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz
         )));
     }
