@@ -523,3 +523,85 @@ fn panda_spline_duration_matches_toppra_with_pinocchio() {
     );
     assert!((t - peer).abs() < 0.005 * peer, "{t} vs {peer}");
 }
+
+/// A two-joint arm ending in a hand with two prismatic fingers, the way vendor files describe a
+/// gripper: the second finger mimics the first, joints carry `<safety_controller>` and
+/// `<calibration>`, and `<gazebo>`, `<transmission>` and `<ros2_control>` elements sit beside
+/// the links. `fingers` is the finger joints' type.
+fn arm_with_gripper(fingers: &str) -> String {
+    let finger = |name: &str, side: f64, mimic: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0 {y} 0.02"/><mass value="0.1"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link>
+  <joint name="{name}_joint" type="{fingers}"><parent link="hand"/><child link="{name}"/><origin xyz="0 0 0.05"/>
+    <axis xyz="0 {side} 0"/><limit lower="0" upper="0.04" effort="20" velocity="0.2"/>{mimic}<dynamics damping="0.3"/></joint>"#,
+            y = 0.01 * side
+        )
+    };
+    format!(
+        r#"<?xml version="1.0"?>
+<robot name="gripper_arm" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <link name="world"/>
+  <link name="a">{LINK_OK}</link>
+  <link name="b">{LINK_OK}</link>
+  <link name="hand"><inertial><mass value="0.7"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link>
+  <link name="tcp"/>
+  <joint name="j1" type="revolute"><parent link="world"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="10" velocity="2"/>
+    <safety_controller k_position="100" k_velocity="40" soft_lower_limit="-0.9" soft_upper_limit="0.9"/></joint>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0 0.5 0"/>
+    <axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="5" velocity="3"/><calibration rising="0.0"/></joint>
+  <joint name="hand_joint" type="fixed"><parent link="b"/><child link="hand"/><origin xyz="0.4 0 0"/></joint>
+  <joint name="tcp_joint" type="fixed"><parent link="hand"/><child link="tcp"/><origin xyz="0 0 0.1"/></joint>
+  {f1}
+  {f2}
+  <transmission name="t1"><type>transmission_interface/SimpleTransmission</type><joint name="j1"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint><actuator name="m1"><mechanicalReduction>1</mechanicalReduction></actuator></transmission>
+  <gazebo reference="b"><selfCollide>true</selfCollide></gazebo>
+  <gazebo><plugin name="ros_control" filename="libgazebo_ros_control.so"/></gazebo>
+  <ros2_control name="arm" type="system"><hardware><plugin>mock_components/GenericSystem</plugin></hardware>
+    <joint name="j1"><command_interface name="position"/><state_interface name="position"/></joint></ros2_control>
+</robot>"#,
+        f1 = finger("left_finger", 1.0, ""),
+        f2 = finger(
+            "right_finger",
+            -1.0,
+            r#"<mimic joint="left_finger_joint" multiplier="1"/>"#
+        ),
+    )
+}
+
+/// The gripper's fingers (movable, one a mimic, both with damping) are off the chain: they are
+/// locked at zero and their masses ride on the last body, exactly as if they were fixed.
+#[test]
+fn a_gripper_with_mimic_fingers_off_the_chain_rides_on_the_last_body() {
+    let options = UrdfOptions {
+        tip_link: Some("tcp".into()),
+        ..UrdfOptions::default()
+    };
+    let movable = UrdfRobot::from_urdf_str(&arm_with_gripper("prismatic"), &options).unwrap();
+    let fixed = UrdfRobot::from_urdf_str(&arm_with_gripper("fixed"), &options).unwrap();
+    assert_eq!(movable.dof(), 2);
+    assert_eq!(
+        movable
+            .joints()
+            .iter()
+            .map(|j| j.name.as_str())
+            .collect::<Vec<_>>(),
+        ["j1", "j2"]
+    );
+    let (mut a, mut b) = (vec![0.0; 2], vec![0.0; 2]);
+    let (q, qd, qdd) = ([0.3, -0.7], [1.1, -0.4], [0.5, 2.0]);
+    movable.inverse_dynamics(&q, &qd, &qdd, &mut a);
+    fixed.inverse_dynamics(&q, &qd, &qdd, &mut b);
+    assert_eq!(a, b);
+    // The hand and fingers do load the arm: 0.9 kg at 0.4 m (fingers 2 cm higher) against gravity.
+    let bare =
+        UrdfRobot::from_urdf_str(&two_joint("revolute", "", LINK_OK), &UrdfOptions::default())
+            .unwrap();
+    let (mut g_arm, mut g_bare) = (vec![0.0; 2], vec![0.0; 2]);
+    movable.inverse_dynamics(&[0.0; 2], &[0.0; 2], &[0.0; 2], &mut g_arm);
+    bare.inverse_dynamics(&[0.0; 2], &[0.0; 2], &[0.0; 2], &mut g_bare);
+    assert!(
+        ((g_arm[1] - g_bare[1]).abs() - 0.9 * 9.81 * 0.4).abs() < 1e-12,
+        "{g_arm:?} {g_bare:?}"
+    );
+}
