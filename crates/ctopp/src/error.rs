@@ -194,10 +194,15 @@ pub enum Error {
     /// The inverse kinematics of a tool pose path (URDF arms) fails at `s`.
     #[error("the tool pose at s = {s:.6} (position [{:.4}, {:.4}, {:.4}] m, rpy [{:.4}, {:.4}, {:.4}] rad) {failure}: {why}", position[0], position[1], position[2], rpy[0], rpy[1], rpy[2])]
     ToolPose {
+        /// Path parameter.
         s: f64,
+        /// The target tip position in the base frame (m).
         position: [f64; 3],
+        /// The target orientation as URDF roll-pitch-yaw (rad).
         rpy: [f64; 3],
+        /// What went wrong.
         failure: IkFailure,
+        /// Details: the residual, the measure or the joint concerned.
         why: String,
     },
 

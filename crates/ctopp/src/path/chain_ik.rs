@@ -102,11 +102,13 @@ impl ChainIkOptions {
 /// A joint beyond its position limits somewhere on the path (with `position_limits = warn`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LimitExcursion {
-    /// Joint index (0-based) and name.
+    /// Joint index (0-based).
     pub joint: usize,
+    /// Joint name.
     pub name: String,
-    /// Path parameter and joint value of the worst excursion at the reference samples.
+    /// Path parameter of the worst excursion at the reference samples.
     pub s: f64,
+    /// Joint value there.
     pub value: f64,
     /// The bound that is exceeded.
     pub bound: f64,

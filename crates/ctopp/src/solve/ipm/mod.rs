@@ -87,10 +87,15 @@ pub enum IpmStatus {
 /// program, for `PrimalInfeasible` the certificate in `z` (normalised to `bᵀz = −1`).
 #[derive(Debug, Clone)]
 pub struct IpmSolution {
+    /// Primal variables.
     pub x: Vec<f64>,
+    /// Primal slacks (`A x + s = b`, `s` in the cones).
     pub s: Vec<f64>,
+    /// Dual variables (in the dual cones).
     pub z: Vec<f64>,
+    /// How the iteration ended.
     pub status: IpmStatus,
+    /// Interior-point iterations taken.
     pub iterations: u32,
     /// Size of the normal matrix and of its LDLᵀ factor.
     pub factor: FactorStats,
