@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # ctopp — time-optimal trajectories along a path by convex optimization
 //!
 //! Data flows one way (see `SPEC.md` for the math), one module per stage:
@@ -15,11 +16,12 @@
 //! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
-pub mod bench;
+pub mod budget;
 pub mod constraints;
 pub mod discrete;
 pub mod error;
 pub mod guarantee;
+pub mod input;
 pub mod objective;
 pub mod path;
 pub mod problem;
@@ -42,7 +44,7 @@ pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
 pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use path::{JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
-pub use problem::{Boundary, Grid, Limits, Objective, Problem, TorqueSpeedLine};
+pub use problem::{Boundary, Grid, Limits, Objective, Problem, ToolLimits, TorqueSpeedLine};
 pub use profile::Profile;
 pub use robot::{Robot, Scara, ScaraParams};
 pub use robot::{UrdfOptions, UrdfRobot};

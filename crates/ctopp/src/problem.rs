@@ -26,6 +26,8 @@ pub struct Limits {
     pub torque_speed: Option<TorqueSpeedLine>,
     /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
     pub power: Option<Vec<f64>>,
+    /// Tool-space limits (robots with tool kinematics only).
+    pub tool: ToolLimits,
 }
 
 /// A motor's torque–speed line per joint: stall torque `Sᵢ` at rest, falling linearly to zero
@@ -38,6 +40,34 @@ pub struct TorqueSpeedLine {
     pub no_load_speed: Vec<f64>,
 }
 
+/// Limits on the tool's motion, for robots with tool kinematics ([`Robot::tool_motion`]): the
+/// tip origin's speed and acceleration and the tip frame's angular speed, each a norm bound.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ToolLimits {
+    /// `‖ṗ‖ ≤ v` (m/s): a cap on `b` at every grid point.
+    pub speed: Option<f64>,
+    /// `‖ω‖ ≤ w` (rad/s): a cap on `b` at every grid point.
+    pub angular_speed: Option<f64>,
+    /// `‖p̈‖ ≤ A` (m/s²): a second-order cone per interval (SOCP only).
+    pub acceleration: Option<f64>,
+}
+
+impl ToolLimits {
+    /// Each set limit with its problem-file key.
+    pub fn named(&self) -> [(&'static str, Option<f64>); 3] {
+        [
+            ("limits.tool_speed", self.speed),
+            ("limits.tool_angular_speed", self.angular_speed),
+            ("limits.tool_acceleration", self.acceleration),
+        ]
+    }
+
+    /// Whether any tool limit is set.
+    pub fn any(&self) -> bool {
+        self.named().iter().any(|(_, v)| v.is_some())
+    }
+}
+
 impl Limits {
     /// Symmetric torque limits `−τᵢ ≤ τ ≤ τᵢ`, no velocity or acceleration limits.
     pub fn symmetric(torque: &[f64]) -> Self {
@@ -48,6 +78,7 @@ impl Limits {
             acceleration: None,
             torque_speed: None,
             power: None,
+            tool: ToolLimits::default(),
         }
     }
 
@@ -119,6 +150,11 @@ impl Limits {
             check_len("limits.power", p, dof)?;
             check_positive("limits.power", p)?;
         }
+        for (field, v) in self.tool.named() {
+            if let Some(v) = v {
+                check_positive(field, &[v])?;
+            }
+        }
         Ok(())
     }
 }
@@ -182,7 +218,9 @@ impl Objective {
 /// Path speeds `ṡ` at the two ends (usually zero: start and stop at rest).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Boundary {
+    /// `ṡ` at `s = 0`.
     pub start_speed: f64,
+    /// `ṡ` at `s = 1`.
     pub end_speed: f64,
 }
 
@@ -311,13 +349,30 @@ impl Problem {
             ));
         }
         self.limits.validate(dof)?;
+        if self.limits.tool.any() {
+            let zeros = vec![0.0; dof];
+            if self.robot.tool_motion(&zeros, &zeros, &zeros).is_none() {
+                let field = self
+                    .limits
+                    .tool
+                    .named()
+                    .into_iter()
+                    .find(|(_, v)| v.is_some());
+                return Err(Error::invalid(
+                    field.map_or("limits", |(f, _)| f),
+                    "needs a robot with tool kinematics (a URDF arm or the built-in SCARA)",
+                ));
+            }
+        }
         self.objective.validate(dof)?;
         self.boundary.validate()
     }
 
     /// The problem's limits as the one list of constraints every stage loops over.
     pub fn limit_set(&self) -> LimitSet {
-        LimitSet::for_robot(&self.limits, self.robot.viscous_friction().is_some())
+        let mut set = LimitSet::for_robot(&self.limits, self.robot.viscous_friction().is_some());
+        set.push_tool_limits(&self.limits.tool, &self.robot);
+        set
     }
 
     /// Validates, samples the path on the grid and builds the rows: the input of every solver.

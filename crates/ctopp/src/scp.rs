@@ -200,9 +200,11 @@ pub struct ScpOutcome {
     /// The last accepted subproblem: linear, conservative rows for the guaranteed mode to
     /// tighten and the solution to own.
     pub problem: DiscreteProblem,
-    /// The last accepted iterate and its solver report.
+    /// The last accepted iterate.
     pub profile: Profile,
+    /// The solver's report on the last accepted iterate.
     pub report: SolverReport,
+    /// What the SCP did.
     pub scp: ScpReport,
     /// Every accepted iterate, first to last (at most [`ScpSettings::max_iterations`]).
     pub iterates: Vec<Profile>,

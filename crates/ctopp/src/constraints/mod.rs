@@ -16,6 +16,9 @@
 
 mod acceleration;
 mod power;
+mod tool_acceleration;
+mod tool_angular_speed;
+mod tool_speed;
 mod torque;
 mod torque_speed;
 mod velocity;
@@ -26,13 +29,17 @@ use std::sync::Arc;
 
 pub use acceleration::JointAcceleration;
 pub use power::Power;
+pub use tool_acceleration::ToolAcceleration;
+pub use tool_angular_speed::ToolAngularSpeed;
+pub use tool_speed::ToolSpeed;
 pub use torque::JointTorque;
 pub use torque_speed::TorqueSpeed;
 pub use velocity::JointVelocity;
 pub use viscous_torque::ViscousTorque;
 
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
-use crate::problem::{Boundary, Limits};
+use crate::problem::{Boundary, Limits, ToolLimits};
+use crate::robot::Robot;
 use crate::samples::PathSamples;
 
 /// Coefficients below this size (relative to the row's scale) are treated as zero.
@@ -276,6 +283,19 @@ impl LimitSet {
         set
     }
 
+    /// The registration of the tool-space kinds `tool` asks for, on `robot`'s tool.
+    pub fn push_tool_limits(&mut self, tool: &ToolLimits, robot: &Arc<dyn Robot>) {
+        if let Some(v) = tool.speed {
+            self.push(Arc::new(ToolSpeed::new(robot.clone(), v)));
+        }
+        if let Some(w) = tool.angular_speed {
+            self.push(Arc::new(ToolAngularSpeed::new(robot.clone(), w)));
+        }
+        if let Some(a) = tool.acceleration {
+            self.push(Arc::new(ToolAcceleration::new(robot.clone(), a)));
+        }
+    }
+
     /// Adds a constraint.
     pub fn push(&mut self, constraint: Arc<dyn Constraint>) {
         self.items.push(constraint);
@@ -366,9 +386,10 @@ impl Constraints {
         reference: Option<&[f64]>,
     ) -> Result<Self> {
         let intervals = samples.intervals();
-        let mut rows = Vec::with_capacity(intervals * 2 * samples.dof);
+        let mut rows = Vec::new();
         let mut row_start = Vec::with_capacity(intervals + 1);
         let (mut cones, mut cone_start) = (Vec::new(), Vec::with_capacity(intervals + 1));
+        let with_cones: Vec<bool> = set.iter().map(|c| c.has_cones()).collect();
         for k in 0..intervals {
             row_start.push(rows.len());
             cone_start.push(cones.len());
@@ -376,9 +397,15 @@ impl Constraints {
                 let before = rows.len();
                 c.rows(samples, k, reference, &mut rows)?;
                 keep_speed_dependent(&mut rows, before, source, c.as_ref(), samples.s_mid[k])?;
-                let before = cones.len();
-                c.cones(samples, k, &mut cones)?;
-                cones[before..].iter_mut().for_each(|r| r.source = source);
+                if with_cones[source] {
+                    let before = cones.len();
+                    c.cones(samples, k, &mut cones)?;
+                    cones[before..].iter_mut().for_each(|r| r.source = source);
+                }
+            }
+            if k == 0 {
+                // every interval has about as many rows as the first: allocate once
+                rows.reserve(rows.len() * intervals);
             }
         }
         row_start.push(rows.len());
@@ -498,6 +525,26 @@ impl Constraints {
         }
         for (k, cap) in backoff.b_cap.iter().enumerate() {
             out.b_max[k] = out.b_max[k].min(cap * (1.0 - 0.5 * tolerance));
+        }
+        out
+    }
+
+    /// A copy with the rows of `kind` and `component` widened by `factor` about their centre,
+    /// and every speed cap by `caps` (a what-if of the infeasibility diagnosis: "would this
+    /// limit, raised alone, make the problem feasible?").
+    pub fn widened(&self, rows: Option<(LimitKind, usize)>, factor: f64, caps: f64) -> Constraints {
+        let mut out = self.clone();
+        for r in &mut out.rows {
+            if rows == Some((r.kind, r.component)) {
+                let grow = 0.5 * (factor - 1.0) * (r.hi - r.lo);
+                if grow.is_finite() {
+                    r.lo -= grow;
+                    r.hi += grow;
+                }
+            }
+        }
+        for b in &mut out.b_max {
+            *b *= caps;
         }
         out
     }

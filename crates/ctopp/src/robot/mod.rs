@@ -15,20 +15,26 @@ mod urdf;
 pub use scara::{Scara, ScaraParams};
 pub use urdf::{UrdfOptions, UrdfRobot};
 
-use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix4, UnitQuaternion, Vector3, Vector4};
+
+use crate::path::PoseSample;
 
 /// Whether a joint rotates (units rad, N·m) or slides (m, N).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JointKind {
+    /// Rotates (rad, N·m).
     Revolute,
+    /// Slides (m, N).
     Prismatic,
 }
 
 /// A joint's name, kind and the limits its model carries (any may be absent).
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointInfo {
+    /// The joint's name in the model.
     pub name: String,
+    /// Revolute or prismatic.
     pub kind: JointKind,
     /// Position range `(lower, upper)`.
     pub position: Option<(f64, f64)>,
@@ -139,17 +145,53 @@ pub trait Robot: Send + Sync {
     fn tool_kinematics(&self) -> Option<&dyn ToolKinematics> {
         None
     }
+
+    /// Tool pose and its `s`-derivatives at a path point `(q, q', q'')`: position, `p'`, `p''`,
+    /// orientation, angular velocity per unit `s` `ω'` and `ω''` (base frame), for robots with
+    /// tool kinematics (tool-space limits and outputs). The default uses
+    /// [`Robot::tool_kinematics`] (position + yaw, the tool turning about the base z axis).
+    fn tool_motion(&self, q: &[f64], dq: &[f64], ddq: &[f64]) -> Option<PoseSample> {
+        let kin = self.tool_kinematics()?;
+        let (q, dq, ddq) = (
+            Vector4::from_column_slice(q),
+            Vector4::from_column_slice(dq),
+            Vector4::from_column_slice(ddq),
+        );
+        let pose = kin.forward_kinematics(&q);
+        let jac = kin.jacobian(&q);
+        let d = jac * dq;
+        let dd = jac * ddq + kin.jacobian_dot_qdot(&q, &dq);
+        Some(PoseSample {
+            position: pose.xyz(),
+            rotation: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), pose[3]),
+            dp: d.xyz(),
+            ddp: dd.xyz(),
+            omega: Vector3::z() * d[3],
+            domega: Vector3::z() * dd[3],
+        })
+    }
 }
 
 /// Mutable views of the three path coefficient vectors at one path point.
 pub struct PathCoefficients<'a> {
+    /// Coefficient of `s̈`: `M q'`.
     pub m: &'a mut [f64],
+    /// Coefficient of `ṡ²`: `M q'' + C(q, q') q'`.
     pub c: &'a mut [f64],
+    /// Speed-independent load: gravity and Coulomb friction.
     pub g: &'a mut [f64],
 }
 
 /// A tool pose in position + yaw: `(x, y, z, yaw)`.
 pub type ToolPose = Vector4<f64>;
+
+/// Why inverse kinematics has no solution for a pose (which limit of the workspace it leaves).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{why}")]
+pub struct OutOfReach {
+    /// The workspace bound the pose violates, with the numbers.
+    pub why: String,
+}
 
 /// Kinematics of a 4-DOF robot whose task is tool position and yaw (a SCARA): FK, IK,
 /// the task Jacobian and `J̇ q̇`, used to map a tool path to a joint path (SPEC §3).
@@ -160,8 +202,8 @@ pub trait ToolKinematics: Send + Sync {
     fn jacobian(&self, q: &Vector4<f64>) -> Matrix4<f64>;
     /// `J̇(q, q̇) q̇`, the velocity-product term of the task acceleration.
     fn jacobian_dot_qdot(&self, q: &Vector4<f64>, qd: &Vector4<f64>) -> Vector4<f64>;
-    /// Joint position reaching `pose`; errors (as text) say why a pose is unreachable.
-    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, String>;
+    /// Joint position reaching `pose`; the error says why a pose is unreachable.
+    fn inverse_kinematics(&self, pose: &ToolPose) -> std::result::Result<Vector4<f64>, OutOfReach>;
     /// A measure in `[0, 1]` of distance from singularity at `q` (0 = singular).
     fn manipulability(&self, q: &Vector4<f64>) -> f64;
     /// The periodic joints, whose values may be shifted by 2π without changing the pose.

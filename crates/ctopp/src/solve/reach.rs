@@ -19,7 +19,7 @@
 //! where the one-step map `x ↦ max y` is non-decreasing. Alongside it the forward pass carries
 //! an upper bound `ū_k` on every feasible `b_k` (`ū_{k+1}` = max `y` over `x ∈ [lo_k, ū_k]`),
 //! from which a lower bound on the optimal time follows (per interval, the largest
-//! `√b_k + √b_{k+1}` any feasible profile can have there; see [`lower_bound`]): the report's
+//! `√b_k + √b_{k+1}` any feasible profile can have there; see `lower_bound`): the report's
 //! certificate is the gap between the two (zero where the map is monotone).
 
 mod diagnose;
@@ -29,7 +29,7 @@ use std::time::Instant;
 use super::{Certificate, SolveStatus, Solver, SolverReport};
 use crate::constraints::{Constraints, Row};
 use crate::discrete::DiscreteProblem;
-use crate::error::{Error, InfeasibleAt, LimitKind, Result};
+use crate::error::{Error, InfeasibleAt, LimitKind, Result, Stage};
 use crate::profile::Profile;
 
 /// Relative relaxation of every constraint in the backward pass.
@@ -58,21 +58,18 @@ enum Origin {
 }
 
 impl HalfPlane {
-    /// Loosens the half-plane by the relative amount `eps` (valid for `x, y ≥ 0`).
-    fn relaxed(self, eps: f64) -> Self {
-        HalfPlane {
-            nx: self.nx - eps * self.nx.abs(),
-            ny: self.ny - eps * self.ny.abs(),
-            r: self.r + eps * self.r.abs(),
-            ..self
-        }
+    /// The plane `p` tagged with `origin`.
+    fn tagged([nx, ny, r]: Plane, origin: Origin) -> Self {
+        HalfPlane { nx, ny, r, origin }
     }
 }
 
 /// A closed interval `[lo, hi]`; empty when `lo > hi`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Interval {
+    /// Lower end.
     pub lo: f64,
+    /// Upper end.
     pub hi: f64,
 }
 
@@ -103,18 +100,10 @@ impl Scratch {
         self.planes.clear();
         let half_inv = 0.5 / cons.ds()[k];
         for (index, row) in cons.interval_rows(k).iter().enumerate() {
-            let (p, q) = row_in_xy(row, half_inv);
-            for (upper, sign, bound) in [(true, 1.0, row.hi), (false, -1.0, -row.lo)] {
-                if bound.is_finite() {
-                    let origin = Origin::Row { index, upper };
-                    let plane = HalfPlane {
-                        nx: sign * p,
-                        ny: sign * q,
-                        r: bound,
-                        origin,
-                    };
-                    self.planes.push(plane.relaxed(eps));
-                }
+            for (upper, plane) in row_planes(row, half_inv) {
+                let origin = Origin::Row { index, upper };
+                self.planes
+                    .push(HalfPlane::tagged(loosen(plane, eps), origin));
             }
         }
         let origin = Origin::SpeedBox;
@@ -153,6 +142,16 @@ impl Scratch {
             });
         }
     }
+}
+
+/// The row's half-planes `±(p x + q y) ≤ ±bound` for its finite bounds, tagged upper (`hi`)
+/// or lower (`lo`), unrelaxed.
+fn row_planes(row: &Row, half_inv: f64) -> impl Iterator<Item = (bool, Plane)> {
+    let (p, q) = row_in_xy(row, half_inv);
+    [(true, 1.0, row.hi), (false, -1.0, -row.lo)]
+        .into_iter()
+        .filter(|(_, _, bound)| bound.is_finite())
+        .map(move |(upper, sign, bound)| (upper, [sign * p, sign * q, bound]))
 }
 
 /// Coefficients `(p, q)` of a row as `p x + q y` (`half_inv = 1/(2Δs)`).
@@ -296,12 +295,8 @@ impl Planes {
             out.lower.push(out.planes.len());
             uppers.clear();
             for row in cons.interval_rows(k) {
-                let (p, q) = row_in_xy(row, half_inv);
-                for (sign, bound) in [(1.0, row.hi), (-1.0, -row.lo)] {
-                    if !bound.is_finite() {
-                        continue;
-                    }
-                    let plane = loosen([sign * p, sign * q, bound], eps);
+                for (_, plane) in row_planes(row, half_inv) {
+                    let plane = loosen(plane, eps);
                     if plane[1] < 0.0 {
                         out.planes.push(plane);
                     } else if plane[1] > 0.0 {
@@ -473,8 +468,28 @@ pub fn controllable_sets(cons: &Constraints) -> Result<Vec<Interval>> {
     backward(cons, &Planes::new(cons))
 }
 
-/// The backward pass over prebuilt planes.
+/// The backward pass over prebuilt planes, with an empty set explained by [`diagnose`].
 fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
+    match sweep(cons, planes) {
+        Ok(sets) => {
+            check_start(cons, &sets)?;
+            Ok(sets)
+        }
+        Err(Stop::Empty { k, next }) => Err(Error::Infeasible(diagnose::explain(cons, k, next))),
+        Err(Stop::Unbounded { k }) => Err(unbounded_speed(cons, k)),
+    }
+}
+
+/// Why the backward sweep stopped.
+enum Stop {
+    /// `K_k` is empty although `K_{k+1} = next` is not.
+    Empty { k: usize, next: Interval },
+    /// Nothing bounds the speed on interval k.
+    Unbounded { k: usize },
+}
+
+/// The controllable sets `K_0 … K_N` (without the start-speed check), or where they stop.
+fn sweep(cons: &Constraints, planes: &Planes) -> std::result::Result<Vec<Interval>, Stop> {
     let n = cons.intervals();
     let mut sets = vec![Interval { lo: 0.0, hi: 0.0 }; n + 1];
     sets[n] = Interval {
@@ -484,18 +499,29 @@ fn backward(cons: &Constraints, planes: &Planes) -> Result<Vec<Interval>> {
     for k in (0..n).rev() {
         let set = planes.project_x(k, sets[k + 1]);
         if set.is_empty() {
-            return Err(Error::Infeasible(diagnose::empty_set(cons, k, sets[k + 1])));
+            return Err(Stop::Empty {
+                k,
+                next: sets[k + 1],
+            });
         }
         if !set.hi.is_finite() {
-            return Err(unbounded_speed(cons, k));
+            return Err(Stop::Unbounded { k });
         }
         sets[k] = Interval {
             lo: set.lo.max(0.0),
             hi: set.hi,
         };
     }
-    check_start(cons, &sets)?;
     Ok(sets)
+}
+
+/// Whether `cons` has a feasible profile: every controllable set non-empty and the start
+/// speed inside `K_0` (no diagnosis: the diagnosis itself asks this).
+fn feasible(cons: &Constraints) -> bool {
+    match sweep(cons, &Planes::new(cons)) {
+        Ok(sets) => check_start(cons, &sets).is_ok(),
+        Err(_) => false,
+    }
 }
 
 /// The greedy forward pass: the profile and the upper bounds `ū_k` on any feasible `b_k`.
@@ -529,13 +555,12 @@ fn greedy_step(
     next: Interval,
 ) -> Result<f64> {
     if range.is_empty() && range.lo - range.hi > 1e-9 * (1.0 + next.hi) {
-        return Err(Error::SolverFailed {
-            solver: "reachability".into(),
-            status: format!(
-                "forward pass: no admissible speed at s = {} from b = {x} (step range [{}, {}]); please report this problem",
+        return Err(Error::Numerical {
+            stage: Stage::Reachability,
+            why: format!(
+                "no admissible speed at s = {} from b = {x} (step range [{}, {}]); please report this problem",
                 cons.s()[k + 1], range.lo, range.hi
             ),
-            iterations: 0,
         });
     }
     Ok(range.hi.min(next.hi).max(next.lo))
@@ -607,7 +632,7 @@ fn unbounded_speed(cons: &Constraints, k: usize) -> Error {
     Error::invalid(
         "path",
         format!(
-            "no limit bounds the speed between s = {:.6} and s = {:.6}: the path does not move there (every joint's q' and q'' vanish); remove the standstill from the path",
+            "no limit bounds the speed between s = {:.6} and s = {:.6}: the path's joint derivatives q', q'' there are below 1e-12 of the limits, so no speed can be derived from them — a standstill, or a path too short for the limits' scale (a line of 1e-11 m, waypoints 1e-12 apart); remove the standstill or make the path longer",
             cons.s()[k],
             cons.s()[k + 1]
         ),
@@ -635,16 +660,16 @@ impl Solver for Reachability {
 
     fn check(&self, problem: &DiscreteProblem) -> Result<()> {
         if !problem.problem().objective.is_time_only() {
-            return Err(Error::invalid(
-                "solver",
-                "the reachability solver minimises time only; use the SOCP (or auto) for energy or torque-variation weights",
-            ));
+            return Err(Error::Unsupported {
+                solver: self.name(),
+                why: "it minimises time only; use the SOCP (or auto) for energy or torque-variation weights".into(),
+            });
         }
         if problem.constraints().has_cones() {
-            return Err(Error::invalid(
-                "solver",
-                "the reachability solver takes linear rows only, and this problem has second-order-cone limits; use the SOCP (or auto)",
-            ));
+            return Err(Error::Unsupported {
+                solver: self.name(),
+                why: "it takes linear rows only, and this problem has second-order-cone limits; use the SOCP (or auto)".into(),
+            });
         }
         Ok(())
     }
