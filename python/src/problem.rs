@@ -490,6 +490,8 @@ fn build_limits(
                     torque_max: hi.clone(),
                     velocity: None,
                     acceleration: None,
+                    torque_speed: None,
+                    power: None,
                     tool: ctopp::ToolLimits::default(),
                 }
             }
