@@ -181,9 +181,12 @@ impl Context<'_> {
     fn check_samples(&self, sol: &Solution, tr: &Trajectory, backoff: &mut Backoff) {
         let p = sol.profile();
         let intervals = p.intervals();
+        let mut values = Vec::new();
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
-            self.record(backoff, p, k, &tr.state(j));
+            let state = tr.state(j);
+            self.limits().values_into(&state, &mut values);
+            self.record(backoff, p, k, &state, &values);
         }
     }
 
@@ -196,6 +199,7 @@ impl Context<'_> {
         let n = samples.dof;
         let intervals = p.intervals();
         let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut values = Vec::new();
         for k in 0..=intervals {
             let (q, dq, ddq) = (samples.q.at(k), samples.dq.at(k), samples.ddq.at(k));
             let b = p.b()[k];
@@ -219,18 +223,25 @@ impl Context<'_> {
                     qdd: &qdd,
                     tau: &tau,
                 };
-                self.record(backoff, p, side, &state);
-                ratios.observe(self.limits(), &state);
+                self.limits().values_into(&state, &mut values);
+                self.record(backoff, p, side, &state, &values);
+                ratios.observe_values(self.limits(), &values);
             }
         }
         ratios
     }
 
-    /// Adds what `state`, a point of interval k, needs taken off to `backoff`: for each kind
-    /// as its [`Tightening`] says.
-    fn record(&self, backoff: &mut Backoff, p: &Profile, k: usize, state: &State<'_>) {
+    /// Adds what `state`, a point of interval k with the limited `values` there, needs taken
+    /// off to `backoff`: for each kind as its [`Tightening`] says.
+    fn record(
+        &self,
+        backoff: &mut Backoff,
+        p: &Profile,
+        k: usize,
+        state: &State<'_>,
+        values: &[Vec<f64>],
+    ) {
         let (limits, rows) = (self.limits(), self.rows());
-        let values = limits.values(state);
         let (a, b_mid) = (p.a()[k], p.b_mid(k));
         for index in rows.interval_row_range(k) {
             let r = &rows.rows()[index];

@@ -191,8 +191,10 @@ impl Trajectory {
     /// Largest use of each limit of `limits` over the samples (1 = on the limit).
     pub fn limit_ratios(&self, limits: &LimitSet) -> LimitRatios {
         let mut ratios = LimitRatios::zeros(limits);
+        let mut values = Vec::new();
         for j in 0..self.len() {
-            ratios.observe(limits, &self.state(j));
+            limits.values_into(&self.state(j), &mut values);
+            ratios.observe_values(limits, &values);
         }
         ratios
     }
@@ -219,9 +221,14 @@ impl LimitRatios {
 
     /// Raises the maxima by the ratios at `state`.
     pub fn observe(&mut self, limits: &LimitSet, state: &State<'_>) {
-        for ((_, max), ratios) in self.entries.iter_mut().zip(limits.ratios(state)) {
-            for (m, r) in max.iter_mut().zip(ratios) {
-                *m = m.max(r);
+        self.observe_values(limits, &limits.values(state));
+    }
+
+    /// Raises the maxima by the ratios of `values` ([`LimitSet::values`] at some state).
+    pub fn observe_values(&mut self, limits: &LimitSet, values: &[Vec<f64>]) {
+        for (((_, max), c), values) in self.entries.iter_mut().zip(limits.iter()).zip(values) {
+            for (i, (m, v)) in max.iter_mut().zip(values).enumerate() {
+                *m = m.max(c.ratio(*v, i));
             }
         }
     }

@@ -299,14 +299,18 @@ impl LimitSet {
 
     /// The limited values of every constraint at `state`, one vector per constraint.
     pub fn values(&self, state: &State<'_>) -> Vec<Vec<f64>> {
-        self.items
-            .iter()
-            .map(|c| {
-                let mut v = vec![0.0; c.components()];
-                c.values(state, &mut v);
-                v
-            })
-            .collect()
+        let mut out = Vec::new();
+        self.values_into(state, &mut out);
+        out
+    }
+
+    /// [`LimitSet::values`] into `out`, reusing its buffers (no allocation after the first).
+    pub fn values_into(&self, state: &State<'_>, out: &mut Vec<Vec<f64>>) {
+        out.resize_with(self.items.len(), Vec::new);
+        for (c, v) in self.items.iter().zip(out.iter_mut()) {
+            v.resize(c.components(), 0.0);
+            c.values(state, v);
+        }
     }
 }
 
