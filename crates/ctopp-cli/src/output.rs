@@ -1,13 +1,19 @@
 //! Output files: `trajectory.csv`, `profile.csv`, `summary.json` and the plots, written into a
-//! temporary folder beside the target and renamed into place only once all are complete.
+//! staging folder on the target's file system and moved into place only once all are complete.
+//!
+//! The staging folder is registered so that SIGINT/SIGTERM/SIGHUP remove it
+//! ([`install_signal_cleanup`]); no input file is ever overwritten ([`check_inputs_safe`]); files
+//! of an earlier run that this run did not write again are removed ([`Written::removed`]).
 
+use std::borrow::Cow;
 use std::fs;
-use std::io::Write;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, PoisonError};
 
 use anyhow::{anyhow, Context, Result};
 use ctopp::simulate::{Controller, SimulationReport};
-use ctopp::{LimitKind, LimitRatios, Problem, Solution, Trajectory};
+use ctopp::{JointSeries, LimitKind, LimitRatios, Problem, Solution, Trajectory};
 use serde::Serialize;
 
 use crate::plots;
@@ -23,6 +29,8 @@ pub struct Summary {
     pub objective_weights: Weights,
     pub status: String,
     pub solver: String,
+    /// Why this solver ran (the `auto` choice explained; see [`solver_reason`]).
+    pub solver_reason: String,
     pub iterations: u32,
     pub certificate: Option<ctopp::solve::Certificate>,
     pub solve_time_ms: f64,
@@ -162,6 +170,8 @@ pub struct LimitsUsed {
     pub torque_max: Vec<f64>,
     pub velocity: Option<Vec<f64>>,
     pub acceleration: Option<Vec<f64>>,
+    /// Tool-space limits (`null` where not set).
+    pub tool: ctopp::ToolLimits,
     /// Where each kind of limit came from: the problem file or the robot model.
     pub sources: std::collections::BTreeMap<String, String>,
 }
@@ -190,6 +200,7 @@ impl Summary {
             },
             status: report.status.to_string(),
             solver: report.solver.to_string(),
+            solver_reason: String::new(),
             iterations: report.iterations,
             certificate: report.certificate,
             solve_time_ms: report.solve_time.as_secs_f64() * 1e3,
@@ -208,6 +219,7 @@ impl Summary {
                 torque_max: l.torque_max.clone(),
                 velocity: l.velocity.clone(),
                 acceleration: l.acceleration.clone(),
+                tool: l.tool,
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,
@@ -232,8 +244,15 @@ fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
 
 /// `t,s,sd,sdd,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun`, one row per sample.
 pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    write_trajectory_csv(tr, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// [`trajectory_csv`] streamed into `to` (the file can be far larger than the samples).
+pub fn write_trajectory_csv(tr: &Trajectory, to: impl Write) -> Result<()> {
     let n = tr.dof;
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut w = csv::Writer::from_writer(to);
     let mut header: Vec<String> = ["t", "s", "sd", "sdd"].map(String::from).to_vec();
     for prefix in ["q", "qd", "qdd", "tau"] {
         header.extend((1..=n).map(|i| format!("{prefix}{i}")));
@@ -252,8 +271,71 @@ pub fn trajectory_csv(tr: &Trajectory) -> Result<Vec<u8>> {
         }
         w.write_record(&row)?;
     }
-    w.into_inner()
-        .map_err(|e| anyhow!("writing trajectory.csv: {e}"))
+    w.flush()?;
+    Ok(())
+}
+
+/// The tool's pose and speeds at one trajectory sample.
+#[derive(Debug, Clone, Copy)]
+pub struct ToolRecord {
+    /// Tip position (m, base frame).
+    pub position: [f64; 3],
+    /// Tip orientation as a unit quaternion `(w, x, y, z)`.
+    pub quaternion: [f64; 4],
+    /// `‖ṗ‖` (m/s).
+    pub speed: f64,
+    /// `‖ω‖` (rad/s).
+    pub angular_speed: f64,
+    /// `‖p̈‖` (m/s²).
+    pub acceleration: f64,
+}
+
+/// The tool motion at every trajectory sample, for robots with tool kinematics: the robot's
+/// [`ctopp::Robot::tool_motion`] at `(q, q̇, q̈)` gives `(p, ṗ, p̈, ω, ω̇)` directly.
+pub fn tool_samples(problem: &Problem, tr: &Trajectory) -> Option<Vec<ToolRecord>> {
+    (0..tr.len())
+        .map(|j| {
+            let m = problem
+                .robot
+                .tool_motion(tr.q.at(j), tr.qd.at(j), tr.qdd.at(j))?;
+            let q = m.rotation.quaternion();
+            Some(ToolRecord {
+                position: m.position.into(),
+                quaternion: [q.w, q.i, q.j, q.k],
+                speed: m.dp.norm(),
+                angular_speed: m.omega.norm(),
+                acceleration: m.ddp.norm(),
+            })
+        })
+        .collect()
+}
+
+/// `t,x,y,z,qw,qx,qy,qz,speed,angular_speed,acceleration`: the tip pose (base frame, unit
+/// quaternion) and its linear speed, angular speed and linear acceleration magnitude.
+pub fn tool_csv(tr: &Trajectory, tool: &[ToolRecord]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "t",
+        "x",
+        "y",
+        "z",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "speed",
+        "angular_speed",
+        "acceleration",
+    ])?;
+    for (t, r) in tr.t.iter().zip(tool) {
+        let values = [*t]
+            .into_iter()
+            .chain(r.position)
+            .chain(r.quaternion)
+            .chain([r.speed, r.angular_speed, r.acceleration]);
+        w.write_record(values.map(|v| v.to_string()))?;
+    }
+    w.into_inner().map_err(|e| anyhow!("writing tool.csv: {e}"))
 }
 
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
@@ -278,6 +360,28 @@ pub fn profile_csv(solution: &Solution) -> Result<Vec<u8>> {
         .map_err(|e| anyhow!("writing profile.csv: {e}"))
 }
 
+/// Every file name ctopp writes into an output folder (and the only ones it ever removes).
+pub const OUTPUT_NAMES: &[&str] = &[
+    "trajectory.csv",
+    "profile.csv",
+    "summary.json",
+    "tracking.csv",
+    "tool.csv",
+    "joints.svg",
+    "joints.png",
+    "torques.svg",
+    "torques.png",
+    "phase.svg",
+    "phase.png",
+    "tool.svg",
+    "tool.png",
+    "tracking.svg",
+    "tracking.png",
+];
+
+/// Plots draw at most this many samples (a thinned copy of a longer trajectory).
+pub const MAX_PLOT_SAMPLES: usize = 20_000;
+
 /// Fails early, before any solving, if `dir` cannot be created or written.
 pub fn check_writable(dir: &Path) -> Result<()> {
     let parent = staging_parent(dir);
@@ -295,6 +399,44 @@ pub fn check_writable(dir: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Refuses an output folder in which a file ctopp writes is one of the run's inputs (the
+/// problem file, the URDF, the path CSV), before anything is solved or written.
+pub fn check_inputs_safe(dir: &Path, inputs: &[PathBuf]) -> Result<()> {
+    for name in OUTPUT_NAMES {
+        let target = dir.join(name);
+        if let Some(input) = inputs.iter().find(|i| same_file(i, &target)) {
+            return Err(anyhow!(
+                "the output folder {} holds the input file {} as `{name}`, which this run would overwrite; choose another folder with --out, or rename the input",
+                dir.display(),
+                input.display()
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// True when both paths exist and name the same file (through links, `..` and the like).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (fs::canonicalize(a), fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) if x == y => true,
+        _ => same_inode(a, b),
+    }
+}
+
+#[cfg(unix)]
+fn same_inode(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (fs::metadata(a), fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_inode(_: &Path, _: &Path) -> bool {
+    false
+}
+
 fn unwritable(dir: &Path, e: &dyn std::fmt::Display) -> anyhow::Error {
     anyhow!(
         "cannot write the output folder {}: {e}. Choose a writable location with --out DIR.",
@@ -302,8 +444,13 @@ fn unwritable(dir: &Path, e: &dyn std::fmt::Display) -> anyhow::Error {
     )
 }
 
-/// The existing folder the staging area goes into (the target's nearest existing ancestor).
+/// The existing folder the staging area goes into: the target itself when it exists (so the
+/// final moves never cross a file system, even when the target is a mount point or a link to
+/// another device), else the target's nearest existing ancestor.
 fn staging_parent(dir: &Path) -> PathBuf {
+    if dir.is_dir() {
+        return dir.to_path_buf();
+    }
     let mut p = dir.parent().map(Path::to_path_buf).unwrap_or_default();
     if p.as_os_str().is_empty() {
         p = PathBuf::from(".");
@@ -317,6 +464,101 @@ fn staging_parent(dir: &Path) -> PathBuf {
     p
 }
 
+/// Staging folders that exist right now, removed by the signal handler.
+static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+/// On SIGINT, SIGTERM or SIGHUP: remove every registered staging folder, say so, and exit
+/// with 128 + the signal number. A move into place holds the registry, so the handler waits
+/// for it: the target then has either all the new files or none.
+pub fn install_signal_cleanup() -> Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
+        .context("installing the signal handler")?;
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            let staged = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+            let mut removed = Vec::new();
+            for dir in staged.iter() {
+                if fs::remove_dir_all(dir).is_ok() {
+                    removed.push(dir.display().to_string());
+                }
+            }
+            let what = if removed.is_empty() {
+                "no unfinished output is left behind".to_string()
+            } else {
+                format!(
+                    "removed the unfinished output {}: nothing is left behind",
+                    removed.join(", ")
+                )
+            };
+            let _ = writeln!(
+                std::io::stderr(),
+                "ctopp: stopped by signal {signal}; {what}"
+            );
+            std::process::exit(128 + signal);
+        }
+    });
+    Ok(())
+}
+
+/// A registered staging folder; dropping it (on an error) removes it.
+struct Staging {
+    dir: Option<tempfile::TempDir>,
+    path: PathBuf,
+}
+
+impl Staging {
+    fn new(target: &Path) -> Result<Self> {
+        let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+        let dir = tempfile::Builder::new()
+            .prefix(".ctopp-out-")
+            .tempdir_in(staging_parent(target))
+            .map_err(|e| unwritable(target, &e.kind()))?;
+        let path = dir.path().to_path_buf();
+        registry.push(path.clone());
+        Ok(Staging {
+            dir: Some(dir),
+            path,
+        })
+    }
+
+    /// Moves `names` into `target` (holding the registry, see [`install_signal_cleanup`]),
+    /// then removes the staging folder.
+    fn commit(mut self, target: &Path, names: &[String]) -> Result<()> {
+        let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+        fs::create_dir_all(target).map_err(|e| unwritable(target, &e))?;
+        for name in names {
+            move_file(&self.path.join(name), &target.join(name))
+                .map_err(|e| unwritable(target, &e))?;
+        }
+        registry.retain(|p| p != &self.path);
+        drop(self.dir.take());
+        Ok(())
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        if let Some(dir) = self.dir.take() {
+            let mut registry = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
+            registry.retain(|p| p != &self.path);
+            drop(dir);
+        }
+    }
+}
+
+/// Renames `from` to `to`, copying (then removing `from`) when they are on different file
+/// systems (`EXDEV`).
+pub fn move_file(from: &Path, to: &Path) -> std::io::Result<()> {
+    match fs::rename(from, to) {
+        Err(e) if e.kind() == std::io::ErrorKind::CrossesDevices => {
+            fs::copy(from, to)?;
+            fs::remove_file(from)
+        }
+        other => other,
+    }
+}
+
 /// Everything a run writes.
 pub struct Outputs<'a> {
     pub problem: &'a Problem,
@@ -326,50 +568,150 @@ pub struct Outputs<'a> {
     pub plots: bool,
     /// Simulation checks to write (`tracking.csv`, `tracking.svg/png`); empty for none.
     pub simulations: &'a [SimulationReport],
+    /// The run's input files, never removed as stale outputs.
+    pub inputs: &'a [PathBuf],
 }
 
-/// Writes all files into a staging folder, then renames each into `dir`. Returns the names.
-pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Vec<String>> {
-    let staging = tempfile::Builder::new()
-        .prefix(".ctopp-out-")
-        .tempdir_in(staging_parent(dir))
-        .map_err(|e| unwritable(dir, &e.kind()))?;
-    let stage = staging.path();
+/// What [`write_all`] did.
+pub struct Written {
+    /// Files written, in order.
+    pub names: Vec<String>,
+    /// Files of an earlier run in the folder that this run did not write again (stale plots
+    /// after `--no-plots`, `tracking.*` after a `solve`), removed.
+    pub removed: Vec<String>,
+}
+
+/// Writes all files into a staging folder, then moves each into `dir` and removes the
+/// outputs of an earlier run that this run did not write.
+pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Written> {
+    let staging = Staging::new(dir)?;
+    let stage = staging.path.clone();
     let mut names = Vec::new();
-    let mut put = |name: &str, bytes: &[u8]| -> Result<()> {
-        let mut f =
-            fs::File::create(stage.join(name)).with_context(|| format!("writing {name}"))?;
-        f.write_all(bytes)
+    let mut put = |name: &str, write: &dyn Fn(&mut dyn Write) -> Result<()>| -> Result<()> {
+        let path = stage.join(name);
+        let file = fs::File::create(&path).with_context(|| format!("writing {name}"))?;
+        let mut w = BufWriter::new(file);
+        write(&mut w)
+            .and_then(|()| Ok(w.flush()?))
             .with_context(|| format!("writing {name}"))?;
         names.push(name.to_string());
         Ok(())
     };
-    put("trajectory.csv", &trajectory_csv(out.trajectory)?)?;
-    put("profile.csv", &profile_csv(out.solution)?)?;
-    put(
-        "summary.json",
-        serde_json::to_string_pretty(out.summary)?.as_bytes(),
-    )?;
+    put("trajectory.csv", &|w| {
+        write_trajectory_csv(out.trajectory, w)
+    })?;
+    put("profile.csv", &|w| {
+        Ok(w.write_all(&profile_csv(out.solution)?)?)
+    })?;
+    put("summary.json", &|w| {
+        Ok(serde_json::to_writer_pretty(w, out.summary)?)
+    })?;
     if !out.simulations.is_empty() {
-        put("tracking.csv", &tracking_csv(out.simulations)?)?;
+        put("tracking.csv", &|w| {
+            Ok(w.write_all(&tracking_csv(out.simulations)?)?)
+        })?;
+    }
+    if let Some(tool) = tool_samples(out.problem, out.trajectory) {
+        put("tool.csv", &|w| {
+            Ok(w.write_all(&tool_csv(out.trajectory, &tool)?)?)
+        })?;
     }
     if out.plots {
-        match plots::write_all(
-            stage,
-            out.problem,
-            out.solution,
-            out.trajectory,
-            out.simulations,
-        ) {
+        let shown = thinned(out.trajectory, MAX_PLOT_SAMPLES);
+        match plots::write_all(&stage, out.problem, out.solution, &shown, out.simulations) {
             Ok(plot_names) => names.extend(plot_names),
             Err(e) => eprintln!("warning: plots skipped ({e}); the data files are complete"),
         }
     }
-    fs::create_dir_all(dir).map_err(|e| unwritable(dir, &e))?;
-    for name in &names {
-        fs::rename(stage.join(name), dir.join(name)).map_err(|e| unwritable(dir, &e))?;
+    staging.commit(dir, &names)?;
+    let removed = remove_stale(dir, &names, out.inputs);
+    Ok(Written { names, removed })
+}
+
+/// Removes ctopp's own output names in `dir` that this run did not write (never an input).
+fn remove_stale(dir: &Path, written: &[String], inputs: &[PathBuf]) -> Vec<String> {
+    OUTPUT_NAMES
+        .iter()
+        .filter(|name| !written.iter().any(|w| w == *name))
+        .filter(|name| {
+            let path = dir.join(name);
+            path.is_file()
+                && !inputs.iter().any(|i| same_file(i, &path))
+                && fs::remove_file(&path).is_ok()
+        })
+        .map(|name| name.to_string())
+        .collect()
+}
+
+/// The trajectory itself, or every k-th sample (and the last) when it has more than `max`.
+fn thinned(tr: &Trajectory, max: usize) -> Cow<'_, Trajectory> {
+    if tr.len() <= max {
+        return Cow::Borrowed(tr);
     }
-    Ok(names)
+    let stride = tr.len().div_ceil(max);
+    let mut keep: Vec<usize> = (0..tr.len()).step_by(stride).collect();
+    if keep.last() != Some(&(tr.len() - 1)) {
+        keep.push(tr.len() - 1);
+    }
+    let n = tr.dof;
+    let pick = |v: &[f64]| keep.iter().map(|&j| v[j]).collect::<Vec<_>>();
+    let rows = |v: &JointSeries| {
+        let mut out = JointSeries::with_capacity(keep.len(), n);
+        keep.iter().for_each(|&j| out.push(v.at(j)));
+        out
+    };
+    Cow::Owned(Trajectory {
+        dof: n,
+        t: pick(&tr.t),
+        s: pick(&tr.s),
+        sd: pick(&tr.sd),
+        sdd: pick(&tr.sdd),
+        q: rows(&tr.q),
+        qd: rows(&tr.qd),
+        qdd: rows(&tr.qdd),
+        tau: rows(&tr.tau),
+    })
+}
+
+/// Why the solver that produced `solution` ran: the problem file's choice, or what made `auto`
+/// pick it (a cone limit and a non-time objective need the SOCP; otherwise reachability, kept
+/// when its certified gap is small).
+pub fn solver_reason(
+    choice: ctopp::SolverChoice,
+    problem: &Problem,
+    solution: &Solution,
+) -> String {
+    let ran = solution.report().solver;
+    if choice != ctopp::SolverChoice::Auto {
+        return format!("{ran}: chosen in the problem file");
+    }
+    let cones: Vec<String> = solution
+        .limits()
+        .iter()
+        .filter(|c| c.has_cones())
+        .map(|c| c.kind().to_string())
+        .collect();
+    let time_only = problem.objective.energy == 0.0 && problem.objective.torque_variation == 0.0;
+    if !cones.is_empty() {
+        format!(
+            "auto chose the SOCP: the {} limit is a second-order cone in (s̈, ṡ²), which the reachability solver cannot take",
+            cones.join(" and ")
+        )
+    } else if !time_only {
+        "auto chose the SOCP: the objective has energy or torque-variation terms, which the reachability solver cannot take".into()
+    } else if ran == "reachability" {
+        "auto chose reachability: a time-only objective with linear rows and speed caps only (kept as its certified gap is within 0.1 %)".into()
+    } else {
+        "auto chose the SOCP: the reachability profile's certified gap exceeded 0.1 %".into()
+    }
+}
+
+/// Whether a limit kind bounds the tool (one component) rather than each joint.
+pub fn is_tool_kind(kind: LimitKind) -> bool {
+    matches!(
+        kind,
+        LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration
+    )
 }
 
 /// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
@@ -378,6 +720,9 @@ pub fn ratio_label(kind: LimitKind) -> String {
         LimitKind::Torque => "max |τ|/limit".into(),
         LimitKind::Velocity => "max |q̇|/limit".into(),
         LimitKind::Acceleration => "max |q̈|/limit".into(),
+        LimitKind::ToolSpeed => "max ‖ṗ‖/limit".into(),
+        LimitKind::ToolAngularSpeed => "max ‖ω‖/limit".into(),
+        LimitKind::ToolAcceleration => "max ‖p̈‖/limit".into(),
         other => format!("max {other}/limit"),
     }
 }

@@ -16,6 +16,12 @@ pub enum LimitKind {
     Acceleration,
     /// The path speeds at the two ends.
     Boundary,
+    /// `‖ṗ‖` of the tool (tip origin).
+    ToolSpeed,
+    /// `‖ω‖` of the tool frame.
+    ToolAngularSpeed,
+    /// `‖p̈‖` of the tool (tip origin).
+    ToolAcceleration,
 }
 
 impl fmt::Display for LimitKind {
@@ -25,6 +31,36 @@ impl fmt::Display for LimitKind {
             LimitKind::Velocity => "velocity",
             LimitKind::Acceleration => "acceleration",
             LimitKind::Boundary => "boundary speed",
+            LimitKind::ToolSpeed => "tool speed",
+            LimitKind::ToolAngularSpeed => "tool angular speed",
+            LimitKind::ToolAcceleration => "tool acceleration",
+        })
+    }
+}
+
+/// How the inverse kinematics of a tool pose path failed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum IkFailure {
+    /// No joint position reaches the pose (the closest one found is named).
+    Unreachable,
+    /// Newton's method did not reach the pose within its iteration budget.
+    NotConverged,
+    /// The task Jacobian is (nearly) rank deficient there.
+    Singular,
+    /// A joint leaves its position limits.
+    PositionLimit,
+    /// The joint solution jumped to another IK branch between neighbouring samples.
+    BranchJump,
+}
+
+impl fmt::Display for IkFailure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            IkFailure::Unreachable => "is unreachable",
+            IkFailure::NotConverged => "was not reached: the inverse kinematics did not converge",
+            IkFailure::Singular => "is at a singular configuration",
+            IkFailure::PositionLimit => "takes a joint beyond its position limits",
+            IkFailure::BranchJump => "makes the inverse kinematics jump to another branch",
         })
     }
 }
@@ -155,6 +191,21 @@ pub enum Error {
         why: String,
     },
 
+    /// The inverse kinematics of a tool pose path (URDF arms) fails at `s`.
+    #[error("the tool pose at s = {s:.6} (position [{:.4}, {:.4}, {:.4}] m, rpy [{:.4}, {:.4}, {:.4}] rad) {failure}: {why}", position[0], position[1], position[2], rpy[0], rpy[1], rpy[2])]
+    ToolPose {
+        /// Path parameter.
+        s: f64,
+        /// The target tip position in the base frame (m).
+        position: [f64; 3],
+        /// The target orientation as URDF roll-pitch-yaw (rad).
+        rpy: [f64; 3],
+        /// What went wrong.
+        failure: IkFailure,
+        /// Details: the residual, the measure or the joint concerned.
+        why: String,
+    },
+
     /// No trajectory satisfies the limits.
     #[error("{}", infeasible_message(.0))]
     Infeasible(InfeasibleAt),
@@ -205,6 +256,11 @@ pub enum Error {
         /// What happened.
         why: String,
     },
+
+    /// A solver's result that does not hold up against its own rows, the limits or its
+    /// certificate, or a grid that does not resolve the path ([`crate::solve::check`]).
+    #[error("{0}")]
+    Unreliable(#[from] crate::solve::check::CheckFailure),
 
     /// A file could not be read.
     #[error("cannot read {}: {source}", path.display())]

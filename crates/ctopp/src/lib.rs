@@ -16,10 +16,12 @@
 //! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
+pub mod budget;
 pub mod constraints;
 pub mod discrete;
 pub mod error;
 pub mod guarantee;
+pub mod input;
 pub mod objective;
 pub mod path;
 pub mod problem;
@@ -41,7 +43,7 @@ pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
 pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use path::{JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
-pub use problem::{Boundary, Grid, Limits, Objective, Problem};
+pub use problem::{Boundary, Grid, Limits, Objective, Problem, ToolLimits};
 pub use profile::Profile;
 pub use robot::{Robot, Scara, ScaraParams};
 pub use robot::{UrdfOptions, UrdfRobot};

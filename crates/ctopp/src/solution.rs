@@ -12,7 +12,7 @@ use crate::objective::{self, ObjectiveTerms};
 use crate::problem::Problem;
 use crate::profile::Profile;
 use crate::samples::PathSamples;
-use crate::solve::{Solver, SolverReport};
+use crate::solve::{check, Solver, SolverReport};
 use crate::trajectory::{LimitRatios, Trajectory};
 
 /// The profile of a [`DiscreteProblem`], with the solver's report and the objective's terms.
@@ -36,6 +36,7 @@ impl Solution {
         let (mut profile, report) = solver.solve(&problem, reference)?;
         let cons = problem.constraints();
         profile.pin_ends(cons.b_start(), cons.b_end());
+        check::check_solution(&problem, &profile, &report, check::ROW_TOLERANCE)?;
         let p = problem.problem();
         let terms = objective::evaluate(&profile, problem.samples(), &p.objective, &p.limits)?;
         Ok(Solution {
@@ -57,6 +58,7 @@ impl Solution {
 
     /// The trajectory sampled at `rate_hz` with exact dynamics at every sample.
     pub fn trajectory(&self, rate_hz: f64) -> Result<Trajectory> {
+        crate::budget::check_sample_count(self, rate_hz)?;
         let p = self.problem();
         Trajectory::sample(p.robot.as_ref(), p.path.as_ref(), &self.profile, rate_hz)
     }

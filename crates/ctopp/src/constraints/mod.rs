@@ -15,6 +15,9 @@
 //! guaranteed mode changes them only through [`Constraints::tightened`] with a [`Backoff`].
 
 mod acceleration;
+mod tool_acceleration;
+mod tool_angular_speed;
+mod tool_speed;
 mod torque;
 mod velocity;
 
@@ -22,11 +25,15 @@ use std::fmt;
 use std::sync::Arc;
 
 pub use acceleration::JointAcceleration;
+pub use tool_acceleration::ToolAcceleration;
+pub use tool_angular_speed::ToolAngularSpeed;
+pub use tool_speed::ToolSpeed;
 pub use torque::JointTorque;
 pub use velocity::JointVelocity;
 
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
-use crate::problem::{Boundary, Limits};
+use crate::problem::{Boundary, Limits, ToolLimits};
+use crate::robot::Robot;
 use crate::samples::PathSamples;
 
 /// Coefficients below this size (relative to the row's scale) are treated as zero.
@@ -252,6 +259,19 @@ impl LimitSet {
             set.push(Arc::new(JointAcceleration::new(a)));
         }
         set
+    }
+
+    /// The registration of the tool-space kinds `tool` asks for, on `robot`'s tool.
+    pub fn push_tool_limits(&mut self, tool: &ToolLimits, robot: &Arc<dyn Robot>) {
+        if let Some(v) = tool.speed {
+            self.push(Arc::new(ToolSpeed::new(robot.clone(), v)));
+        }
+        if let Some(w) = tool.angular_speed {
+            self.push(Arc::new(ToolAngularSpeed::new(robot.clone(), w)));
+        }
+        if let Some(a) = tool.acceleration {
+            self.push(Arc::new(ToolAcceleration::new(robot.clone(), a)));
+        }
     }
 
     /// Adds a constraint.
@@ -487,6 +507,26 @@ impl Constraints {
         }
         for (k, cap) in backoff.b_cap.iter().enumerate() {
             out.b_max[k] = out.b_max[k].min(cap * (1.0 - 0.5 * tolerance));
+        }
+        out
+    }
+
+    /// A copy with the rows of `kind` and `component` widened by `factor` about their centre,
+    /// and every speed cap by `caps` (a what-if of the infeasibility diagnosis: "would this
+    /// limit, raised alone, make the problem feasible?").
+    pub fn widened(&self, rows: Option<(LimitKind, usize)>, factor: f64, caps: f64) -> Constraints {
+        let mut out = self.clone();
+        for r in &mut out.rows {
+            if rows == Some((r.kind, r.component)) {
+                let grow = 0.5 * (factor - 1.0) * (r.hi - r.lo);
+                if grow.is_finite() {
+                    r.lo -= grow;
+                    r.hi += grow;
+                }
+            }
+        }
+        for b in &mut out.b_max {
+            *b *= caps;
         }
         out
     }

@@ -2,6 +2,8 @@
 //! objective) into a [`Profile`] with a [`SolverReport`]. [`Auto`] combines reachability and
 //! the SOCP; [`solve`] is the library's entry point (guaranteed limits by default).
 
+pub mod check;
+pub mod ipm;
 pub mod reach;
 pub mod socp;
 
@@ -16,6 +18,7 @@ use crate::problem::Problem;
 use crate::profile::Profile;
 use crate::solution::Solution;
 
+pub use ipm::{Clarabel, Ipm};
 pub use reach::Reachability;
 pub use socp::Socp;
 
@@ -47,8 +50,11 @@ pub enum SolverChoice {
     /// The reachability solver for time-only objectives without cone rows, the SOCP otherwise.
     #[default]
     Auto,
-    /// The convex program of SPEC §2 solved by Clarabel (any objective).
+    /// The convex program of SPEC §2 solved by ctopp's interior point [`Ipm`] (any
+    /// objective; Clarabel as its fallback).
     Socp,
+    /// The same program solved by Clarabel (the reference).
+    Clarabel,
     /// Reachability analysis (time-only objectives, linear rows).
     Reachability,
 }
@@ -82,7 +88,8 @@ impl SolverSettings {
     pub fn solver(&self) -> Box<dyn Solver> {
         match self.solver {
             SolverChoice::Auto => Box::new(Auto::new(self.clone())),
-            SolverChoice::Socp => Box::new(Socp::new(self.clone())),
+            SolverChoice::Socp => Box::new(Ipm::new(self.clone())),
+            SolverChoice::Clarabel => Box::new(Clarabel::new(self.clone())),
             SolverChoice::Reachability => Box::new(Reachability),
         }
     }
@@ -129,7 +136,8 @@ pub struct Certificate {
 /// What the solver did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SolverReport {
-    /// `"socp"` (Clarabel) or `"reachability"`. For reachability the certificate's "dual"
+    /// `"socp"` (ctopp's interior point), `"clarabel"` (Clarabel, chosen or as the interior
+    /// point's fallback) or `"reachability"`. For reachability the certificate's "dual"
     /// objective is a lower bound on the optimal duration and `dual_residual` is 0.
     pub solver: &'static str,
     /// How it ended.
@@ -152,14 +160,14 @@ pub const AUTO_MAX_GAP: f64 = 1e-3;
 /// one (so reachability runs once per solve).
 #[derive(Debug, Clone)]
 pub struct Auto {
-    socp: Socp,
+    socp: Ipm,
 }
 
 impl Auto {
     /// `auto` with these settings for its SOCP.
     pub fn new(settings: SolverSettings) -> Self {
         Auto {
-            socp: Socp::new(settings),
+            socp: Ipm::new(settings),
         }
     }
 }
@@ -244,7 +252,9 @@ impl SolveOptions {
 /// Solves `problem`: discretizes it, runs the chosen solver and, unless `options.guarantee`
 /// is `None`, tightens and re-solves until the sampled trajectory keeps every limit.
 pub fn solve(problem: &Problem, options: &SolveOptions) -> Result<Solution> {
+    crate::budget::check_problem_size(problem, &options.solver)?;
     let discrete = Arc::new(problem.discretize()?);
+    check::check_resolution(discrete.samples())?;
     let solver = options.solver.solver();
     match &options.guarantee {
         None => Solution::solve(discrete, solver.as_ref(), None),
