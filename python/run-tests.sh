@@ -33,8 +33,10 @@ step "building and installing the ctopp package"
   --force-reinstall "$here"
 step "building the ctopp CLI"
 # The CLI, which the suite runs to check that Python and the CLI give the same numbers.
+# (A copy: a shared target folder's binary may be rebuilt from another tree meanwhile.)
 cargo build --quiet --release -p ctopp-cli --bin ctopp
-export CTOPP_CLI="$target/release/ctopp"
+cp "$target/release/ctopp" "$venv/bin/ctopp-under-test"
+export CTOPP_CLI="$venv/bin/ctopp-under-test"
 
 step "running pytest"
 # From tests/, so that the source folder ctopp/ (without the compiled extension) does not

@@ -113,7 +113,38 @@ pub fn to_py_with_message(py: Python<'_>, e: &ctopp::Error, message: String) -> 
             PathError::new_err(message),
             &[("s", any(py, *s)), ("point", any(py, position.to_vec()))],
         ),
+        E::Unsupported { solver, .. } => with_attrs(
+            py,
+            Error::new_err(message),
+            &[("field", any(py, "solver")), ("solver", any(py, *solver))],
+        ),
+        E::Numerical { stage, .. } => with_attrs(
+            py,
+            SolverError::new_err(message),
+            &[
+                ("solver", any(py, stage.to_string())),
+                ("status", any(py, "numerical failure")),
+            ],
+        ),
+        E::Io { path, source } => io_error(path, source, message),
+        // Kinds added to the library later: still a ctopp.Error with the library's message.
         _ => Error::new_err(message),
+    }
+}
+
+/// A file that cannot be read: Python's own `FileNotFoundError` / `PermissionError` /
+/// `OSError`, with the path as its `filename`.
+pub fn io_error(path: &std::path::Path, e: &std::io::Error, message: String) -> PyErr {
+    use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError};
+    let args = (
+        e.raw_os_error().unwrap_or(0),
+        message,
+        path.display().to_string(),
+    );
+    match e.kind() {
+        std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(args),
+        std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(args),
+        _ => PyOSError::new_err(args),
     }
 }
 
@@ -125,8 +156,11 @@ pub fn anyhow_to_py(py: Python<'_>, e: &anyhow::Error) -> PyErr {
         .map(|c| c.to_string())
         .collect::<Vec<_>>()
         .join(": ");
-    match e.chain().find_map(|c| c.downcast_ref::<ctopp::Error>()) {
-        Some(lib) => to_py_with_message(py, lib, message),
+    if let Some(lib) = e.chain().find_map(|c| c.downcast_ref::<ctopp::Error>()) {
+        return to_py_with_message(py, lib, message);
+    }
+    match e.chain().find_map(|c| c.downcast_ref::<std::io::Error>()) {
+        Some(io) => io_error(std::path::Path::new(""), io, message),
         None => Error::new_err(message),
     }
 }

@@ -202,9 +202,13 @@ impl PyProblem {
     #[pyo3(signature = (file, *, guarantee=None))]
     fn from_toml(py: Python<'_>, file: PathBuf, guarantee: Option<bool>) -> PyResult<Self> {
         let text = std::fs::read_to_string(&file).map_err(|e| {
-            invalid(
-                "problem file",
-                format!("cannot read {}: {e}", file.display()),
+            crate::errors::io_error(
+                &file,
+                &e,
+                format!(
+                    "cannot read the problem file {}: {e}. Check the path; `ctopp example > problem.toml` writes a starting point.",
+                    file.display()
+                ),
             )
         })?;
         let base = file.parent().map(Path::to_path_buf).unwrap_or_default();

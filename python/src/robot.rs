@@ -144,12 +144,10 @@ impl PyRobot {
         ignore_damping: bool,
     ) -> PyResult<Self> {
         let text = std::fs::read_to_string(&file).map_err(|e| {
-            to_py(
-                py,
-                &ctopp::Error::Urdf {
-                    at: file.display().to_string(),
-                    why: format!("cannot read the file: {e}"),
-                },
+            crate::errors::io_error(
+                &file,
+                &e,
+                format!("cannot read the URDF file {}: {e}", file.display()),
             )
         })?;
         let options = UrdfOptions {

@@ -54,7 +54,7 @@ def test_urdf_robot_reads_the_chain_and_model_limits():
 
 
 def test_urdf_errors_name_the_file_or_link():
-    with pytest.raises(ctopp.UrdfError, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="cannot read the URDF file no/such/file.urdf"):
         ctopp.Robot.urdf("no/such/file.urdf")
     with pytest.raises(ctopp.UrdfError) as e:
         ctopp.Robot.urdf(URDF / "ur5.urdf", tip_link="no_such_link")
@@ -229,7 +229,8 @@ def test_from_toml_reads_the_cli_problem_files(examples):
 def test_write_produces_the_cli_files(tmp_path):
     sol = seed_problem().solve()
     names = sol.write(tmp_path / "out", plots=False)
-    assert set(names) == {"trajectory.csv", "profile.csv", "summary.json"}
+    assert {"trajectory.csv", "profile.csv", "summary.json"} <= set(names)
+    assert not any(n.endswith((".svg", ".png")) for n in names)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary == sol.summary
     rows = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()

@@ -34,8 +34,9 @@ def test_invalid_input_names_the_field():
         seed_problem(rate_hz=float("nan"))
     with pytest.raises(ctopp.Error, match="boundary.start_speed"):
         seed_problem(start_speed=-1.0)
-    with pytest.raises(ctopp.Error, match="reachability solver minimises time only"):
+    with pytest.raises(ctopp.Error, match="reachability solver cannot solve this problem") as e:
         seed_problem(solver="reachability", energy=1.0).solve()
+    assert e.value.solver == "reachability"
     with pytest.raises(ctopp.Error, match="JointSpline or a ctopp.ToolPath"):
         ctopp.Problem(ctopp.Robot.scara(), [[0, 0, 0, 0], [1, 1, 1, 1]], torque=SEED_TORQUE)
 
@@ -75,9 +76,10 @@ def test_urdf_error_names_the_element(tmp_path):
 def test_problem_file_errors_are_located(tmp_path):
     with pytest.raises(ctopp.Error, match=r"line 3.*did you mean `lengths`"):
         ctopp.Problem.from_toml_str('[robot]\nmodel = "scara"\nlenghts = [1, 2]\n[path]\nkind = "ellipse"')
-    with pytest.raises(ctopp.Error, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="cannot read the problem file") as missing:
         ctopp.Problem.from_toml(tmp_path / "missing.toml")
-    with pytest.raises(ctopp.UrdfError, match="x.urdf"):
+    assert missing.value.filename == str(tmp_path / "missing.toml")
+    with pytest.raises(FileNotFoundError, match="x.urdf"):
         ctopp.Problem.from_toml_str('[robot]\nurdf = "x.urdf"\n[path]\nkind = "ellipse"')
     (tmp_path / "p.toml").write_text('[robot]\nmodel = "scara"\n[path]\nkind = "ellipse"\n'
                                      'center = [0, 0.3, 0.2]\nu = [0.35, 0, 0]\nv = [0, 0, 0.1]\n'
