@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # ctopp — time-optimal trajectories along a path by convex optimization
 //!
 //! Data flows one way (see `SPEC.md` for the math), one module per stage:
@@ -15,11 +16,12 @@
 //! assert!(solution.guarantee().is_some_and(|g| g.satisfied));
 //! ```
 
-pub mod bench;
+pub mod budget;
 pub mod constraints;
 pub mod discrete;
 pub mod error;
 pub mod guarantee;
+pub mod input;
 pub mod objective;
 pub mod path;
 pub mod problem;

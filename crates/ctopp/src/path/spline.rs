@@ -4,6 +4,7 @@
 use super::JointPath;
 use crate::error::{check_finite, Error, Result};
 use crate::robot::JointInfo;
+use crate::series::JointSeries;
 
 /// Excess over a position limit below which a value counts as on the limit (rounding).
 pub const POSITION_TOLERANCE: f64 = 1e-9;
@@ -35,21 +36,25 @@ impl SplineEnds {
 /// Whether waypoints outside the joints' position limits are an error or only reported.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum LimitPolicy {
+    /// Refuse the path (an error naming the joint and waypoint).
     #[default]
     Error,
+    /// Accept it and report the violations as warnings.
     Warn,
 }
 
 /// Where the path leaves a joint's position range: the worst point of one spline segment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PositionViolation {
-    /// Joint index (0-based) and name.
+    /// Joint index (0-based).
     pub joint: usize,
+    /// Joint name.
     pub name: String,
     /// Segment index (between waypoints `segment` and `segment + 1`).
     pub segment: usize,
-    /// Path parameter and joint value of the worst excursion.
+    /// Path parameter of the worst excursion.
     pub s: f64,
+    /// Joint value there.
     pub value: f64,
     /// The bound that is exceeded.
     pub bound: f64,
@@ -76,9 +81,10 @@ impl std::fmt::Display for PositionViolation {
 pub struct JointSplinePath {
     dof: usize,
     knots: Vec<f64>,
-    /// Point values and second derivatives at the knots, row-major (`dof` per knot).
-    values: Vec<f64>,
-    second: Vec<f64>,
+    /// Point values at the knots.
+    values: JointSeries,
+    /// Second derivatives at the knots.
+    second: JointSeries,
 }
 
 impl JointSplinePath {
@@ -132,23 +138,32 @@ impl JointSplinePath {
     /// Parses CSV text of rows `s, q1, …, qn` (a header row and `#` comments allowed).
     pub fn from_csv_str(text: &str, ends: SplineEnds) -> Result<Self> {
         let (mut s, mut q) = (Vec::new(), Vec::new());
-        for (i, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .flexible(true)
+            .from_reader(text.as_bytes());
+        for record in reader.records() {
+            let record = record.map_err(|e| {
+                let line = e.position().map_or(0, |p| p.line());
+                Error::invalid(format!("path file line {line}"), e.to_string())
+            })?;
+            let line = record.position().map_or(0, |p| p.line());
+            let at = || format!("path file line {line}");
+            if record.iter().all(str::is_empty) {
                 continue;
             }
-            let at = || format!("path file line {}", i + 1);
-            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
             let parsed: std::result::Result<Vec<f64>, _> =
-                cells.iter().map(|c| c.parse::<f64>()).collect();
+                record.iter().map(|c| c.parse::<f64>()).collect();
             let row = match parsed {
                 Ok(row) => row,
-                Err(_) if s.is_empty() && q.is_empty() && cells[0] == "s" => continue,
+                Err(_) if s.is_empty() && q.is_empty() && &record[0] == "s" => continue,
                 Err(_) => {
-                    let bad = cells
+                    let bad = record
                         .iter()
                         .find(|c| c.parse::<f64>().is_err())
-                        .unwrap_or(&"");
+                        .unwrap_or("");
                     return Err(Error::invalid(at(), format!("`{bad}` is not a number (rows are `s, q1, …, qn`; only the first row may be a header starting with `s`)")));
                 }
             };
@@ -182,16 +197,13 @@ impl JointSplinePath {
     }
 
     fn build(dof: usize, knots: Vec<f64>, points: &[Vec<f64>], ends: SplineEnds) -> Self {
-        let values: Vec<f64> = points.iter().flatten().copied().collect();
-        let mut second = vec![0.0; values.len()];
-        let n = knots.len();
-        let mut y = vec![0.0; n];
+        let mut values = JointSeries::with_capacity(points.len(), dof);
+        points.iter().for_each(|p| values.push(p));
+        let mut second = JointSeries::zeros(knots.len(), dof);
         for j in 0..dof {
-            for k in 0..n {
-                y[k] = values[k * dof + j];
-            }
+            let y = values.joint(j);
             for (k, m) in second_derivatives(&knots, &y, ends).into_iter().enumerate() {
-                second[k * dof + j] = m;
+                second.at_mut(k)[j] = m;
             }
         }
         JointSplinePath {
@@ -209,7 +221,7 @@ impl JointSplinePath {
 
     /// The waypoint `k`.
     pub fn waypoint(&self, k: usize) -> &[f64] {
-        &self.values[k * self.dof..(k + 1) * self.dof]
+        self.values.at(k)
     }
 
     /// Checks the waypoints against the joints' position ranges: an error naming the first one
@@ -225,7 +237,7 @@ impl JointSplinePath {
                 let Some((lo, hi)) = info.position else {
                     continue;
                 };
-                let v = self.values[k * self.dof + j];
+                let v = self.values.at(k)[j];
                 if v < lo - POSITION_TOLERANCE || v > hi + POSITION_TOLERANCE {
                     let bound = if v < lo { lo } else { hi };
                     if policy == LimitPolicy::Error {
@@ -279,18 +291,28 @@ impl JointSplinePath {
         out
     }
 
+    /// Knots, width, end second derivatives and end values of joint `j` on segment `seg`.
+    fn segment(&self, seg: usize, j: usize) -> Segment {
+        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
+        let at = |v: &JointSeries, k: usize| v.at(k)[j];
+        Segment {
+            u0,
+            u1,
+            h: u1 - u0,
+            m: (at(&self.second, seg), at(&self.second, seg + 1)),
+            y: (at(&self.values, seg), at(&self.values, seg + 1)),
+        }
+    }
+
     /// `(s_min, min, s_max, max)` of joint `j` on segment `seg`.
     fn segment_range(&self, seg: usize, j: usize) -> (f64, f64, f64, f64) {
-        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
-        let h = u1 - u0;
-        let (m0, m1) = (
-            self.second[seg * self.dof + j],
-            self.second[(seg + 1) * self.dof + j],
-        );
-        let (y0, y1) = (
-            self.values[seg * self.dof + j],
-            self.values[(seg + 1) * self.dof + j],
-        );
+        let Segment {
+            u0,
+            h,
+            m: (m0, m1),
+            y: (y0, y1),
+            ..
+        } = self.segment(seg, j);
         // y'(u0 + B h) = a B² + b B + c.
         let (a, b, c) = (
             0.5 * h * (m1 - m0),
@@ -323,17 +345,14 @@ impl JointSplinePath {
 
     /// `(q, q', q'')` of joint `j` at `s` on segment `seg`.
     fn value(&self, seg: usize, j: usize, s: f64) -> (f64, f64, f64) {
-        let (u0, u1) = (self.knots[seg], self.knots[seg + 1]);
-        let h = u1 - u0;
+        let Segment {
+            u0,
+            u1,
+            h,
+            m: (m0, m1),
+            y: (y0, y1),
+        } = self.segment(seg, j);
         let (a, b) = ((u1 - s) / h, (s - u0) / h);
-        let (m0, m1) = (
-            self.second[seg * self.dof + j],
-            self.second[(seg + 1) * self.dof + j],
-        );
-        let (y0, y1) = (
-            self.values[seg * self.dof + j],
-            self.values[(seg + 1) * self.dof + j],
-        );
         let q = a * y0 + b * y1 + ((a * a * a - a) * m0 + (b * b * b - b) * m1) * h * h / 6.0;
         let dq =
             (y1 - y0) / h - (3.0 * a * a - 1.0) / 6.0 * h * m0 + (3.0 * b * b - 1.0) / 6.0 * h * m1;
@@ -469,4 +488,14 @@ fn second_derivatives(u: &[f64], y: &[f64], ends: SplineEnds) -> Vec<f64> {
         m[i] = (rhs[i] - sup[i] * m[i + 1]) / diag[i];
     }
     m
+}
+
+/// One joint's cubic on one segment: knots `u0 < u1`, `h = u1 − u0`, second derivatives `m`
+/// and values `y` at the two ends.
+struct Segment {
+    u0: f64,
+    u1: f64,
+    h: f64,
+    m: (f64, f64),
+    y: (f64, f64),
 }
