@@ -143,7 +143,7 @@ class Problem:
         start_speed: float = 0.0,
         end_speed: float = 0.0,
         grid_points: int = 1001,
-        solver: Literal["auto", "socp", "reachability"] = "auto",
+        solver: Literal["auto", "socp", "clarabel", "reachability"] = "auto",
         guarantee: bool = True,
         tolerance: float = 1e-3,
         max_rounds: int = 6,

@@ -33,6 +33,9 @@ pub(crate) struct RunOptions {
     pub limit_sources: Vec<(String, String)>,
     /// Things the user should know that do not stop the solve.
     pub warnings: Vec<String>,
+    /// The input files (problem file, URDF, path CSV): `Solution.write` never overwrites or
+    /// removes them.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// What a problem was made from: kept to pickle it.
@@ -64,8 +67,8 @@ enum Origin {
 ///   torque_variation·∫Σ |τ̇ᵢ|/τ̄ᵢ dt); torque_scale: τ̄ (default max(|τ_min|, |τ_max|)).
 /// - start_speed, end_speed: path speeds ṡ at the ends (default 0: start and stop at rest).
 /// - grid_points: N + 1 points of the discretization.
-/// - solver: "auto" (reachability for time-only objectives, else the SOCP), "socp",
-///   "reachability".
+/// - solver: "auto" (reachability for time-only objectives, else the SOCP), "socp" (ctopp's
+///   interior point), "clarabel" (the same program by Clarabel), "reachability".
 /// - guarantee: True (default) re-solves until every limit holds within `tolerance` on the
 ///   trajectory sampled at `rate_hz` and on both sides of every grid point (at most
 ///   `max_rounds` re-solves); False gives the plain grid solution.
@@ -160,6 +163,7 @@ impl PyProblem {
             plots: true,
             limit_sources,
             warnings,
+            inputs: r.urdf_file().into_iter().collect(),
         };
         warn_all(py, &options.warnings)?;
         let kwargs = PyDict::new(py);
@@ -365,6 +369,7 @@ impl PyProblem {
             plots: o.plots,
             limit_sources: o.limit_sources,
             warnings: o.warnings,
+            inputs: o.inputs,
         };
         warn_all(py, &options.warnings)?;
         Ok(PyProblem {
@@ -543,9 +548,10 @@ fn parse_solver(name: &str) -> PyResult<SolverChoice> {
         "auto" => Ok(SolverChoice::Auto),
         "socp" => Ok(SolverChoice::Socp),
         "reachability" => Ok(SolverChoice::Reachability),
+        "clarabel" => Ok(SolverChoice::Clarabel),
         other => Err(invalid(
             "solver",
-            format!("unknown solver \"{other}\"; use \"auto\", \"socp\" or \"reachability\""),
+            format!("unknown solver \"{other}\"; use \"auto\", \"socp\", \"clarabel\" or \"reachability\""),
         )),
     }
 }

@@ -76,6 +76,14 @@ impl PyRobot {
         matches!(self.spec, RobotSpec::Callback { .. })
     }
 
+    /// The URDF file a URDF robot was read from.
+    pub(crate) fn urdf_file(&self) -> Option<std::path::PathBuf> {
+        match &self.spec {
+            RobotSpec::Urdf { file, .. } => Some(file.into()),
+            _ => None,
+        }
+    }
+
     /// True for the URDF robots (whose model limits the CLI labels "URDF").
     pub(crate) fn is_urdf(&self) -> bool {
         matches!(self.spec, RobotSpec::Urdf { .. })

@@ -278,6 +278,7 @@ impl PySolution {
 fn write_files(folder: &std::path::Path, live: &Live, plots: bool) -> anyhow::Result<Vec<String>> {
     use ctopp_cli::output;
     output::check_writable(folder)?;
+    output::check_inputs_safe(folder, &live.prepared.options.inputs)?;
     let s = &live.solved;
     output::write_all(
         folder,
@@ -288,7 +289,7 @@ fn write_files(folder: &std::path::Path, live: &Live, plots: bool) -> anyhow::Re
             summary: &s.summary,
             plots,
             simulations: &[],
-            inputs: &[],
+            inputs: &live.prepared.options.inputs,
         },
     )
     .map(|written| written.names)

@@ -174,6 +174,9 @@ def test_problem_keywords_all_take_effect():
     socp = seed_problem(solver="socp", guarantee=False).solve()
     assert socp.solver == "socp"
     assert socp.duration == pytest.approx(plain.duration, rel=1e-3)
+    clarabel = seed_problem(solver="clarabel", guarantee=False).solve()
+    assert clarabel.solver == "clarabel"
+    assert clarabel.duration == pytest.approx(socp.duration, rel=1e-6)
     energy = seed_problem(energy=0.5, guarantee=False).solve()
     assert energy.solver == "socp" and energy.objective > energy.duration > plain.duration
     smooth = seed_problem(torque_variation=0.1, guarantee=False).solve()
