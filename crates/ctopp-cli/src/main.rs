@@ -285,8 +285,9 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
             }
         })
     };
-    let (solution, trajectory) =
-        solved().map_err(|e| problem_file::locate_library_error(e, &options.source))?;
+    let (solution, trajectory) = solved()
+        .map_err(|e| explain_solver_failure(e, &problem))
+        .map_err(|e| problem_file::locate_library_error(e, &options.source))?;
     let mut summary = output::Summary::new(
         &problem,
         &solution,
@@ -340,6 +341,24 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
                 out.display()
             )
         })
+}
+
+/// A solver that stopped without a certificate (`NumericalError`, `MaxIterations`, …) says
+/// nothing about the input: add the likely cause from the problem's rows (scaling, grid size).
+fn explain_solver_failure(e: anyhow::Error, problem: &ctopp::Problem) -> anyhow::Error {
+    if !matches!(
+        e.downcast_ref::<ctopp::Error>(),
+        Some(ctopp::Error::SolverFailed { .. })
+    ) {
+        return e;
+    }
+    match problem.discretize() {
+        Ok(d) => anyhow::anyhow!(
+            "{e}; likely cause: {}",
+            ctopp::solve::check::advice(d.constraints())
+        ),
+        Err(_) => e,
+    }
 }
 
 fn simulate_both(

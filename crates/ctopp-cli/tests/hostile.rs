@@ -401,3 +401,55 @@ fn a_urdf_chain_without_joints_names_the_links() {
     assert_fails(&out, &["base_link `panda_link0`", "tip_link"]);
     assert!(!stderr(&out).contains("0 joints"));
 }
+
+// ---- wrong answers with exit 0 become errors ----
+
+/// The example with the ellipse replaced by a line from `start` to `end`.
+fn line_example(start: &str, end: &str) -> String {
+    example()
+        .replace(
+            "kind = \"ellipse\"",
+            &format!("kind = \"line\"\nstart = {start}\nend = {end}\n#"),
+        )
+        .replace("center = [0.0, 0.3, 0.2]", "")
+        .replace("u = [0.35, 0.0, 0.0]", "")
+        .replace("v = [0.0, 0.0, 0.1]", "")
+}
+
+#[test]
+fn a_near_singular_path_is_an_error_not_a_2493_fold_overrun() {
+    for extra in [&[][..], &["--plain"][..]] {
+        let (dir, out) = solve_text(
+            &line_example("[0.0, 0.3, 0.2]", "[0.0, 0.4999999, 0.2]"),
+            extra,
+        );
+        assert_fails(&out, &["singular", "grid", "[0.999000, 1.000000]"]);
+        assert!(!dir.path().join("out").exists());
+    }
+    let (_d, out) = solve_text(&line_example("[0.0, 0.3, 0.2]", "[0.0, 0.45, 0.2]"), &[]);
+    assert!(out.status.success(), "{}", stderr(&out));
+}
+
+#[test]
+fn badly_scaled_limits_are_an_error_not_optimal() {
+    let ex = example().replace(
+        "torque = [8.0, 4.0, 1.0, 15.0]",
+        "torque = [1e12, 1e12, 1e12, 1e12]",
+    );
+    for extra in [&[][..], &["--plain"][..]] {
+        let (_d, out) = solve_text(&ex, extra);
+        assert_fails(&out, &["does not hold up", "joint 4", "real range"]);
+    }
+}
+
+#[test]
+fn a_solver_stopping_without_a_certificate_names_the_likely_cause() {
+    let ex = example()
+        .replace(
+            "torque = [8.0, 4.0, 1.0, 15.0]",
+            "torque = [1e-9, 4.0, 1.0, 15.0]",
+        )
+        .replace("name = \"auto\"", "name = \"socp\"");
+    let (_d, out) = solve_text(&ex, &["--plain"]);
+    assert_fails(&out, &["socp", "likely cause", "real range"]);
+}

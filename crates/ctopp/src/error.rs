@@ -254,7 +254,7 @@ pub enum Error {
 
     /// A solver's result that does not hold up against its own rows, the limits or its
     /// certificate, or a grid that does not resolve the path ([`crate::solve::check`]).
-    #[error("{0}")]
+    #[error(transparent)]
     Unreliable(#[from] crate::solve::check::CheckFailure),
 
     /// A file could not be read.

@@ -51,11 +51,7 @@ pub struct CheckFailure {
 
 impl fmt::Display for CheckFailure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "the solver's answer does not hold up: {}; {}",
-            self.what, self.advice
-        )
+        write!(f, "{}; {}", self.what, self.advice)
     }
 }
 
@@ -120,7 +116,7 @@ pub fn check_limits(
                         joint: Some(row.component),
                         limit: row.kind,
                         what: format!(
-                            "at s = {:.6} {}'s {} is {:.6e} against its limit {:.6e}, outside by {:.2e} of the limit's scale (tolerance {tolerance:.0e})",
+                            "the solver's answer does not hold up: at s = {:.6} {}'s {} is {:.6e} against its limit {:.6e}, outside by {:.2e} of the limit's scale (tolerance {tolerance:.0e})",
                             samples.s_mid[k],
                             c.component_name(row.component),
                             row.kind,
@@ -175,7 +171,7 @@ fn cone_failure(
         joint: None,
         limit: cone.kind,
         what: format!(
-            "on [{:.6}, {:.6}] the {} norm exceeds its limit {:.6e} by {excess:.2e} of its scale (tolerance {tolerance:.0e})",
+            "the solver's answer does not hold up: on [{:.6}, {:.6}] the {} norm exceeds its limit {:.6e} by {excess:.2e} of its scale (tolerance {tolerance:.0e})",
             cons.s()[k],
             cons.s()[k + 1],
             cone.kind,
@@ -206,7 +202,7 @@ pub fn check_rows(
                 joint: None,
                 limit: LimitKind::Boundary,
                 what: format!(
-                    "on [{:.6}, {:.6}] the acceleration s̈ = {a:e} disagrees with the speeds (which give {slope:e})",
+                    "the solver's answer does not hold up: on [{:.6}, {:.6}] the acceleration s̈ = {a:e} disagrees with the speeds (which give {slope:e})",
                     s[k],
                     s[k + 1]
                 ),
@@ -223,7 +219,7 @@ pub fn check_rows(
                     joint: Some(row.component),
                     limit: row.kind,
                     what: format!(
-                        "on [{:.6}, {:.6}] the {} row of joint {} (component) is {value:.6e} against its bound {bound:.6e}, outside by {:.2e} of the row's scale (tolerance {tolerance:.0e})",
+                        "the solver's answer does not hold up: on [{:.6}, {:.6}] the {} row of joint {} is {value:.6e} against its bound {bound:.6e}, outside by {:.2e} of the row's scale (tolerance {tolerance:.0e})",
                         s[k],
                         s[k + 1],
                         row.kind,
@@ -257,7 +253,7 @@ pub fn check_rows(
                 joint: source.map(|c| c.component),
                 limit: source.map_or(LimitKind::Velocity, |c| c.kind),
                 what: format!(
-                    "at s = {:.6} the squared speed b = {b:.6e} is outside [0, {cap:.6e}] (the speed limits' cap)",
+                    "the solver's answer does not hold up: at s = {:.6} the squared speed b = {b:.6e} is outside [0, {cap:.6e}] (the speed limits' cap)",
                     s[k]
                 ),
                 advice: advice(),
@@ -373,14 +369,18 @@ pub fn check_certificate(cons: &Constraints, report: &SolverReport) -> Result<()
             interval: 0,
             joint: None,
             limit: LimitKind::Boundary,
-            what: format!("the {} solver's result: {what}", report.solver),
+            what: format!(
+                "the solver's answer does not hold up: the {} solver's result: {what}",
+                report.solver
+            ),
             advice: advice(cons),
         }),
     }
 }
 
-/// What to change when a solver's answer fails the check: the likely cause first.
-fn advice(cons: &Constraints) -> String {
+/// What to change when a solver's answer fails the check or the solver stops without a
+/// certificate (numerical trouble, the iteration limit): the likely cause first.
+pub fn advice(cons: &Constraints) -> String {
     let points = cons.s().len();
     let spread = scale_spread(cons);
     let mut causes = Vec::new();
