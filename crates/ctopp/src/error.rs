@@ -252,6 +252,11 @@ pub enum Error {
         why: String,
     },
 
+    /// A solver's result that does not hold up against its own rows, the limits or its
+    /// certificate, or a grid that does not resolve the path ([`crate::solve::check`]).
+    #[error("{0}")]
+    Unreliable(#[from] crate::solve::check::CheckFailure),
+
     /// A file could not be read.
     #[error("cannot read {}: {source}", path.display())]
     Io {
