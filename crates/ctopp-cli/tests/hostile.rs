@@ -449,7 +449,11 @@ fn a_solver_stopping_without_a_certificate_names_the_likely_cause() {
             "torque = [8.0, 4.0, 1.0, 15.0]",
             "torque = [1e-9, 4.0, 1.0, 15.0]",
         )
-        .replace("name = \"auto\"", "name = \"socp\"");
+        .replace("name = \"auto\"", "name = \"clarabel\"");
     let (_d, out) = solve_text(&ex, &["--plain"]);
     assert_fails(&out, &["socp", "likely cause", "real range"]);
+    // ctopp's own interior point gets further; its answer is then refused by the row check.
+    let ex = ex.replace("name = \"clarabel\"", "name = \"socp\"");
+    let (_d, out) = solve_text(&ex, &["--plain"]);
+    assert_fails(&out, &["real range"]);
 }
