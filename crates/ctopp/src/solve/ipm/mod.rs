@@ -7,7 +7,7 @@
 //! infeasible program ends with a Farkas certificate instead of diverging; Nesterov–Todd
 //! scaling; Mehrotra's predictor–corrector with `σ = (1 − α_aff)³`. Each iteration factors
 //! the normal matrix `Aᵀ W⁻² A` once and solves with it three times (the embedding's constant
-//! column, the predictor, the corrector); see [`kkt`] for why that factorization is linear in
+//! column, the predictor, the corrector); see the `kkt` module for why that factorization is linear in
 //! the number of grid points.
 
 mod cones;
