@@ -605,3 +605,28 @@ fn a_gripper_with_mimic_fingers_off_the_chain_rides_on_the_last_body() {
         "{g_arm:?} {g_bare:?}"
     );
 }
+
+/// Vendor files generated for a ROS 2 driver can keep a `world` link whose joint was dropped: two
+/// roots. Naming the base link picks the arm's tree; without it the error names both roots.
+#[test]
+fn a_stray_root_link_needs_and_accepts_a_base_link() {
+    let text = two_joint("revolute", "", LINK_OK).replace(
+        "<link name=\"world\"/>",
+        "<link name=\"world\"/><link name=\"stray_world\"/>",
+    );
+    let msg = urdf_error(&text);
+    assert!(
+        msg.contains("stray_world") && msg.contains("world") && msg.contains("base_link"),
+        "{msg}"
+    );
+    let options = UrdfOptions {
+        base_link: Some("world".into()),
+        ..UrdfOptions::default()
+    };
+    let robot = UrdfRobot::from_urdf_str(&text, &options).unwrap();
+    let plain = load_str(&two_joint("revolute", "", LINK_OK)).unwrap();
+    let (mut a, mut b) = (vec![0.0; 2], vec![0.0; 2]);
+    robot.inverse_dynamics(&[0.2, -0.4], &[0.3, 0.9], &[-1.0, 0.5], &mut a);
+    plain.inverse_dynamics(&[0.2, -0.4], &[0.3, 0.9], &[-1.0, 0.5], &mut b);
+    assert_eq!(a, b);
+}
