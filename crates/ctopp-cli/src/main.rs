@@ -438,6 +438,16 @@ fn print_summary(
             if i == 0 { sampled.as_str() } else { "" }
         )?;
     }
+    if let Some(scp) = &s.scp {
+        let durations: Vec<String> = scp.durations.iter().map(|t| format!("{t:.6}")).collect();
+        println!(
+            "  scp           {} iterations ({}), duration {} s, final change {:.1e}",
+            scp.iterations,
+            scp.stop,
+            durations.join(" → "),
+            scp.final_change
+        );
+    }
     match &s.guarantee {
         Some(g) if g.satisfied => writeln!(
         w,

@@ -72,6 +72,8 @@ struct RobotSection {
     base_link: Option<String>,
     tip_link: Option<String>,
     ignore_damping: Option<bool>,
+    /// Viscous friction per joint (N·m·s/rad, N·s/m); for a URDF it replaces `damping`.
+    viscous: Option<Vec<f64>>,
 }
 
 /// `gravity`: a magnitude along −z (built-in SCARA) or a vector in the base frame (URDF).
@@ -160,6 +162,18 @@ struct LimitsSection {
     tool_speed: Option<f64>,
     tool_angular_speed: Option<f64>,
     tool_acceleration: Option<f64>,
+    /// Motor torque–speed lines: `{ stall = [...], no_load_speed = [...] }`.
+    torque_speed: Option<TorqueSpeedSection>,
+    /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
+    power: Option<Vec<f64>>,
+}
+
+/// `[limits] torque_speed`: `|τᵢ| ≤ stallᵢ (1 − |q̇ᵢ|/no_load_speedᵢ)`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TorqueSpeedSection {
+    stall: Vec<f64>,
+    no_load_speed: Vec<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -416,7 +430,7 @@ fn build_urdf(r: &RobotSection, file: &str, base: &Path) -> Result<UrdfRobot> {
     if let Some((key, _)) = scara_keys.iter().find(|(_, set)| *set) {
         bail!(ctopp::Error::invalid(
             format!("robot.{key}"),
-            "belongs to the built-in SCARA; a URDF robot takes urdf, base_link, tip_link, gravity, ignore_damping"
+            "belongs to the built-in SCARA; a URDF robot takes urdf, base_link, tip_link, gravity, ignore_damping, viscous"
         ));
     }
     let gravity = match r.gravity {
@@ -433,7 +447,11 @@ fn build_urdf(r: &RobotSection, file: &str, base: &Path) -> Result<UrdfRobot> {
         gravity,
         ignore_damping: r.ignore_damping.unwrap_or(false),
     };
-    Ok(UrdfRobot::from_file(base.join(file), &options)?)
+    let robot = UrdfRobot::from_file(base.join(file), &options)?;
+    Ok(match &r.viscous {
+        Some(viscous) => robot.with_viscous_friction(viscous)?,
+        None => robot,
+    })
 }
 
 /// A joint-space spline through `waypoints`, or through the samples of a CSV `file`.
@@ -580,6 +598,14 @@ fn build_scara(r: &RobotSection) -> Result<Scara> {
     p.elbow = r.elbow.unwrap_or(p.elbow);
     if let Some([lo, hi]) = r.stroke {
         p.stroke = (lo, hi);
+    }
+    if let Some(viscous) = &r.viscous {
+        p.viscous = viscous.as_slice().try_into().map_err(|_| {
+            ctopp::Error::invalid(
+                "robot.viscous",
+                format!("has {} values; the SCARA has 4 joints", viscous.len()),
+            )
+        })?;
     }
     Ok(Scara::new(p)?)
 }
@@ -811,6 +837,8 @@ fn build_limits(
                 torque_max: hi.clone(),
                 velocity: None,
                 acceleration: None,
+                torque_speed: None,
+                power: None,
                 tool: ctopp::ToolLimits::default(),
             }
         }
@@ -837,6 +865,14 @@ fn build_limits(
     }
     if l.acceleration.is_some() {
         sources.push(("acceleration".into(), "problem file".into()));
+    }
+    if let Some(line) = &l.torque_speed {
+        limits = limits.with_torque_speed(&line.stall, &line.no_load_speed);
+        sources.push(("torque_speed".into(), "problem file".into()));
+    }
+    if let Some(power) = &l.power {
+        limits = limits.with_power(power);
+        sources.push(("power".into(), "problem file".into()));
     }
     limits.tool = tool_limits(l, &mut sources);
     Ok((limits, sources))

@@ -21,6 +21,8 @@ pub struct DiscreteProblem {
     limits: LimitSet,
     constraints: Constraints,
     build_time: Duration,
+    /// Whether the rows were built about a reference profile (limits with `√b` terms).
+    linearized: bool,
 }
 
 impl DiscreteProblem {
@@ -44,6 +46,7 @@ impl DiscreteProblem {
             limits,
             constraints,
             build_time: started.elapsed(),
+            linearized: false,
         })
     }
 
@@ -55,6 +58,7 @@ impl DiscreteProblem {
             limits: self.limits.clone(),
             constraints,
             build_time: self.build_time,
+            linearized: self.linearized,
         }
     }
 
@@ -67,7 +71,18 @@ impl DiscreteProblem {
             &self.problem.boundary,
             Some(reference.b()),
         )?;
-        Ok(self.with_constraints(constraints))
+        Ok(DiscreteProblem {
+            linearized: true,
+            ..self.with_constraints(constraints)
+        })
+    }
+
+    /// Whether the rows are linearized about a reference profile ([`DiscreteProblem::relinearized`]
+    /// or rows derived from such); without it, limits with `√b` terms have their rows without
+    /// those terms, and [`Solution::solve`](crate::Solution::solve) runs the sequential convex
+    /// programming of [`crate::scp`] first.
+    pub fn is_linearized(&self) -> bool {
+        self.linearized
     }
 
     /// The same samples and rows under another objective (the rows do not depend on it).

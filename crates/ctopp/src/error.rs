@@ -16,6 +16,10 @@ pub enum LimitKind {
     Acceleration,
     /// The path speeds at the two ends.
     Boundary,
+    /// A motor's torque–speed line `|τ| ≤ S (1 − |q̇|/ω₀)`.
+    TorqueSpeed,
+    /// A drive's power limit `|τ q̇| ≤ P`.
+    Power,
     /// `‖ṗ‖` of the tool (tip origin).
     ToolSpeed,
     /// `‖ω‖` of the tool frame.
@@ -31,6 +35,8 @@ impl fmt::Display for LimitKind {
             LimitKind::Velocity => "velocity",
             LimitKind::Acceleration => "acceleration",
             LimitKind::Boundary => "boundary speed",
+            LimitKind::TorqueSpeed => "torque–speed",
+            LimitKind::Power => "power",
             LimitKind::ToolSpeed => "tool speed",
             LimitKind::ToolAngularSpeed => "tool angular speed",
             LimitKind::ToolAcceleration => "tool acceleration",

@@ -76,10 +76,13 @@ pub fn solve_within_limits(
     guarantee: &LimitGuarantee,
 ) -> Result<(Solution, Trajectory)> {
     let started = Instant::now();
-    let mut solution = Solution::solve(problem.clone(), solver, None)?;
+    let mut solution = Solution::solve(problem, solver, None)?;
     let plain_solve = started.elapsed();
+    // the rows to tighten are those the solution solves (for limits with √b terms, the last
+    // subproblem of the sequential convex programming, not the first build)
+    let scp = solution.scp().cloned();
     let ctx = Context {
-        base: problem,
+        base: solution.discrete().clone(),
         solver,
         tolerance: guarantee.tolerance,
     };
@@ -143,7 +146,7 @@ pub fn solve_within_limits(
         plain_time: plain_solve + sampling,
         total_time: started.elapsed(),
     };
-    Ok((solution.with_guarantee(report), trajectory))
+    Ok((solution.with_guarantee(report).with_scp(scp), trajectory))
 }
 
 /// What every re-solve needs: the untightened problem, the solver and the tolerance.

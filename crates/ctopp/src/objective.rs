@@ -19,7 +19,7 @@ pub struct ObjectiveTerms {
     pub total: f64,
 }
 
-/// Midpoint torques `τ_k = m a_k + c b̂_k + g` of the profile.
+/// Midpoint torques `τ_k = m a_k + c b̂_k + g (+ d √b̂_k)` of the profile.
 pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> JointSeries {
     let n = samples.dof;
     let mut tau = JointSeries::zeros(samples.intervals(), n);
@@ -28,6 +28,12 @@ pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> JointSeries
         let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
         for (i, t) in tau.at_mut(k).iter_mut().enumerate() {
             *t = m[i] * profile.a()[k] + c[i] * b_mid + g[i];
+        }
+        if let Some(d) = &samples.d {
+            let sd_mid = b_mid.max(0.0).sqrt();
+            for (t, d) in tau.at_mut(k).iter_mut().zip(d.at(k)) {
+                *t += d * sd_mid;
+            }
         }
     }
     tau

@@ -22,8 +22,22 @@ pub struct Limits {
     pub velocity: Option<Vec<f64>>,
     /// Joint acceleration limit `|q̈ᵢ| ≤ αᵢ`.
     pub acceleration: Option<Vec<f64>>,
+    /// Motor torque–speed lines `|τᵢ| ≤ Sᵢ (1 − |q̇ᵢ|/ωᵢ)`.
+    pub torque_speed: Option<TorqueSpeedLine>,
+    /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
+    pub power: Option<Vec<f64>>,
     /// Tool-space limits (robots with tool kinematics only).
     pub tool: ToolLimits,
+}
+
+/// A motor's torque–speed line per joint: stall torque `Sᵢ` at rest, falling linearly to zero
+/// at the no-load speed `ωᵢ`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TorqueSpeedLine {
+    /// Stall torques `Sᵢ > 0` (N·m, N).
+    pub stall: Vec<f64>,
+    /// No-load speeds `ωᵢ > 0` (rad/s, m/s).
+    pub no_load_speed: Vec<f64>,
 }
 
 /// Limits on the tool's motion, for robots with tool kinematics ([`Robot::tool_motion`]): the
@@ -62,8 +76,25 @@ impl Limits {
             torque_max: torque.to_vec(),
             velocity: None,
             acceleration: None,
+            torque_speed: None,
+            power: None,
             tool: ToolLimits::default(),
         }
+    }
+
+    /// Adds motor torque–speed lines (stall torques and no-load speeds, one per joint).
+    pub fn with_torque_speed(mut self, stall: &[f64], no_load_speed: &[f64]) -> Self {
+        self.torque_speed = Some(TorqueSpeedLine {
+            stall: stall.to_vec(),
+            no_load_speed: no_load_speed.to_vec(),
+        });
+        self
+    }
+
+    /// Adds drive power limits (W, one per joint).
+    pub fn with_power(mut self, power: &[f64]) -> Self {
+        self.power = Some(power.to_vec());
+        self
     }
 
     /// Adds joint velocity limits.
@@ -104,6 +135,20 @@ impl Limits {
         if let Some(a) = &self.acceleration {
             check_len("limits.acceleration", a, dof)?;
             check_positive("limits.acceleration", a)?;
+        }
+        if let Some(line) = &self.torque_speed {
+            check_len("limits.torque_speed.stall", &line.stall, dof)?;
+            check_positive("limits.torque_speed.stall", &line.stall)?;
+            check_len(
+                "limits.torque_speed.no_load_speed",
+                &line.no_load_speed,
+                dof,
+            )?;
+            check_positive("limits.torque_speed.no_load_speed", &line.no_load_speed)?;
+        }
+        if let Some(p) = &self.power {
+            check_len("limits.power", p, dof)?;
+            check_positive("limits.power", p)?;
         }
         for (field, v) in self.tool.named() {
             if let Some(v) = v {
@@ -325,7 +370,7 @@ impl Problem {
 
     /// The problem's limits as the one list of constraints every stage loops over.
     pub fn limit_set(&self) -> LimitSet {
-        let mut set = LimitSet::from_limits(&self.limits);
+        let mut set = LimitSet::for_robot(&self.limits, self.robot.viscous_friction().is_some());
         set.push_tool_limits(&self.limits.tool, &self.robot);
         set
     }

@@ -7,7 +7,7 @@
 use crate::error::Result;
 use crate::path::JointPath;
 use crate::problem::Grid;
-use crate::robot::{PathCoefficients, Robot};
+use crate::robot::{viscous_path_coefficient, PathCoefficients, Robot};
 use crate::series::JointSeries;
 
 /// Path and model data at the grid points and midpoints.
@@ -37,6 +37,9 @@ pub struct PathSamples {
     pub c: JointSeries,
     /// Path coefficient `g` (speed-independent load: gravity, Coulomb friction) at the midpoints.
     pub g: JointSeries,
+    /// Viscous coefficient `d = D q'` (of `ṡ`) at the midpoints, for robots with viscous
+    /// friction: `τ = m s̈ + c ṡ² + g + d ṡ`.
+    pub d: Option<JointSeries>,
 }
 
 impl PathSamples {
@@ -57,6 +60,7 @@ impl PathSamples {
             m: JointSeries::zeros(nm, n),
             c: JointSeries::zeros(nm, n),
             g: JointSeries::zeros(nm, n),
+            d: robot.viscous_friction().map(|_| JointSeries::zeros(nm, n)),
             s,
             s_mid,
         };
@@ -85,6 +89,9 @@ impl PathSamples {
                     g: out.g.at_mut(k),
                 },
             );
+            if let Some(d) = out.d.as_mut() {
+                viscous_path_coefficient(robot, out.mid_dq.at(k), d.at_mut(k));
+            }
         }
         Ok(out)
     }

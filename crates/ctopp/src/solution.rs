@@ -12,6 +12,7 @@ use crate::objective::{self, ObjectiveTerms};
 use crate::problem::Problem;
 use crate::profile::Profile;
 use crate::samples::PathSamples;
+use crate::scp::{self, ScpReport};
 use crate::solve::{check, Solver, SolverReport};
 use crate::trajectory::{LimitRatios, Trajectory};
 
@@ -23,6 +24,7 @@ pub struct Solution {
     report: SolverReport,
     terms: ObjectiveTerms,
     guarantee: Option<GuaranteeReport>,
+    scp: Option<ScpReport>,
 }
 
 impl Solution {
@@ -33,7 +35,34 @@ impl Solution {
         solver: &dyn Solver,
         reference: Option<&Profile>,
     ) -> Result<Self> {
-        let (mut profile, report) = solver.solve(&problem, reference)?;
+        if problem.limits().needs_reference() && !problem.is_linearized() {
+            return Self::solve_sequential(&problem, solver);
+        }
+        let (profile, report) = solver.solve(&problem, reference)?;
+        Self::of_profile(problem, profile, report)
+    }
+
+    /// Limits with `√b` terms: the sequential convex programming of [`crate::scp`]; the
+    /// solution owns its last subproblem (linear, conservative rows, which the guaranteed
+    /// mode tightens) and carries its report.
+    fn solve_sequential(problem: &DiscreteProblem, solver: &dyn Solver) -> Result<Self> {
+        if problem.samples().d.is_some() && !problem.problem().objective.is_time_only() {
+            return Err(crate::Error::invalid(
+                "objective",
+                "energy and torque-variation weights are not supported with viscous friction (their torque would lack the friction term); minimise time only",
+            ));
+        }
+        let out = scp::solve_scp(problem, solver, &scp::ScpSettings::default())?;
+        let solution = Self::of_profile(Arc::new(out.problem), out.profile, out.report)?;
+        Ok(solution.with_scp(Some(out.scp)))
+    }
+
+    /// The solution of `problem` given by `profile` (its ends pinned to the boundary speeds).
+    fn of_profile(
+        problem: Arc<DiscreteProblem>,
+        mut profile: Profile,
+        report: SolverReport,
+    ) -> Result<Self> {
         let cons = problem.constraints();
         profile.pin_ends(cons.b_start(), cons.b_end());
         check::check_solution(&problem, &profile, &report, check::ROW_TOLERANCE)?;
@@ -45,6 +74,7 @@ impl Solution {
             report,
             terms,
             guarantee: None,
+            scp: None,
         })
     }
 
@@ -54,6 +84,21 @@ impl Solution {
             guarantee: Some(report),
             ..self
         }
+    }
+
+    /// The same solution with the report of the sequential convex programming that led to
+    /// its rows (limits with `√b` terms).
+    pub(crate) fn with_scp(self, report: Option<ScpReport>) -> Self {
+        Solution {
+            scp: report,
+            ..self
+        }
+    }
+
+    /// The sequential convex programming run, for limits with `√b` terms (viscous friction,
+    /// torque–speed lines, power): iterations, duration per iteration, final change.
+    pub fn scp(&self) -> Option<&ScpReport> {
+        self.scp.as_ref()
     }
 
     /// The trajectory sampled at `rate_hz` with exact dynamics at every sample.

@@ -15,21 +15,27 @@
 //! guaranteed mode changes them only through [`Constraints::tightened`] with a [`Backoff`].
 
 mod acceleration;
+mod power;
 mod tool_acceleration;
 mod tool_angular_speed;
 mod tool_speed;
 mod torque;
+mod torque_speed;
 mod velocity;
+mod viscous_torque;
 
 use std::fmt;
 use std::sync::Arc;
 
 pub use acceleration::JointAcceleration;
+pub use power::Power;
 pub use tool_acceleration::ToolAcceleration;
 pub use tool_angular_speed::ToolAngularSpeed;
 pub use tool_speed::ToolSpeed;
 pub use torque::JointTorque;
+pub use torque_speed::TorqueSpeed;
 pub use velocity::JointVelocity;
+pub use viscous_torque::ViscousTorque;
 
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
 use crate::problem::{Boundary, Limits, ToolLimits};
@@ -250,8 +256,24 @@ pub struct LimitSet {
 impl LimitSet {
     /// The registration of every built-in kind: the constraints `limits` asks for.
     pub fn from_limits(limits: &Limits) -> Self {
+        Self::for_robot(limits, false)
+    }
+
+    /// [`LimitSet::from_limits`] for a robot with or without viscous friction (then the torque
+    /// limits are [`ViscousTorque`], whose rows have a `√b` term).
+    pub fn for_robot(limits: &Limits, viscous: bool) -> Self {
         let mut set = LimitSet::default();
-        set.push(Arc::new(JointTorque::new(limits)));
+        if viscous {
+            set.push(Arc::new(ViscousTorque::new(limits)));
+        } else {
+            set.push(Arc::new(JointTorque::new(limits)));
+        }
+        if let Some(line) = &limits.torque_speed {
+            set.push(Arc::new(TorqueSpeed::new(line)));
+        }
+        if let Some(power) = &limits.power {
+            set.push(Arc::new(Power::new(power, limits)));
+        }
         if let Some(v) = &limits.velocity {
             set.push(Arc::new(JointVelocity::new(v)));
         }
@@ -651,7 +673,9 @@ fn keep_speed_dependent(
     for j in before..rows.len() {
         let mut row = rows[j];
         row.source = source;
-        let scale = 1.0 + row.lo.abs().max(row.hi.abs());
+        // one-sided rows (the linearized sides of √b limits) have an infinite bound
+        let finite = |x: f64| if x.is_finite() { x.abs() } else { 0.0 };
+        let scale = 1.0 + finite(row.lo).max(finite(row.hi));
         if row.alpha.abs() > ZERO_COEFF * scale || row.beta.abs() > ZERO_COEFF * scale {
             rows[keep] = row;
             keep += 1;

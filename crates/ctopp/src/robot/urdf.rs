@@ -5,8 +5,8 @@
 //! merge their child into the parent body. Links hanging off the chain (and below the tip) are
 //! merged into the body they hang from, with any movable joint among them locked at zero.
 //! Visual and collision elements, meshes, `transmission` and `gazebo` elements are ignored.
-//! Coulomb friction comes from `<dynamics friction=…>`; viscous `damping` is refused unless
-//! [`UrdfOptions::ignore_damping`] is set.
+//! Coulomb friction comes from `<dynamics friction=…>`, viscous friction from
+//! `<dynamics damping=…>` (dropped when [`UrdfOptions::ignore_damping`] is set).
 
 use std::collections::{HashMap, HashSet};
 use std::path::Path;
@@ -33,7 +33,7 @@ pub struct UrdfOptions {
     pub tip_link: Option<String>,
     /// Gravity acceleration in the base-link frame (m/s²).
     pub gravity: [f64; 3],
-    /// Drop viscous `damping` instead of refusing it (ctopp's model has no viscous term).
+    /// Drop the URDF's viscous `damping` (an explicit opt-out: it is loaded by default).
     pub ignore_damping: bool,
 }
 
@@ -57,6 +57,7 @@ pub struct UrdfRobot {
     chain: Chain,
     joints: Vec<JointInfo>,
     friction: Option<Vec<f64>>,
+    viscous: Option<Vec<f64>>,
 }
 
 fn urdf_err(at: impl Into<String>, why: impl Into<String>) -> Error {
@@ -103,18 +104,27 @@ impl UrdfRobot {
             None => tree.only_leaf(base)?,
         };
         let path = tree.chain(base, tip)?;
-        let (chain, joints, friction) = build_chain(&tree, base, &path, gravity, options)?;
-        if joints.is_empty() {
+        let built = build_chain(&tree, base, &path, gravity, options)?;
+        if built.joints.is_empty() {
             return Err(no_joints(&tree, base, tip));
         }
         Ok(UrdfRobot {
             name: model.name.clone(),
             base: tree.links[base].name.clone(),
             tip: tree.links[tip].name.clone(),
-            chain,
-            joints,
-            friction,
+            chain: built.chain,
+            joints: built.joints,
+            friction: built.friction,
+            viscous: built.viscous,
         })
+    }
+
+    /// Replaces the URDF's viscous damping by `viscous` (one coefficient ≥ 0 per joint;
+    /// all zeros removes it), as `[robot] viscous = [...]` does.
+    pub fn with_viscous_friction(mut self, viscous: &[f64]) -> Result<Self> {
+        super::check_viscous("robot.viscous", viscous, self.chain.dof())?;
+        self.viscous = viscous.iter().any(|v| *v > 0.0).then(|| viscous.to_vec());
+        Ok(self)
     }
 
     /// The URDF robot name.
@@ -170,10 +180,19 @@ impl Robot for UrdfRobot {
                 tau[i] += friction[i] * sign(qd[i]);
             }
         }
+        if let Some(viscous) = &self.viscous {
+            for i in 0..tau.len() {
+                tau[i] += viscous[i] * qd[i];
+            }
+        }
     }
 
     fn coulomb_friction(&self) -> Option<&[f64]> {
         self.friction.as_deref()
+    }
+
+    fn viscous_friction(&self) -> Option<&[f64]> {
+        self.viscous.as_deref()
     }
 
     /// The tip frame's motion from the geometric Jacobian: `(p', ω') = J q'`,
@@ -193,8 +212,8 @@ impl Robot for UrdfRobot {
         })
     }
 
-    /// One placement evaluation shared by the three sweeps; friction goes into `g` as in the
-    /// trait's default.
+    /// One placement evaluation shared by the three sweeps; Coulomb friction goes into `g` as
+    /// in the trait's default (the chain's sweeps have no viscous term to take out).
     fn path_coefficients(
         &self,
         q: &[f64],
@@ -377,8 +396,14 @@ impl<'a> Tree<'a> {
     }
 }
 
-/// What the chain builder produces: the chain, the joint infos, the friction (if any).
-type Built = (Chain, Vec<JointInfo>, Option<Vec<f64>>);
+/// What the chain builder produces: the chain, the joint infos, Coulomb and viscous friction
+/// (each only if some joint has it).
+struct Built {
+    chain: Chain,
+    joints: Vec<JointInfo>,
+    friction: Option<Vec<f64>>,
+    viscous: Option<Vec<f64>>,
+}
 
 fn build_chain(
     tree: &Tree,
@@ -391,6 +416,7 @@ fn build_chain(
     let mut joints: Vec<ChainJoint> = Vec::new();
     let mut infos = Vec::new();
     let mut friction = Vec::new();
+    let mut viscous = Vec::new();
     // Pose of the current link in the current body's frame; the body so far.
     let mut pose = Isometry3::identity();
     let mut body = BodyInertia::zero();
@@ -414,7 +440,9 @@ fn build_chain(
                     BodyInertia::zero(),
                 ));
                 infos.push(joint_info(joint, kind)?);
-                friction.push(joint_friction(joint, options)?);
+                let (coulomb, damping) = joint_friction(joint, options)?;
+                friction.push(coulomb);
+                viscous.push(damping);
                 pose = Isometry3::identity();
                 body = BodyInertia::zero();
                 body_link = tree.child(j);
@@ -436,8 +464,13 @@ fn build_chain(
             ),
         ));
     }
-    let friction = friction.iter().any(|f| *f > 0.0).then_some(friction);
-    Ok((Chain::new(joints, pose, gravity), infos, friction))
+    let nonzero = |v: Vec<f64>| v.iter().any(|f| *f > 0.0).then_some(v);
+    Ok(Built {
+        chain: Chain::new(joints, pose, gravity),
+        joints: infos,
+        friction: nonzero(friction),
+        viscous: nonzero(viscous),
+    })
 }
 
 /// Sets the finished body's inertia on its joint, refusing a body with no mass.
@@ -594,9 +627,10 @@ fn joint_info(joint: &urdf_rs::Joint, kind: JointKind) -> Result<JointInfo> {
     })
 }
 
-fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> {
+/// The joint's Coulomb friction and viscous damping (0 where absent; damping 0 when ignored).
+fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<(f64, f64)> {
     let Some(d) = &joint.dynamics else {
-        return Ok(0.0);
+        return Ok((0.0, 0.0));
     };
     let at = || format!("joint `{}`", joint.name);
     if !(d.friction.is_finite() && d.friction >= 0.0) {
@@ -617,13 +651,12 @@ fn joint_friction(joint: &urdf_rs::Joint, options: &UrdfOptions) -> Result<f64> 
             ),
         ));
     }
-    if d.damping > 0.0 && !options.ignore_damping {
-        return Err(urdf_err(at(), format!(
-            "has viscous damping {} but ctopp models only Coulomb friction (a viscous term would make the torques nonlinear in ṡ); set damping=\"0\" or ignore_damping = true to drop it",
-            d.damping
-        )));
-    }
-    Ok(d.friction)
+    let damping = if options.ignore_damping {
+        0.0
+    } else {
+        d.damping
+    };
+    Ok((d.friction, damping))
 }
 
 /// Whether a symmetric inertia tensor has no negative principal moment (beyond rounding of

@@ -1,0 +1,348 @@
+//! Sequential convex programming for limits with `√b` terms (Debrouwere et al., "Time-optimal
+//! path following for robots with convex–concave constraints using sequential convex
+//! programming", IEEE TRO 2013).
+//!
+//! Viscous friction ([`ViscousTorque`](crate::constraints::ViscousTorque)), motor torque–speed
+//! lines ([`TorqueSpeed`](crate::constraints::TorqueSpeed)) and power limits
+//! ([`Power`](crate::constraints::Power)) put `ṡ = √b` into the limits. On interval k, with
+//! `b̂ = (b_k + b_{k+1})/2` and `a = a_k`, each side of such a limit is one [`SqrtSide`]
+//!
+//! ```text
+//!     α a + β b̂ + e √b̂ + h / √b̂ ≤ r,        h ≤ 0,
+//! ```
+//!
+//! `α a + β b̂` linear, `h/√b̂` concave (`h ≤ 0`), `e √b̂` concave for `e ≥ 0` and convex for
+//! `e < 0`. Each subproblem replaces the side by linear rows that imply it (conservative) and
+//! that are exact at the reference's `b̂₀`:
+//!
+//! - `e ≥ 0`: `√b̂ ≤ √b̂₀/2 + b̂/(2√b̂₀)` (the tangent of a concave function bounds it above);
+//! - `h < 0`: `1/√b̂ ≥ (3b̂₀ − b̂)/(2 b̂₀^{3/2})` (the tangent of a convex function bounds it below);
+//! - `e < 0`: `√b̂ ≥ φ(b̂)`, `φ` the piecewise-linear interpolant of `√` on nodes around `b̂₀`
+//!   (`b̂₀` itself among them), flat at `√β_J` beyond the last node `β_J`: concave, so `e φ ≥ e √`
+//!   becomes one linear row per segment. Exact at `b̂₀`, valid for every `b̂ ≥ 0`.
+//!
+//! So every subproblem's rows are linear in `(a, b̂)` and any [`Solver`] takes them:
+//! reachability for time-only problems, the SOCP otherwise. Every iterate satisfies the true
+//! limits, and the previous iterate is feasible for the next subproblem, so the duration never
+//! increases (up to the subproblem solver's own optimality gap). Without a reference (the first
+//! build) the kinds give their rows without the `√b` terms: that problem's optimum is the first
+//! reference, shrunk towards rest while the first subproblem is infeasible.
+
+use std::time::{Duration, Instant};
+
+use crate::constraints::{Row, State};
+use crate::discrete::DiscreteProblem;
+use crate::error::{Error, LimitKind, Result};
+use crate::profile::Profile;
+use crate::solve::{Solver, SolverReport};
+
+/// One side of a limit with `√b` terms on one interval: `α a + β b̂ + e √b̂ + h / √b̂ ≤ r`
+/// (`h ≤ 0`), and how the limited value relates to it (see [`SqrtSide::push_rows`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SqrtSide {
+    /// Coefficient of `a`.
+    pub alpha: f64,
+    /// Coefficient of `b̂`.
+    pub beta: f64,
+    /// Coefficient of `√b̂`.
+    pub e: f64,
+    /// Coefficient of `1/√b̂` (≤ 0).
+    pub h: f64,
+    /// Right-hand side.
+    pub r: f64,
+    /// `+1` when the side bounds the limited value from above (at `bound`), `−1` from below.
+    pub sign: f64,
+    /// The limit's bound on this side (in the limited value's units).
+    pub bound: f64,
+    /// For a power side, `|q'|`: the value (`τ q̇`) is the side times `|q'|√b̂`, taken at `b̂₀`.
+    pub power_speed: Option<f64>,
+}
+
+/// Multiples of `b̂₀` where the convex side's interpolant of `√` has its nodes (with 0): dense
+/// next to `b̂₀`, so that its kink there is small, sparse further out.
+const NODES: [f64; 12] = [
+    0.3, 0.6, 0.85, 0.97, 0.999, 1.0, 1.001, 1.03, 1.15, 1.5, 2.5, 6.0,
+];
+
+/// Smallest linearization point (tangents need `b̂₀ > 0`; a tiny one is valid, only cautious).
+const MIN_REFERENCE: f64 = 1e-14;
+
+/// `b̂₀` of interval k of a reference `b` at the grid points.
+pub fn reference_mid(reference: &[f64], k: usize) -> f64 {
+    (0.5 * (reference[k] + reference[k + 1])).max(MIN_REFERENCE)
+}
+
+impl SqrtSide {
+    /// `α a + β b̂ + e √b̂ + h/√b̂ − r` at `(a, b̂)`: ≤ 0 where the side holds.
+    pub fn excess(&self, a: f64, b_mid: f64) -> f64 {
+        let root = b_mid.max(0.0).sqrt();
+        let inverse = match (self.h == 0.0, root > 0.0) {
+            (true, _) => 0.0,
+            (false, true) => self.h / root,
+            (false, false) => f64::NEG_INFINITY,
+        };
+        self.alpha * a + self.beta * b_mid + self.e * root + inverse - self.r
+    }
+
+    /// The linear rows `α a + β' b̂ ≤ r'` that imply the side, exact at `b_ref` (module docs);
+    /// without a reference, the side with its `√b` terms dropped (none for a power side).
+    fn linearized(&self, b_ref: Option<f64>, out: &mut Vec<(f64, f64)>) {
+        let Some(b0) = b_ref else {
+            if self.h == 0.0 {
+                out.push((self.beta, self.r));
+            }
+            return;
+        };
+        let (mut beta, mut r) = (self.beta, self.r);
+        let root = b0.sqrt();
+        if self.h < 0.0 {
+            // h/√b̂ ≤ h (3b̂₀ − b̂)/(2 b̂₀^{3/2})
+            beta -= self.h / (2.0 * b0 * root);
+            r -= 1.5 * self.h / root;
+        }
+        if self.e >= 0.0 {
+            // e √b̂ ≤ e (√b̂₀/2 + b̂/(2√b̂₀))
+            out.push((beta + self.e / (2.0 * root), r - 0.5 * self.e * root));
+            return;
+        }
+        // e √b̂ ≤ e φ(b̂) = max over the segments of e (p_j + q_j b̂), and e √β_J beyond
+        let (mut x0, mut y0) = (0.0, 0.0);
+        for f in NODES {
+            let x1 = f * b0;
+            let y1 = x1.sqrt();
+            let slope = (y1 - y0) / (x1 - x0);
+            out.push((beta + self.e * slope, r - self.e * (y0 - slope * x0)));
+            (x0, y0) = (x1, y1);
+        }
+        out.push((beta, r - self.e * y0));
+    }
+
+    /// Appends the side's linear rows for `reference` (`b` at the grid points, or `None`) as
+    /// rows of the limited value: `value ≈ α' a + β' b̂ + offset` with the limit's bound on
+    /// this side, so that the guaranteed mode's back-off (measured in the value's units from
+    /// the row's midpoint value) applies to them as to any row.
+    pub fn push_rows(
+        &self,
+        kind: LimitKind,
+        component: usize,
+        k: usize,
+        reference: Option<&[f64]>,
+        out: &mut Vec<Row>,
+    ) {
+        let b_ref = reference.map(|b| reference_mid(b, k));
+        let weight = match (self.power_speed, b_ref) {
+            (Some(speed), Some(b0)) => speed * b0.sqrt(),
+            _ => 1.0,
+        };
+        let mut linear = Vec::with_capacity(NODES.len() + 1);
+        self.linearized(b_ref, &mut linear);
+        for (beta, r) in linear {
+            let (alpha, beta, r) = (weight * self.alpha, weight * beta, weight * r);
+            out.push(if self.sign > 0.0 {
+                Row::new(kind, component, [alpha, beta], [f64::NEG_INFINITY, r])
+                    .with_offset(self.bound - r)
+            } else {
+                Row::new(kind, component, [-alpha, -beta], [-r, f64::INFINITY])
+                    .with_offset(self.bound + r)
+            });
+        }
+    }
+}
+
+/// SCP settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScpSettings {
+    /// Stop when the relative duration change of one iteration is at most this.
+    pub tolerance: f64,
+    /// Subproblems solved at most (the first, conservative one included).
+    pub max_iterations: usize,
+}
+
+impl Default for ScpSettings {
+    fn default() -> Self {
+        ScpSettings {
+            tolerance: 1e-7,
+            max_iterations: 50,
+        }
+    }
+}
+
+/// What the SCP did.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ScpReport {
+    /// Subproblems solved and accepted (the iterates).
+    pub iterations: usize,
+    /// Duration of each accepted iterate (non-increasing).
+    pub durations: Vec<f64>,
+    /// Relative change of the last iteration, `(T_{j−1} − T_j)/T_j` (negative when the last
+    /// subproblem came back slower, by its solver's tolerance or gap, and was not accepted).
+    pub final_change: f64,
+    /// Whether the relative change fell to the tolerance.
+    pub converged: bool,
+    /// Why it stopped: `"converged"`, `"iteration cap"`, `"no decrease …"` or
+    /// `"subproblem failed: …"` (the last accepted iterate stands, feasible).
+    pub stop: String,
+    /// Largest `value/limit − 1` of the true (nonlinear) limits at the interval midpoints over
+    /// every accepted iterate (≤ 0: all hold).
+    pub max_violation: f64,
+    /// Times the first reference was shrunk towards rest before the first subproblem was
+    /// feasible.
+    pub start_shrinks: usize,
+    /// Time of the whole SCP.
+    #[serde(skip)]
+    pub solve_time: Duration,
+}
+
+/// The SCP result: the last subproblem (its rows linearized about the last-but-one iterate)
+/// and its solution, the report, and every iterate.
+#[derive(Debug, Clone)]
+pub struct ScpOutcome {
+    /// The last accepted subproblem: linear, conservative rows for the guaranteed mode to
+    /// tighten and the solution to own.
+    pub problem: DiscreteProblem,
+    /// The last accepted iterate.
+    pub profile: Profile,
+    /// The solver's report on the last accepted iterate.
+    pub report: SolverReport,
+    /// What the SCP did.
+    pub scp: ScpReport,
+    /// Every accepted iterate, first to last (at most [`ScpSettings::max_iterations`]).
+    pub iterates: Vec<Profile>,
+}
+
+/// Runs the SCP on `discrete` (built without a reference) with `solver` for the subproblems;
+/// each subproblem's solver is given the previous iterate as its reference (the SOCP scales by
+/// it).
+pub fn solve_scp(
+    discrete: &DiscreteProblem,
+    solver: &dyn Solver,
+    settings: &ScpSettings,
+) -> Result<ScpOutcome> {
+    let started = Instant::now();
+    let solve = |dp: &DiscreteProblem, reference: Option<&Profile>| {
+        let (mut p, r) = solver.solve(dp, reference)?;
+        p.pin_ends(dp.constraints().b_start(), dp.constraints().b_end());
+        Ok::<_, Error>((p, r))
+    };
+    let (mut start, _) = solve(discrete, None)?;
+    let mut shrinks = 0;
+    let (mut problem, mut profile, mut report) = loop {
+        let lin = discrete.relinearized(&start)?;
+        match solve(&lin, Some(&start)) {
+            Ok((p, r)) => break (lin, p, r),
+            Err(e @ (Error::Infeasible(_) | Error::InfeasibleUnlocated { .. })) if shrinks < 8 => {
+                let _ = e;
+                shrinks += 1;
+                let b = start.b().iter().map(|b| 0.25 * b).collect();
+                start = Profile::from_b(start.s().to_vec(), b)?;
+            }
+            Err(e) => return Err(e),
+        }
+    };
+    let mut duration = profile.duration()?;
+    let mut out = ScpReport {
+        iterations: 1,
+        durations: vec![duration],
+        final_change: f64::INFINITY,
+        converged: false,
+        stop: "iteration cap".into(),
+        max_violation: max_violation(discrete, &profile),
+        start_shrinks: shrinks,
+        solve_time: Duration::ZERO,
+    };
+    let mut iterates = vec![profile.clone()];
+    while out.iterations < settings.max_iterations {
+        let next = discrete
+            .relinearized(&profile)
+            .and_then(|lin| solve(&lin, Some(&profile)).map(|solved| (lin, solved)));
+        let (lin, (next, next_report)) = match next {
+            Ok(step) => step,
+            Err(e) => {
+                out.stop = format!("subproblem failed: {e}");
+                break;
+            }
+        };
+        let next_duration = next.duration()?;
+        let change = (duration - next_duration) / next_duration;
+        out.final_change = change;
+        if change < 0.0 {
+            // the subproblem solver's tolerance or gap: keep the better iterate
+            out.converged = -change <= settings.tolerance;
+            out.stop = if out.converged {
+                "converged".into()
+            } else {
+                format!("no decrease (next {next_duration:.12} s)")
+            };
+            break;
+        }
+        out.iterations += 1;
+        out.durations.push(next_duration);
+        out.max_violation = out.max_violation.max(max_violation(discrete, &next));
+        iterates.push(next.clone());
+        (problem, profile, report, duration) = (lin, next, next_report, next_duration);
+        if change <= settings.tolerance {
+            out.converged = true;
+            out.stop = "converged".into();
+            break;
+        }
+    }
+    out.solve_time = started.elapsed();
+    Ok(ScpOutcome {
+        problem,
+        profile,
+        report,
+        scp: out,
+        iterates,
+    })
+}
+
+/// Largest `value/limit − 1` of the limits with `√b` terms of `discrete` (those imposed at the
+/// interval midpoints) at the midpoints of `profile`, the torques from the exact model
+/// (inverse dynamics, friction included); −1 without such limits.
+pub fn max_violation(discrete: &DiscreteProblem, profile: &Profile) -> f64 {
+    let samples = discrete.samples();
+    let robot = discrete.problem().robot.as_ref();
+    let n = samples.dof;
+    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut worst: f64 = 0.0;
+    for k in 0..samples.intervals() {
+        let (b, a) = (profile.b_mid(k), profile.a()[k]);
+        let (q, dq, ddq) = (
+            samples.mid_q.at(k),
+            samples.mid_dq.at(k),
+            samples.mid_ddq.at(k),
+        );
+        for i in 0..n {
+            qd[i] = dq[i] * b.sqrt();
+            qdd[i] = dq[i] * a + ddq[i] * b;
+        }
+        robot.inverse_dynamics(q, &qd, &qdd, &mut tau);
+        let state = State {
+            s: samples.s_mid[k],
+            b,
+            sd: b.sqrt(),
+            sdd: a,
+            q,
+            qd: &qd,
+            qdd: &qdd,
+            tau: &tau,
+        };
+        let limits = discrete.limits();
+        for (c, ratios) in limits.iter().zip(limits.ratios(&state)) {
+            if c.needs_reference() {
+                worst = ratios.into_iter().fold(worst, f64::max);
+            }
+        }
+    }
+    worst - 1.0
+}
+
+/// Joint-space waypoints of the UR5 example (`examples/ur5_damping.toml`, rad), shared with the
+/// SCP tests and the peer script.
+pub const UR5_WAYPOINTS: [[f64; 6]; 5] = [
+    [0.0, -1.57, 1.57, -1.57, -1.57, 0.0],
+    [0.8, -1.2, 1.2, -1.0, -1.2, 0.5],
+    [1.5, -0.8, 0.6, -0.8, -0.8, 1.0],
+    [0.9, -1.4, 1.6, -1.8, -1.5, 0.3],
+    [0.2, -1.0, 1.0, -1.2, -1.4, -0.4],
+];

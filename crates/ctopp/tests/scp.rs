@@ -1,0 +1,281 @@
+//! Sequential convex programming for limits with `√b` terms: the fixed point against an
+//! independent SCP (cvxpy + Clarabel + Pinocchio, `tools/peers/scp_peer.py`), monotone decrease,
+//! feasibility of every iterate under the true (nonlinear) limits evaluated by inverse
+//! dynamics, and damping → 0 giving back the frictionless optimum.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use ctopp::scp::{self, ScpOutcome, ScpSettings, UR5_WAYPOINTS};
+use ctopp::{
+    Boundary, Grid, JointSplinePath, Limits, Objective, Problem, Profile, Robot, SolveOptions,
+    SolverChoice, SolverSettings, SplineEnds, UrdfOptions, UrdfRobot,
+};
+use serde_json::Value;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn peer_case(name: &str) -> Value {
+    let text =
+        std::fs::read_to_string(repo().join("crates/ctopp/tests/fixtures/scp_peer.json")).unwrap();
+    let fx: Value = serde_json::from_str(&text).unwrap();
+    fx["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c["name"] == name)
+        .unwrap()
+        .clone()
+}
+
+fn floats(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+fn ur5(file: &str) -> UrdfRobot {
+    let options = UrdfOptions {
+        base_link: Some("world".into()),
+        tip_link: Some("tool0".into()),
+        ..UrdfOptions::default()
+    };
+    UrdfRobot::from_file(repo().join("examples/urdf").join(file), &options).unwrap()
+}
+
+/// The UR5 waypoint spline (natural ends) under the URDF's effort and velocity limits.
+fn ur5_problem(robot: UrdfRobot, points: usize) -> Problem {
+    let effort: Vec<f64> = robot.joints().iter().map(|j| j.effort.unwrap()).collect();
+    let velocity: Vec<f64> = robot.joints().iter().map(|j| j.velocity.unwrap()).collect();
+    let waypoints: Vec<Vec<f64>> = UR5_WAYPOINTS.iter().map(|w| w.to_vec()).collect();
+    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Natural).unwrap();
+    Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits: Limits::symmetric(&effort).with_velocity(&velocity),
+        objective: Objective::time_only(),
+        boundary: Boundary::default(),
+        grid: Grid::uniform(points).unwrap(),
+    }
+}
+
+fn damped_scara_problem(viscous: [f64; 4], points: usize) -> Problem {
+    let scara = ctopp::Scara::new(ctopp::ScaraParams {
+        viscous,
+        ..ctopp::ScaraParams::default()
+    })
+    .unwrap();
+    let mut problem = ctopp::demo_problem(points).unwrap();
+    let robot: Arc<dyn Robot> = Arc::new(scara);
+    let tool = ctopp::EllipticArc::ellipse([0.0, 0.3, 0.2], [0.35, 0.0, 0.0], [0.0, 0.0, 0.1], 0.0)
+        .unwrap();
+    problem.path = Arc::new(ctopp::IkPath::new(robot.clone(), Arc::new(tool)).unwrap());
+    problem.robot = robot;
+    problem
+}
+
+fn settings(solver: SolverChoice) -> SolverSettings {
+    SolverSettings {
+        solver,
+        ..SolverSettings::default()
+    }
+}
+
+/// Runs the SCP directly, keeping every iterate.
+fn run_scp(problem: &Problem, solver: SolverChoice) -> ScpOutcome {
+    let discrete = problem.discretize().unwrap();
+    scp::solve_scp(
+        &discrete,
+        settings(solver).solver().as_ref(),
+        &ScpSettings::default(),
+    )
+    .unwrap()
+}
+
+/// Largest relative excess of the true limits on `profile`, from inverse dynamics at the
+/// midpoints (`q̇ = q'√b̂`, `q̈ = q'a + q''b̂`), independent of the rows the SCP builds.
+fn true_excess(problem: &Problem, profile: &Profile) -> f64 {
+    let n = problem.robot.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let limits = &problem.limits;
+    let mut worst = f64::NEG_INFINITY;
+    for k in 0..profile.intervals() {
+        let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
+        problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
+        let (b, a) = (profile.b_mid(k), profile.a()[k]);
+        for i in 0..n {
+            qd[i] = dq[i] * b.sqrt();
+            qdd[i] = dq[i] * a + ddq[i] * b;
+        }
+        problem.robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        for i in 0..n {
+            worst = worst.max(tau[i].abs() / limits.torque_max[i] - 1.0);
+            if let Some(line) = &limits.torque_speed {
+                let bound = line.stall[i] * (1.0 - qd[i].abs() / line.no_load_speed[i]);
+                worst = worst.max((tau[i].abs() - bound) / line.stall[i]);
+            }
+            if let Some(power) = &limits.power {
+                worst = worst.max((tau[i] * qd[i]).abs() / power[i] - 1.0);
+            }
+        }
+    }
+    worst
+}
+
+fn check_iterates(problem: &Problem, out: &ScpOutcome) {
+    let durations: Vec<f64> = out.iterates.iter().map(|p| p.duration().unwrap()).collect();
+    assert_eq!(durations, out.scp.durations);
+    for w in durations.windows(2) {
+        assert!(w[1] <= w[0], "duration rose: {durations:?}");
+    }
+    // feasible within the subproblem solver's tolerance (reachability relaxes its rows by
+    // 1e-10 relative; Clarabel's feasibility tolerance is 1e-8 on the scaled problem)
+    for (j, p) in out.iterates.iter().enumerate() {
+        let excess = true_excess(problem, p);
+        assert!(
+            excess < 1e-6,
+            "iterate {j} exceeds a true limit by {excess:e}"
+        );
+    }
+    assert!(out.scp.converged, "{:?}", out.scp);
+    assert!(out.scp.final_change.abs() <= 1e-7);
+    assert!(out.scp.max_violation < 1e-6, "{}", out.scp.max_violation);
+}
+
+fn last_duration(out: &ScpOutcome) -> f64 {
+    out.scp.durations[out.scp.iterations - 1]
+}
+
+#[test]
+fn damped_ur5_matches_the_peer_scp_and_every_iterate_is_feasible() {
+    let peer = peer_case("ur5_damping");
+    let problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
+    let out = run_scp(&problem, SolverChoice::Reachability);
+    check_iterates(&problem, &out);
+    let (t, t_peer) = (last_duration(&out), peer["best_duration"].as_f64().unwrap());
+    println!(
+        "ur5 damping: {} iterations {:?}, peer {t_peer}",
+        out.scp.iterations, out.scp.durations
+    );
+    assert!(out.scp.iterations <= 8);
+    assert!((t - t_peer).abs() / t_peer < 1e-5, "{t} vs peer {t_peer}");
+    // the public solve runs the same SCP, then solves its last subproblem once more
+    let options = SolveOptions::plain(settings(SolverChoice::Reachability));
+    let solution = ctopp::solve(&problem, &options).unwrap();
+    assert!((solution.terms().duration - t).abs() < 1e-6 * t);
+    assert_eq!(solution.scp().unwrap().iterations, out.scp.iterations);
+    assert!(true_excess(&problem, solution.profile()) < 1e-7);
+}
+
+#[test]
+fn torque_speed_and_power_match_the_peer_scp_within_the_certificate() {
+    let peer = peer_case("ur5_damping_torque_speed_power");
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
+    problem.limits = problem
+        .limits
+        .with_torque_speed(
+            &floats(&peer["torque_speed"]["stall"]),
+            &floats(&peer["torque_speed"]["no_load_speed"]),
+        )
+        .with_power(&floats(&peer["power"]));
+    let out = run_scp(&problem, SolverChoice::Auto);
+    check_iterates(&problem, &out);
+    let t = last_duration(&out);
+    let t_peer = peer["best_duration"].as_f64().unwrap();
+    let gap = out.report.certificate.unwrap().relative_gap;
+    println!(
+        "ur5 torque-speed + power: {:?} ({}, gap {gap:.1e}), peer {t_peer}",
+        out.scp.durations, out.report.solver
+    );
+    // the greedy reachability profile is within its certified gap of the subproblem's optimum
+    let excess = (t - t_peer) / t_peer;
+    assert!(
+        excess > -1e-6 && excess <= gap + 1e-6,
+        "{t} vs peer {t_peer}"
+    );
+    assert!(excess < 1e-3);
+}
+
+#[test]
+fn damped_scara_matches_the_peer_scp_with_both_solvers() {
+    let peer = peer_case("scara_damping");
+    let viscous: Vec<f64> = floats(&peer["viscous"]);
+    let problem = damped_scara_problem(viscous.clone().try_into().unwrap(), 1001);
+    let t_peer = peer["best_duration"].as_f64().unwrap();
+    for solver in [SolverChoice::Reachability, SolverChoice::Socp] {
+        let out = run_scp(&problem, solver);
+        check_iterates(&problem, &out);
+        let t = last_duration(&out);
+        println!(
+            "scara damping {solver:?}: {:?}, peer {t_peer}",
+            out.scp.durations
+        );
+        assert!(
+            (t - t_peer).abs() / t_peer < 1e-5,
+            "{solver:?}: {t} vs peer {t_peer}"
+        );
+    }
+}
+
+#[test]
+fn vanishing_damping_recovers_the_frictionless_optimum() {
+    let options = SolveOptions::plain(settings(SolverChoice::Reachability));
+    let frictionless = ctopp::solve(&ctopp::demo_problem(501).unwrap(), &options).unwrap();
+    let t0 = frictionless.terms().duration;
+    let mut previous_gap = f64::INFINITY;
+    for scale in [1e-1, 1e-3, 1e-6] {
+        let problem =
+            damped_scara_problem([0.4 * scale, 0.2 * scale, 0.01 * scale, 5.0 * scale], 501);
+        let damped = ctopp::solve(&problem, &options).unwrap();
+        let gap = damped.terms().duration - t0;
+        println!("damping × {scale}: T − T₀ = {gap:e}");
+        // friction on this path costs time, and less the smaller it is
+        assert!(
+            gap >= -1e-9 && gap < previous_gap,
+            "{gap} after {previous_gap}"
+        );
+        previous_gap = gap;
+    }
+    assert!(previous_gap / t0 < 1e-6);
+}
+
+#[test]
+fn vendor_style_panda_with_damping_solves_within_its_limits() {
+    let options = UrdfOptions {
+        base_link: Some("panda_link0".into()),
+        tip_link: Some("panda_hand_tcp".into()),
+        ..UrdfOptions::default()
+    };
+    let robot = UrdfRobot::from_file(
+        repo().join("crates/ctopp/tests/fixtures/panda_damping.urdf"),
+        &options,
+    )
+    .unwrap();
+    let effort: Vec<f64> = robot.joints().iter().map(|j| j.effort.unwrap()).collect();
+    let velocity: Vec<f64> = robot.joints().iter().map(|j| j.velocity.unwrap()).collect();
+    let waypoints = vec![
+        vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        vec![0.8, -0.3, 0.2, -1.9, 0.3, 1.9, 1.2],
+        vec![1.4, 0.2, -0.2, -1.5, -0.3, 2.3, 0.4],
+    ];
+    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Natural).unwrap();
+    let problem = Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits: Limits::symmetric(&effort).with_velocity(&velocity),
+        objective: Objective::time_only(),
+        boundary: Boundary::default(),
+        grid: Grid::uniform(401).unwrap(),
+    };
+    let out = run_scp(&problem, SolverChoice::Reachability);
+    check_iterates(&problem, &out);
+    // and the default solve (guaranteed limits) keeps the sampled torques within 0.1 %
+    let solution = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+    let guarantee = solution.guarantee().unwrap();
+    assert!(guarantee.satisfied, "{guarantee:?}");
+}
