@@ -18,6 +18,7 @@ pub mod objective;
 pub mod path;
 pub mod problem;
 pub mod profile;
+pub mod refine;
 pub mod robot;
 pub mod samples;
 pub mod simulate;

@@ -1,0 +1,657 @@
+//! Grid refinement: where the exact trajectory leaves a limit, make the grid finer there.
+//!
+//! The discretization of SPEC §2 holds torque and acceleration limits at interval midpoints
+//! (where the exact trajectory has `ṡ² = b̂_k`, so the midpoint row is exact) and velocity limits
+//! at grid points. Inside an interval `s̈ = a_k` is constant, so the exact torque is a smooth
+//! function of `s` there: its excess over the value at the midpoint is O(Δs²) in the interior
+//! and O(Δs) at the two ends — except where the excess does not shrink with Δs at all: at
+//! zero-inertia points (some `m_i = (M q')_i` crosses zero, e.g. a clamped spline end with
+//! `q' = 0`), `a_k` itself grows like 1/Δs, so `m_i(s_k) a_k` stays O(1).
+//!
+//! Two remedies, both exact (neither tightens a limit):
+//! - **splitting**: an interval whose interior exceeds a limit is cut into equal pieces; the
+//!   piece count follows the O(Δs²) model of the excess. Neighbours are cut too so that adjacent
+//!   widths differ by at most 2× ([`refine`]), which also grades the grid toward the cuts;
+//!   [`Marks::focus`] grades it toward chosen points (path ends, zero-inertia points).
+//! - **end-point rows**: where a grid point itself is exceeded (on the side of interval k), the
+//!   exact value there, `m(s_p) a_k + c(s_p) b_p + g(s_p)` with `b_p = b̂_k ∓ Δs_k a_k`, is linear
+//!   in `(a_k, b̂_k)` and becomes one more row of interval k ([`end_point_rows`]).
+//!
+//! Refined grids keep every old point, so [`resample`] evaluates the path and the model only at
+//! the new points.
+
+use crate::constraints::{Constraints, Row};
+use crate::error::{LimitKind, Result};
+use crate::path::JointPath;
+use crate::problem::Limits;
+use crate::robot::{PathCoefficients, Robot};
+use crate::samples::PathSamples;
+
+/// Most pieces one interval is cut into in one round.
+pub const MAX_PIECES: u32 = 64;
+
+/// Adjacent intervals of a refined grid differ in width by at most this factor.
+pub const GRADING: f64 = 2.0;
+
+/// What to refine on the current grid: per interval, into how many equal pieces it is to be
+/// cut (1 = kept), and points to grade the grid toward, each with the width wanted there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marks {
+    pieces: Vec<u32>,
+    focus: Vec<(f64, f64)>,
+}
+
+impl Marks {
+    /// No interval marked, on a grid of `intervals` intervals.
+    pub fn new(intervals: usize) -> Self {
+        Marks {
+            pieces: vec![1; intervals],
+            focus: Vec::new(),
+        }
+    }
+
+    /// The piece count per interval.
+    pub fn pieces(&self) -> &[u32] {
+        &self.pieces
+    }
+
+    /// True when something is to be refined.
+    pub fn any(&self) -> bool {
+        !self.focus.is_empty() || self.pieces.iter().any(|&p| p > 1)
+    }
+
+    /// Marks interval k, whose interior exceeds a limit by the relative `excess`, to be cut
+    /// into enough pieces to bring it to `target` (both as `value/limit − 1`) if the excess
+    /// falls like Δs²: a power of two, `2^⌈log₄(excess/target)⌉`, at least 2, at most
+    /// [`MAX_PIECES`].
+    pub fn split(&mut self, k: usize, excess: f64, target: f64) {
+        let factor = if target > 0.0 && excess.is_finite() {
+            (excess / target).max(1.0)
+        } else {
+            f64::INFINITY
+        };
+        let halvings = (0.5 * factor.log2())
+            .ceil()
+            .clamp(1.0, MAX_PIECES.ilog2() as f64);
+        self.cut(k, 1 << halvings as u32);
+    }
+
+    /// Cuts interval k into at least `pieces` equal pieces.
+    pub fn cut(&mut self, k: usize, pieces: u32) {
+        if let Some(p) = self.pieces.get_mut(k) {
+            *p = (*p).max(pieces.clamp(1, MAX_PIECES));
+        }
+    }
+
+    /// Grades the grid toward `s`: the interval(s) there get widths `width` at `s`, doubling
+    /// away from it (at most up to their own width or their piece width).
+    pub fn focus(&mut self, s: f64, width: f64) {
+        if s.is_finite() && width.is_finite() && width > 0.0 {
+            self.focus.push((s, width));
+        }
+    }
+}
+
+/// The refined grid: every marked interval cut into its pieces, graded toward the focus
+/// points, and then more intervals cut until adjacent widths differ by at most [`GRADING`]×
+/// (where the old grid already does). Every old point is kept, exactly.
+pub fn refine(points: &[f64], marks: &Marks) -> Vec<f64> {
+    let mut focus = marks.focus.clone();
+    focus.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = Vec::with_capacity(points.len() + 16);
+    let mut f = 0;
+    for (k, w) in points.windows(2).enumerate() {
+        let (x0, x1) = (w[0], w[1]);
+        let cap = (x1 - x0) / marks.pieces[k] as f64;
+        while f < focus.len() && focus[f].0 < x0 {
+            f += 1;
+        }
+        // focus points in [x0, x1], with the smallest width asked for at each
+        let mut here: Vec<(f64, f64)> = Vec::new();
+        let mut g = f;
+        while g < focus.len() && focus[g].0 <= x1 {
+            match here.last_mut() {
+                Some(last) if last.0 == focus[g].0 => last.1 = last.1.min(focus[g].1),
+                _ => here.push(focus[g]),
+            }
+            g += 1;
+        }
+        let width_at = |x: f64| here.iter().find(|p| p.0 == x).map(|p| p.1);
+        let mut breaks = vec![x0];
+        breaks.extend(here.iter().map(|p| p.0).filter(|&s| s > x0 && s < x1));
+        breaks.push(x1);
+        out.push(x0);
+        for b in breaks.windows(2) {
+            subdivide(b[0], b[1], width_at(b[0]), width_at(b[1]), cap, &mut out);
+            out.push(b[1]);
+        }
+        out.pop();
+    }
+    out.push(points[points.len() - 1]);
+    balance(out)
+}
+
+/// Interior points of `[a, b]`: graded from `ha` at `a` and/or `hb` at `b` (widths doubling,
+/// at most `cap`), or `⌈(b − a)/cap⌉` equal pieces when neither end is a focus point.
+fn subdivide(a: f64, b: f64, ha: Option<f64>, hb: Option<f64>, cap: f64, out: &mut Vec<f64>) {
+    match (ha, hb) {
+        (None, None) => {
+            let p = ((b - a) / cap * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+            let h = (b - a) / p as f64;
+            out.extend((1..p).map(|j| a + j as f64 * h));
+        }
+        (Some(h), None) => march(a, b, h, cap, out),
+        (None, Some(h)) => {
+            let start = out.len();
+            march(b, a, h, cap, out);
+            out[start..].reverse();
+        }
+        (Some(h0), Some(h1)) => {
+            let mid = 0.5 * (a + b);
+            march(a, mid, h0, cap, out);
+            out.push(mid);
+            let start = out.len();
+            march(b, mid, h1, cap, out);
+            out[start..].reverse();
+        }
+    }
+}
+
+/// Points strictly between `from` and `to` (either order) with widths starting at `h`, each
+/// at most twice the one before and at most `cap`; the remainder is taken whole once it fits,
+/// or in two equal halves once two fit (so the last pieces are as wide as allowed).
+fn march(from: f64, to: f64, h: f64, cap: f64, out: &mut Vec<f64>) {
+    let dir = if to >= from { 1.0 } else { -1.0 };
+    let length = (to - from).abs();
+    let mut done = 0.0;
+    let mut next = h.min(cap);
+    loop {
+        let rest = length - done;
+        if rest <= next * (1.0 + 1e-12) {
+            return;
+        }
+        if rest <= 2.0 * next {
+            out.push(from + dir * (done + 0.5 * rest));
+            return;
+        }
+        done += next;
+        out.push(from + dir * done);
+        next = (2.0 * next).min(cap);
+    }
+}
+
+/// Grades every interval wider than [`GRADING`]× a neighbour from that side (widths doubling
+/// away from it) until none is. Widths only shrink and the smallest never does, so this ends.
+fn balance(mut points: Vec<f64>) -> Vec<f64> {
+    loop {
+        let n = points.len() - 1;
+        let w: Vec<f64> = points.windows(2).map(|p| p[1] - p[0]).collect();
+        let mut out = Vec::with_capacity(points.len());
+        let mut changed = false;
+        for k in 0..n {
+            let too_wide = |nb: f64| (w[k] > GRADING * nb * (1.0 + 1e-9)).then_some(GRADING * nb);
+            let left = k.checked_sub(1).and_then(|j| too_wide(w[j]));
+            let right = w.get(k + 1).and_then(|&nb| too_wide(nb));
+            out.push(points[k]);
+            if left.is_some() || right.is_some() {
+                subdivide(points[k], points[k + 1], left, right, w[k], &mut out);
+                changed = true;
+            }
+        }
+        out.push(points[n]);
+        points = out;
+        if !changed {
+            return points;
+        }
+    }
+}
+
+/// Where some component of `m = M q'` changes sign between consecutive midpoints (linear
+/// interpolation of the crossing), plus an end of the path where `q' = 0`: the zero-inertia
+/// points, where the discretization error does not shrink with Δs.
+pub fn zero_inertia_points(samples: &PathSamples) -> Vec<f64> {
+    let n = samples.dof;
+    let mut out = Vec::new();
+    let points = samples.s.len();
+    let at_rest = |k: usize| samples.at(&samples.dq, k).iter().all(|v| *v == 0.0);
+    if at_rest(0) {
+        out.push(samples.s[0]);
+    }
+    for k in 1..samples.intervals() {
+        let (m0, m1) = (samples.at(&samples.m, k - 1), samples.at(&samples.m, k));
+        for i in 0..n {
+            if m0[i] * m1[i] < 0.0 || (m0[i] == 0.0 && m1[i] != 0.0) {
+                let t = m0[i] / (m0[i] - m1[i]);
+                let (s0, s1) = (samples.s_mid[k - 1], samples.s_mid[k]);
+                out.push(s0 + t * (s1 - s0));
+            }
+        }
+    }
+    if at_rest(points - 1) {
+        out.push(samples.s[points - 1]);
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
+}
+
+/// Samples on a refined grid `points` that contains every point of `old.s`: grid-point and
+/// midpoint data are copied where they exist and evaluated (path and model) only where new.
+pub fn resample(
+    old: &PathSamples,
+    points: &[f64],
+    robot: &dyn Robot,
+    path: &dyn JointPath,
+) -> Result<PathSamples> {
+    let n = old.dof;
+    let np = points.len();
+    let nm = np - 1;
+    let mut out = PathSamples {
+        dof: n,
+        s: points.to_vec(),
+        q: vec![0.0; np * n],
+        dq: vec![0.0; np * n],
+        ddq: vec![0.0; np * n],
+        s_mid: points.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
+        mid_dq: vec![0.0; nm * n],
+        mid_ddq: vec![0.0; nm * n],
+        m: vec![0.0; nm * n],
+        c: vec![0.0; nm * n],
+        g: vec![0.0; nm * n],
+    };
+    let mut q = vec![0.0; n];
+    // `j` walks the old grid: old point j is the largest one ≤ the current new point.
+    let mut j = 0;
+    for k in 0..np {
+        while j + 1 < old.s.len() && old.s[j + 1] <= points[k] {
+            j += 1;
+        }
+        let r = k * n..(k + 1) * n;
+        if old.s[j] == points[k] {
+            let o = j * n..(j + 1) * n;
+            out.q[r.clone()].copy_from_slice(&old.q[o.clone()]);
+            out.dq[r.clone()].copy_from_slice(&old.dq[o.clone()]);
+            out.ddq[r].copy_from_slice(&old.ddq[o]);
+        } else {
+            path.eval(
+                points[k],
+                &mut out.q[r.clone()],
+                &mut out.dq[r.clone()],
+                &mut out.ddq[r],
+            )?;
+        }
+        if k + 1 == np {
+            break;
+        }
+        let r = k * n..(k + 1) * n;
+        let kept = old.s[j] == points[k] && old.s.get(j + 1) == Some(&points[k + 1]);
+        if kept {
+            let o = j * n..(j + 1) * n;
+            out.mid_dq[r.clone()].copy_from_slice(&old.mid_dq[o.clone()]);
+            out.mid_ddq[r.clone()].copy_from_slice(&old.mid_ddq[o.clone()]);
+            out.m[r.clone()].copy_from_slice(&old.m[o.clone()]);
+            out.c[r.clone()].copy_from_slice(&old.c[o.clone()]);
+            out.g[r].copy_from_slice(&old.g[o]);
+            continue;
+        }
+        path.eval(
+            out.s_mid[k],
+            &mut q,
+            &mut out.mid_dq[r.clone()],
+            &mut out.mid_ddq[r.clone()],
+        )?;
+        robot.path_coefficients(
+            &q,
+            &out.mid_dq[r.clone()],
+            &out.mid_ddq[r.clone()],
+            &mut PathCoefficients {
+                m: &mut out.m[r.clone()],
+                c: &mut out.c[r.clone()],
+                g: &mut out.g[r],
+            },
+        );
+    }
+    Ok(out)
+}
+
+/// Which end of its interval a grid point is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum End {
+    /// `s_k`, the start of interval k.
+    Start,
+    /// `s_{k+1}`, the end of interval k.
+    Finish,
+}
+
+/// The exact torque (and, with acceleration limits, joint acceleration) rows of interval k at
+/// one of its end points: `value(s_p) = m(s_p) a_k + c(s_p) b_p + g(s_p)` with
+/// `b_p = b̂_k ∓ Δs_k a_k`, i.e. `α = m ∓ c Δs_k`, `β = c`. Rows that do not depend on
+/// `(a, b̂)` are left out (the midpoint rows and the velocity bounds cover those).
+pub fn end_point_rows(
+    robot: &dyn Robot,
+    samples: &PathSamples,
+    limits: &Limits,
+    k: usize,
+    end: End,
+) -> Vec<Row> {
+    let n = samples.dof;
+    let p = match end {
+        End::Start => k,
+        End::Finish => k + 1,
+    };
+    let ds = samples.s[k + 1] - samples.s[k];
+    let sign = match end {
+        End::Start => -1.0,
+        End::Finish => 1.0,
+    };
+    let (q, dq, ddq) = (
+        samples.at(&samples.q, p),
+        samples.at(&samples.dq, p),
+        samples.at(&samples.ddq, p),
+    );
+    let (mut m, mut c, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    robot.path_coefficients(
+        q,
+        dq,
+        ddq,
+        &mut PathCoefficients {
+            m: &mut m,
+            c: &mut c,
+            g: &mut g,
+        },
+    );
+    let mut rows = Vec::with_capacity(2 * n);
+    let mut push = |alpha: f64, beta: f64, lo: f64, hi: f64, kind: LimitKind, joint: usize| {
+        if alpha != 0.0 || beta != 0.0 {
+            rows.push(Row {
+                alpha,
+                beta,
+                lo,
+                hi,
+                kind,
+                joint,
+            });
+        }
+    };
+    for i in 0..n {
+        push(
+            m[i] + sign * c[i] * ds,
+            c[i],
+            limits.torque_min[i] - g[i],
+            limits.torque_max[i] - g[i],
+            LimitKind::Torque,
+            i,
+        );
+    }
+    if let Some(acc) = &limits.acceleration {
+        for i in 0..n {
+            push(
+                dq[i] + sign * ddq[i] * ds,
+                ddq[i],
+                -acc[i],
+                acc[i],
+                LimitKind::Acceleration,
+                i,
+            );
+        }
+    }
+    rows
+}
+
+/// `base` with `extra` rows appended to their intervals (`(interval, row)` pairs, any order).
+pub fn with_rows(base: &Constraints, extra: &[(usize, Row)]) -> Constraints {
+    if extra.is_empty() {
+        return base.clone();
+    }
+    let mut sorted: Vec<&(usize, Row)> = extra.iter().collect();
+    sorted.sort_by_key(|(k, _)| *k);
+    let mut out = base.clone();
+    out.rows = Vec::with_capacity(base.rows.len() + extra.len());
+    let mut next = sorted.into_iter().peekable();
+    for k in 0..base.intervals() {
+        out.row_start[k] = out.rows.len();
+        out.rows.extend_from_slice(base.interval_rows(k));
+        while let Some((_, row)) = next.next_if(|(kk, _)| *kk == k) {
+            out.rows.push(*row);
+        }
+    }
+    out.row_start[base.intervals()] = out.rows.len();
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::Grid;
+    use crate::{demo_problem, Boundary};
+
+    fn uniform(n: usize) -> Vec<f64> {
+        (0..n).map(|k| k as f64 / (n - 1) as f64).collect()
+    }
+
+    fn widths(points: &[f64]) -> Vec<f64> {
+        points.windows(2).map(|w| w[1] - w[0]).collect()
+    }
+
+    fn graded(points: &[f64]) -> bool {
+        widths(points)
+            .windows(2)
+            .all(|w| w[0] <= GRADING * w[1] * (1.0 + 1e-9) && w[1] <= GRADING * w[0] * (1.0 + 1e-9))
+    }
+
+    #[test]
+    fn unmarked_grid_is_unchanged() {
+        let g = uniform(11);
+        assert_eq!(refine(&g, &Marks::new(10)), g);
+    }
+
+    #[test]
+    fn split_keeps_old_points_and_grades_neighbours() {
+        let g = uniform(11);
+        let mut marks = Marks::new(10);
+        marks.cut(5, 16);
+        let r = refine(&g, &marks);
+        for p in &g {
+            assert!(r.contains(p), "old point {p} lost");
+        }
+        assert!(r.windows(2).all(|w| w[1] > w[0]));
+        assert!(graded(&r), "{:?}", widths(&r));
+        // interval 5 in 16 pieces, neighbours graded 8, 4, 2 down to the uncut ones
+        let w = widths(&r);
+        let smallest = w.iter().copied().fold(f64::INFINITY, f64::min);
+        assert!((smallest - 0.1 / 16.0).abs() < 1e-12);
+        // graded geometrically: a few points per neighbour, not 8, 4, 2 uniform pieces
+        assert!(r.len() < 11 + 15 + 2 * (7 + 3 + 1), "{}", r.len());
+    }
+
+    #[test]
+    fn focus_grades_toward_the_ends() {
+        let g = uniform(101);
+        let mut marks = Marks::new(100);
+        marks.focus(0.0, 0.01 / 64.0);
+        marks.focus(1.0, 0.01 / 64.0);
+        let r = refine(&g, &marks);
+        let w = widths(&r);
+        assert!((w[0] - 0.01 / 64.0).abs() < 1e-15);
+        assert!((w[w.len() - 1] - 0.01 / 64.0).abs() < 1e-15);
+        assert!(graded(&r));
+        // geometric: a handful of extra points per end, not a uniform refinement
+        assert!(r.len() < 101 + 2 * 16, "{}", r.len());
+    }
+
+    #[test]
+    fn focus_on_a_grid_point_grades_both_sides() {
+        let g = uniform(5);
+        let mut marks = Marks::new(4);
+        marks.focus(0.5, 0.25 / 8.0);
+        let r = refine(&g, &marks);
+        let w = widths(&r);
+        let at = r.iter().position(|&s| s == 0.5).unwrap();
+        assert!((w[at - 1] - 0.25 / 8.0).abs() < 1e-15 && (w[at] - 0.25 / 8.0).abs() < 1e-15);
+        assert!(graded(&r), "{w:?}");
+        // widths symmetric about 0.5
+        for j in 0..at {
+            assert!((w[at - 1 - j] - w[at + j]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn focus_inside_an_interval_grades_toward_it() {
+        let g = uniform(3);
+        let mut marks = Marks::new(2);
+        marks.focus(0.3, 1e-4);
+        let r = refine(&g, &marks);
+        assert!(r.contains(&0.3));
+        let w = widths(&r);
+        let at = r.iter().position(|&s| s == 0.3).unwrap();
+        assert!(w[at - 1] <= 1e-4 * (1.0 + 1e-9) && w[at] <= 1e-4 * (1.0 + 1e-9));
+        assert!(graded(&r), "{w:?}");
+        assert!(r.len() < 3 + 2 * 14, "{}", r.len());
+    }
+
+    #[test]
+    fn split_count_follows_the_quadratic_model() {
+        let mut marks = Marks::new(3);
+        marks.split(0, 0.0011, 0.001); // just over: halve
+        marks.split(1, 0.016, 0.001); // 16× over: 4 pieces (4² = 16)
+        marks.split(2, 1e9, 0.001); // far over: the cap
+        assert_eq!(marks.pieces(), &[2, 4, MAX_PIECES]);
+    }
+
+    #[test]
+    fn grading_holds_on_random_non_uniform_grids() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        for _ in 0..200 {
+            let n = rng.random_range(2..40);
+            // a graded random grid: widths 1..2 (ratios ≤ 2), normalised
+            let w: Vec<f64> = (0..n).map(|_| rng.random_range(1.0..2.0)).collect();
+            let total: f64 = w.iter().sum();
+            let mut g = vec![0.0];
+            for x in &w {
+                g.push(g[g.len() - 1] + x / total);
+            }
+            let last = g.len() - 1;
+            g[last] = 1.0;
+            let mut marks = Marks::new(n);
+            for _ in 0..rng.random_range(0..4) {
+                marks.cut(rng.random_range(0..n), 1 << rng.random_range(0..7));
+            }
+            for _ in 0..rng.random_range(0..3) {
+                marks.focus(
+                    rng.random_range(0.0..=1.0),
+                    10f64.powf(rng.random_range(-6.0..-1.0)),
+                );
+            }
+            if rng.random_bool(0.3) {
+                marks.focus(g[rng.random_range(0..=n)], 1e-4);
+            }
+            let r = refine(&g, &marks);
+            assert!(graded(&r), "{:?}", widths(&r));
+            assert!(r.windows(2).all(|w| w[1] > w[0]));
+            assert_eq!(r[0], 0.0);
+            assert_eq!(r[r.len() - 1], 1.0);
+            for p in &g {
+                assert!(r.contains(p));
+            }
+        }
+    }
+
+    #[test]
+    fn resample_equals_a_fresh_evaluation() {
+        let problem = demo_problem(21).unwrap();
+        let (robot, path) = (problem.robot.as_ref(), problem.path.as_ref());
+        let old = PathSamples::evaluate(robot, path, &problem.grid).unwrap();
+        let mut marks = Marks::new(20);
+        marks.cut(3, 4);
+        marks.focus(0.5, 0.05 / 8.0);
+        let points = refine(&old.s, &marks);
+        let fresh = PathSamples::evaluate(robot, path, &Grid::from_points(points.clone()).unwrap())
+            .unwrap();
+        let reused = resample(&old, &points, robot, path).unwrap();
+        assert_eq!(reused.s, fresh.s);
+        assert_eq!(reused.s_mid, fresh.s_mid);
+        for (a, b) in [
+            (&reused.q, &fresh.q),
+            (&reused.dq, &fresh.dq),
+            (&reused.ddq, &fresh.ddq),
+            (&reused.mid_dq, &fresh.mid_dq),
+            (&reused.mid_ddq, &fresh.mid_ddq),
+            (&reused.m, &fresh.m),
+            (&reused.c, &fresh.c),
+            (&reused.g, &fresh.g),
+        ] {
+            assert_eq!(a, b);
+        }
+    }
+
+    #[test]
+    fn end_point_rows_give_the_exact_torque_at_the_ends() {
+        let problem = demo_problem(11).unwrap();
+        let (robot, path) = (problem.robot.as_ref(), problem.path.as_ref());
+        let samples = PathSamples::evaluate(robot, path, &problem.grid).unwrap();
+        let k = 4;
+        let (b0, b1) = (0.7, 1.3);
+        let ds = samples.s[k + 1] - samples.s[k];
+        let a = (b1 - b0) / (2.0 * ds);
+        let b_hat = 0.5 * (b0 + b1);
+        let limits = Limits::symmetric(&[8.0, 4.0, 1.0, 15.0]).with_acceleration(&[1.0; 4]);
+        for (end, p, b) in [(End::Start, k, b0), (End::Finish, k + 1, b1)] {
+            let rows = end_point_rows(robot, &samples, &limits, k, end);
+            let (q, dq, ddq) = (
+                samples.at(&samples.q, p),
+                samples.at(&samples.dq, p),
+                samples.at(&samples.ddq, p),
+            );
+            let qd: Vec<f64> = dq.iter().map(|d| d * b.sqrt()).collect();
+            let qdd: Vec<f64> = (0..4).map(|i| dq[i] * a + ddq[i] * b).collect();
+            let mut tau = vec![0.0; 4];
+            robot.inverse_dynamics(q, &qd, &qdd, &mut tau);
+            for row in rows {
+                let value = row.alpha * a + row.beta * b_hat;
+                let (exact, offset) = match row.kind {
+                    LimitKind::Torque => (tau[row.joint], limits.torque_max[row.joint] - row.hi),
+                    _ => (qdd[row.joint], 0.0),
+                };
+                assert!(
+                    (value + offset - exact).abs() < 1e-9 * (1.0 + exact.abs()),
+                    "{end:?} {:?} joint {}: {} vs {exact}",
+                    row.kind,
+                    row.joint,
+                    value + offset
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn zero_inertia_points_of_the_demo_include_its_middle() {
+        // the seed SCARA's ellipse turns joint 1 around at s = 0.5 (SPEC §3)
+        let problem = demo_problem(1001).unwrap();
+        let samples =
+            PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
+                .unwrap();
+        let z = zero_inertia_points(&samples);
+        assert!(z.iter().any(|s| (s - 0.5).abs() < 1e-3), "{z:?}");
+    }
+
+    #[test]
+    fn extra_rows_land_in_their_intervals() {
+        let problem = demo_problem(11).unwrap();
+        let samples =
+            PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
+                .unwrap();
+        let base = Constraints::build(&samples, &problem.limits, &Boundary::default()).unwrap();
+        let row = base.interval_rows(0)[0];
+        let extra = vec![(7, row), (2, row), (7, row)];
+        let out = with_rows(&base, &extra);
+        for k in 0..base.intervals() {
+            let added = out.interval_rows(k).len() - base.interval_rows(k).len();
+            assert_eq!(added, [0, 0, 1, 0, 0, 0, 0, 2, 0, 0][k]);
+            assert_eq!(
+                &out.interval_rows(k)[..base.interval_rows(k).len()],
+                base.interval_rows(k)
+            );
+        }
+    }
+}
