@@ -20,6 +20,10 @@
 //! Refined grids keep every old point, so [`resample`] evaluates the path and the model only at
 //! the new points.
 
+pub mod driver;
+
+pub use driver::{solve_refined, RefineReport, RefineSettings, Worst};
+
 use crate::constraints::{Constraints, Row};
 use crate::error::{LimitKind, Result};
 use crate::path::JointPath;
@@ -213,7 +217,7 @@ pub fn zero_inertia_points(samples: &PathSamples) -> Vec<f64> {
     let n = samples.dof;
     let mut out = Vec::new();
     let points = samples.s.len();
-    let at_rest = |k: usize| samples.at(&samples.dq, k).iter().all(|v| *v == 0.0);
+    let at_rest = |k: usize| at_rest(samples, k);
     if at_rest(0) {
         out.push(samples.s[0]);
     }
@@ -233,6 +237,16 @@ pub fn zero_inertia_points(samples: &PathSamples) -> Vec<f64> {
     out.sort_by(f64::total_cmp);
     out.dedup();
     out
+}
+
+/// True when `q'` at grid point k is zero (relative to the largest `|q'|` on the grid), as at a
+/// clamped spline end.
+pub fn at_rest(samples: &PathSamples, k: usize) -> bool {
+    let top = samples.dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    samples
+        .at(&samples.dq, k)
+        .iter()
+        .all(|v| v.abs() <= 1e-9 * top)
 }
 
 /// Samples on a refined grid `points` that contains every point of `old.s`: grid-point and
@@ -314,6 +328,67 @@ pub fn resample(
     Ok(out)
 }
 
+/// The path coefficients `m, c, g` of SPEC §1 at the grid points (the samples hold them at
+/// the midpoints), row-major: the exact torque on either side of a grid point is
+/// `m a + c b + g` with that side's `a`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GridCoefficients {
+    pub dof: usize,
+    pub s: Vec<f64>,
+    pub m: Vec<f64>,
+    pub c: Vec<f64>,
+    pub g: Vec<f64>,
+}
+
+impl GridCoefficients {
+    /// Evaluates the model at every grid point of `samples`, reusing `old`'s values at the
+    /// points it has (refined grids keep every old point exactly).
+    pub fn evaluate(robot: &dyn Robot, samples: &PathSamples, old: Option<&Self>) -> Self {
+        let n = samples.dof;
+        let np = samples.s.len();
+        let mut out = GridCoefficients {
+            dof: n,
+            s: samples.s.clone(),
+            m: vec![0.0; np * n],
+            c: vec![0.0; np * n],
+            g: vec![0.0; np * n],
+        };
+        let mut j = 0;
+        for k in 0..np {
+            let r = k * n..(k + 1) * n;
+            if let Some(old) = old {
+                while j + 1 < old.s.len() && old.s[j + 1] <= samples.s[k] {
+                    j += 1;
+                }
+                if old.s.get(j) == Some(&samples.s[k]) {
+                    let o = j * n..(j + 1) * n;
+                    out.m[r.clone()].copy_from_slice(&old.m[o.clone()]);
+                    out.c[r.clone()].copy_from_slice(&old.c[o.clone()]);
+                    out.g[r].copy_from_slice(&old.g[o]);
+                    continue;
+                }
+            }
+            robot.path_coefficients(
+                samples.at(&samples.q, k),
+                samples.at(&samples.dq, k),
+                samples.at(&samples.ddq, k),
+                &mut PathCoefficients {
+                    m: &mut out.m[r.clone()],
+                    c: &mut out.c[r.clone()],
+                    g: &mut out.g[r],
+                },
+            );
+        }
+        out
+    }
+
+    /// `(m, c, g)` at grid point k.
+    pub fn at(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
+        let r = k * self.dof..(k + 1) * self.dof;
+        (&self.m[r.clone()], &self.c[r.clone()], &self.g[r])
+    }
+}
+
 /// Which end of its interval a grid point is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum End {
@@ -324,15 +399,18 @@ pub enum End {
 }
 
 /// The exact torque (and, with acceleration limits, joint acceleration) rows of interval k at
-/// one of its end points: `value(s_p) = m(s_p) a_k + c(s_p) b_p + g(s_p)` with
-/// `b_p = b̂_k ∓ Δs_k a_k`, i.e. `α = m ∓ c Δs_k`, `β = c`. Rows that do not depend on
-/// `(a, b̂)` are left out (the midpoint rows and the velocity bounds cover those).
+/// one of its end points, for the `(kind, joint)` pairs `wanted` picks:
+/// `value(s_p) = m(s_p) a_k + c(s_p) b_p + g(s_p)` with `b_p = b̂_k ∓ Δs_k a_k`, i.e.
+/// `α = m ∓ c Δs_k`, `β = c`. The limits are widened by the relative `allowance` (as
+/// [`crate::trajectory::torque_ratio`] measures them). Rows that do not depend on `(a, b̂)`
+/// are left out (the midpoint rows and the velocity bounds cover those).
 pub fn end_point_rows(
-    robot: &dyn Robot,
     samples: &PathSamples,
+    coefficients: &GridCoefficients,
     limits: &Limits,
-    k: usize,
-    end: End,
+    (k, end): (usize, End),
+    allowance: f64,
+    wanted: impl Fn(LimitKind, usize) -> bool,
 ) -> Vec<Row> {
     let n = samples.dof;
     let p = match end {
@@ -344,25 +422,11 @@ pub fn end_point_rows(
         End::Start => -1.0,
         End::Finish => 1.0,
     };
-    let (q, dq, ddq) = (
-        samples.at(&samples.q, p),
-        samples.at(&samples.dq, p),
-        samples.at(&samples.ddq, p),
-    );
-    let (mut m, mut c, mut g) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    robot.path_coefficients(
-        q,
-        dq,
-        ddq,
-        &mut PathCoefficients {
-            m: &mut m,
-            c: &mut c,
-            g: &mut g,
-        },
-    );
+    let (dq, ddq) = (samples.at(&samples.dq, p), samples.at(&samples.ddq, p));
+    let (m, c, g) = coefficients.at(p);
     let mut rows = Vec::with_capacity(2 * n);
-    let mut push = |alpha: f64, beta: f64, lo: f64, hi: f64, kind: LimitKind, joint: usize| {
-        if alpha != 0.0 || beta != 0.0 {
+    let mut push = |alpha: f64, beta: f64, (lo, hi): (f64, f64), kind: LimitKind, joint: usize| {
+        if (alpha != 0.0 || beta != 0.0) && wanted(kind, joint) {
             rows.push(Row {
                 alpha,
                 beta,
@@ -374,28 +438,30 @@ pub fn end_point_rows(
         }
     };
     for i in 0..n {
-        push(
-            m[i] + sign * c[i] * ds,
-            c[i],
-            limits.torque_min[i] - g[i],
-            limits.torque_max[i] - g[i],
-            LimitKind::Torque,
-            i,
-        );
+        let (lo, hi) = widened(limits.torque_min[i], limits.torque_max[i], allowance);
+        let bounds = (lo - g[i], hi - g[i]);
+        push(m[i] + sign * c[i] * ds, c[i], bounds, LimitKind::Torque, i);
     }
     if let Some(acc) = &limits.acceleration {
         for i in 0..n {
-            push(
-                dq[i] + sign * ddq[i] * ds,
-                ddq[i],
-                -acc[i],
-                acc[i],
-                LimitKind::Acceleration,
-                i,
-            );
+            let bounds = widened(-acc[i], acc[i], allowance);
+            let alpha = dq[i] + sign * ddq[i] * ds;
+            push(alpha, ddq[i], bounds, LimitKind::Acceleration, i);
         }
     }
     rows
+}
+
+/// The range `[lo, hi]` widened so that a value at a new bound has
+/// [`crate::trajectory::torque_ratio`] `1 + allowance`.
+pub fn widened(lo: f64, hi: f64, allowance: f64) -> (f64, f64) {
+    let f = 1.0 + allowance;
+    if lo < 0.0 && hi > 0.0 {
+        (lo * f, hi * f)
+    } else {
+        let (centre, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        (centre - half * f, centre + half * f)
+    }
 }
 
 /// `base` with `extra` rows appended to their intervals (`(interval, row)` pairs, any order).
@@ -597,7 +663,8 @@ mod tests {
         let b_hat = 0.5 * (b0 + b1);
         let limits = Limits::symmetric(&[8.0, 4.0, 1.0, 15.0]).with_acceleration(&[1.0; 4]);
         for (end, p, b) in [(End::Start, k, b0), (End::Finish, k + 1, b1)] {
-            let rows = end_point_rows(robot, &samples, &limits, k, end);
+            let coefficients = GridCoefficients::evaluate(robot, &samples, None);
+            let rows = end_point_rows(&samples, &coefficients, &limits, (k, end), 0.0, |_, _| true);
             let (q, dq, ddq) = (
                 samples.at(&samples.q, p),
                 samples.at(&samples.dq, p),
@@ -622,6 +689,20 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn grid_coefficients_reused_equal_fresh() {
+        let problem = demo_problem(21).unwrap();
+        let (robot, path) = (problem.robot.as_ref(), problem.path.as_ref());
+        let old = PathSamples::evaluate(robot, path, &problem.grid).unwrap();
+        let old_c = GridCoefficients::evaluate(robot, &old, None);
+        let mut marks = Marks::new(20);
+        marks.cut(7, 3);
+        let points = refine(&old.s, &marks);
+        let new = resample(&old, &points, robot, path).unwrap();
+        let fresh = GridCoefficients::evaluate(robot, &new, None);
+        assert_eq!(GridCoefficients::evaluate(robot, &new, Some(&old_c)), fresh);
     }
 
     #[test]
