@@ -56,9 +56,10 @@ def pick_solver():
     raise RuntimeError("no conic solver")
 
 
-def build_and_solve(n_points, gamma1, gamma2, solver, vel=None, acc=None):
-    N = n_points - 1
-    s = np.linspace(0.0, 1.0, n_points)
+def build_and_solve(n_points, gamma1, gamma2, solver, vel=None, acc=None, grid=None):
+    """`grid`: explicit points s_0 = 0 < ... < s_N = 1 (default: uniform, n_points of them)."""
+    s = np.linspace(0.0, 1.0, n_points) if grid is None else np.asarray(grid, dtype=float)
+    N = len(s) - 1
     ds = np.diff(s)
     smid = 0.5 * (s[1:] + s[:-1])
     m, c, g = S.path_coeffs(smid)          # (N, 4) each
