@@ -101,6 +101,12 @@ type RowKey = (u64, End, u8, usize);
 const ROW_MARGIN: f64 = 2e-3;
 /// ... and allow this fraction of the tolerance (the rest is left for the interiors).
 const ROW_ALLOWANCE: f64 = 0.75;
+/// Grid-point excesses beyond this many tolerances split their interval (in the first round,
+/// and while the duration still changes by more than [`CONVERGED`] per round).
+const SAW_TOOTH: f64 = 8.0;
+/// A relative duration change per round below which the grid counts as converged.
+const CONVERGED: f64 = 1e-3;
+
 /// Interior excesses beyond this fraction of the tolerance split their interval.
 const SPLIT_AT: f64 = 0.9;
 
@@ -122,8 +128,8 @@ pub fn solve_refined(
         eprintln!("  initial eval {:?}", started.elapsed());
     }
     let initial_points = initial.s.len();
-    let mut samples = grade_rest_ends(initial, problem, settings)?;
     let mut exact: BTreeSet<RowKey> = BTreeSet::new();
+    let mut samples = grade_rest_ends(initial, problem, settings, &mut exact)?;
     let mut coefficients: Option<GridCoefficients> = None;
     let mut rounds = 0;
     let mut durations = Vec::new();
@@ -188,14 +194,14 @@ pub fn solve_refined(
         for &(k, excess) in &found.splits {
             marks.split(k, excess, tol / 8.0);
         }
-        let linear: f64 = std::env::var("CTOPP_LINEAR")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0.0);
-        if rounds == 1 && linear > 0.0 {
+        // the saw-tooth of a piecewise-constant s̈ costs time where its end-point rows bind:
+        // halve it where it is large, in the first round, and again while the duration still
+        // moves (a grid too coarse to have converged)
+        let moving = durations.len() > 1 && relative_change(&durations).abs() > CONVERGED;
+        if rounds == 1 || moving {
             for (k, e) in found.end_excess.iter().enumerate() {
-                if *e > linear * tol {
-                    let pieces = (e / (linear * tol)).ceil().clamp(2.0, 4.0) as u32;
+                if *e > SAW_TOOTH * tol {
+                    let pieces = (e / (SAW_TOOTH * tol)).ceil().clamp(2.0, 4.0) as u32;
                     marks.cut(k, pieces);
                 }
             }
@@ -245,7 +251,6 @@ pub fn solve_refined(
         if let Some(trajectory) = trajectory.filter(|_| next.is_none() || over_budget || last_round)
         {
             let max = found.worst.map_or(0.0, |w| w.ratio);
-            let n = durations.len();
             let report = RefineReport {
                 satisfied: max <= 1.0 + tol,
                 tolerance: tol,
@@ -255,11 +260,7 @@ pub fn solve_refined(
                 end_point_rows: exact.len(),
                 ratios: found.ratios,
                 worst: found.worst,
-                last_change: if n > 1 {
-                    (durations[n - 1] - durations[n - 2]) / durations[n - 2]
-                } else {
-                    0.0
-                },
+                last_change: relative_change(&durations),
                 first_duration: durations[0],
                 first_time,
                 total_time: started.elapsed(),
@@ -274,32 +275,71 @@ pub fn solve_refined(
     }
 }
 
+/// The relative change of the last duration against the one before (0 with one).
+fn relative_change(durations: &[f64]) -> f64 {
+    match durations {
+        [.., before, last] => (last - before) / before,
+        _ => 0.0,
+    }
+}
+
 /// The initial samples, with the grid graded toward a path end where `q' = 0` (a
 /// zero-inertia end: the speed can jump there, and the first interval's width sets how
 /// much time the discretization loses).
+///
+/// Every limit gets its end-point rows in the graded zone from the start: the exact values
+/// there are O(1) off the midpoint ones whatever the width, so they would bind anyway.
 fn grade_rest_ends(
     samples: PathSamples,
     problem: &Problem,
     settings: &RefineSettings,
+    exact: &mut BTreeSet<RowKey>,
 ) -> Result<PathSamples> {
     let s = &samples.s;
     let last = s.len() - 1;
     let mut marks = Marks::new(last);
+    let mut zones = Vec::new();
     for (k, width) in [(0, s[1] - s[0]), (last, s[last] - s[last - 1])] {
-        if at_rest(&samples, k) || std::env::var("CTOPP_GRADE_ALL").is_ok() {
+        if at_rest(&samples, k) {
             marks.focus(s[k], width * settings.end_grading);
+            zones.push(if k == 0 {
+                (s[0], s[1])
+            } else {
+                (s[last - 1], s[last])
+            });
         }
     }
     if !marks.any() {
         return Ok(samples);
     }
     let points = refine(s, &marks);
+    let kinds = row_kinds(&problem.limits);
+    for &x in points
+        .iter()
+        .filter(|x| zones.iter().any(|z| z.0 <= **x && **x <= z.1))
+    {
+        for &(kind, joint) in &kinds {
+            for end in [End::Start, End::Finish] {
+                exact.insert((x.to_bits(), end, kind, joint));
+            }
+        }
+    }
     resample(
         &samples,
         &points,
         problem.robot.as_ref(),
         problem.path.as_ref(),
     )
+}
+
+/// Every `(kind, joint)` that has rows (torque, and acceleration when limited).
+fn row_kinds(limits: &Limits) -> Vec<(u8, usize)> {
+    let n = limits.torque_max.len();
+    let mut out: Vec<(u8, usize)> = (0..n).map(|i| (LimitKind::Torque as u8, i)).collect();
+    if limits.acceleration.is_some() {
+        out.extend((0..n).map(|i| (LimitKind::Acceleration as u8, i)));
+    }
+    out
 }
 
 /// New points of a split interval get, on both sides, the rows its end points have (the

@@ -1,0 +1,150 @@
+//! The default (refine-first) mode over random SCARAs, ellipses, limits and random joint
+//! splines: the exact dynamics keep every limit within 0.1 % at 1 kHz and at 4 kHz, the
+//! duration is within 5e-4 of the plain optimum on a 16× finer grid, and never longer than
+//! what the old tightening gave on the same problem.
+
+use std::f64::consts::PI;
+use std::sync::Arc;
+
+use ctopp::refine::{solve_refined, RefineSettings};
+use ctopp::{
+    solve, solve_within_limits, Boundary, EllipticArc, Grid, IkPath, JointPath, JointSplinePath,
+    LimitGuarantee, LimitRatios, Limits, Objective, Problem, Robot, Scara, ScaraParams,
+    SolverSettings, SplineEnds,
+};
+use proptest::prelude::*;
+
+const POINTS: usize = 1001;
+const FINE: usize = 16_001;
+
+fn max_ratio(r: &LimitRatios) -> f64 {
+    let mut all = r.torque.clone();
+    all.extend(r.velocity.iter().flatten());
+    all.extend(r.acceleration.iter().flatten());
+    all.into_iter().fold(0.0, f64::max)
+}
+
+fn robot(l1: f64, ratio: f64, m: (f64, f64, f64)) -> ScaraParams {
+    let lengths = [l1, l1 * ratio];
+    let masses = [m.0, m.1, 0.3, m.2];
+    ScaraParams {
+        lengths,
+        masses,
+        inertias: ScaraParams::default_inertias(lengths, masses),
+        ..ScaraParams::default()
+    }
+}
+
+/// Torque limits scaled from the demo's (joint 4 above the tool's weight), optionally
+/// velocity and acceleration limits.
+fn limits(params: &ScaraParams, scale: [f64; 4], joint: Option<(f64, f64)>) -> Limits {
+    let weight = params.masses[3] * params.gravity;
+    let torque: Vec<f64> = [8.0, 4.0, 1.0, weight]
+        .iter()
+        .zip(scale)
+        .map(|(t, k)| t * k)
+        .collect();
+    let l = Limits::symmetric(&torque);
+    match joint {
+        None => l,
+        Some((v, a)) => l
+            .with_velocity(&[4.0 * v, 4.0 * v, 8.0, 0.5 * v])
+            .with_acceleration(&[30.0 * a, 60.0 * a, 200.0, 10.0 * a]),
+    }
+}
+
+fn problem(robot: Arc<dyn Robot>, path: Arc<dyn JointPath>, limits: Limits) -> Problem {
+    Problem {
+        robot,
+        path,
+        limits,
+        objective: Objective::time_only(),
+        boundary: Boundary::default(),
+        grid: Grid::uniform(POINTS).unwrap(),
+    }
+}
+
+/// Checks the three properties on `problem`.
+fn check(problem: &Problem) -> Result<(), TestCaseError> {
+    let settings = SolverSettings::default();
+    let (sol, tr, report) =
+        solve_refined(problem, &settings, &RefineSettings::default(), 1000.0).unwrap();
+    prop_assert!(report.satisfied, "{report:?}");
+    let r1 = max_ratio(&tr.limit_ratios(&problem.limits));
+    let fast = sol.trajectory(problem, 4000.0).unwrap();
+    let r4 = max_ratio(&fast.limit_ratios(&problem.limits));
+    prop_assert!(
+        r1 <= 1.001 && r4 <= 1.001,
+        "sampled ratios {r1} (1 kHz), {r4} (4 kHz)"
+    );
+    let mut fine = problem.clone();
+    fine.grid = Grid::uniform(FINE).unwrap();
+    let optimum = solve(&fine, &settings).unwrap().terms.duration;
+    let t = sol.terms.duration;
+    prop_assert!(
+        t <= optimum * (1.0 + 5e-4),
+        "refined {t} vs plain {optimum} at {FINE} points: +{:.3} %",
+        (t / optimum - 1.0) * 100.0
+    );
+    let (old, _, _) =
+        solve_within_limits(problem, &settings, &LimitGuarantee::default(), 1000.0).unwrap();
+    prop_assert!(
+        t <= old.terms.duration * (1.0 + 1e-6),
+        "refined {t} slower than tightened {}",
+        old.terms.duration
+    );
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 12, ..ProptestConfig::default() })]
+
+    /// Random SCARAs on random vertical ellipses well inside their workspace.
+    #[test]
+    fn ellipses_hold_the_limits_near_the_optimum(
+        (l1, ratio) in (0.2..0.4f64, 0.3..0.9f64),
+        masses in (1.0..3.0f64, 0.5..2.0f64, 0.1..1.0f64),
+        (r, azimuth, h, axes) in (0.0..1.0f64, -PI..PI, 0.0..1.0f64, 0.3..1.0f64),
+        scale in (0.5..2.0f64, 0.5..2.0f64, 0.5..2.0f64, 1.5..3.0f64),
+        joint in prop::option::of((0.6..1.5f64, 0.6..1.5f64)),
+    ) {
+        let params = robot(l1, ratio, masses);
+        let (inner, outer) = (l1 - l1 * ratio, l1 + l1 * ratio);
+        let span = outer - inner;
+        let centre = inner + span * (0.35 + 0.3 * r);
+        let (c, s) = (azimuth.cos(), azimuth.sin());
+        let height = params.l0 + params.stroke.0 + 0.1 + 0.1 * h;
+        let tool = EllipticArc::ellipse(
+            [-s * centre, c * centre, height],
+            [c * span * 0.2 * axes, s * span * 0.2 * axes, 0.0],
+            [0.0, 0.0, (0.05 * axes).min(0.04)],
+            0.0,
+        ).unwrap();
+        let limits = limits(&params, [scale.0, scale.1, scale.2, scale.3], joint);
+        let robot: Arc<dyn Robot> = Arc::new(Scara::new(params).unwrap());
+        let path = IkPath::new(robot.clone(), Arc::new(tool)).unwrap();
+        check(&problem(robot, Arc::new(path), limits))?;
+    }
+
+    /// Random joint-space splines (natural or clamped ends) on random SCARAs.
+    #[test]
+    fn joint_splines_hold_the_limits_near_the_optimum(
+        (l1, ratio) in (0.2..0.4f64, 0.3..0.9f64),
+        masses in (1.0..3.0f64, 0.5..2.0f64, 0.1..1.0f64),
+        waypoints in prop::collection::vec(
+            (-1.5..1.5f64, -2.0..2.0f64, 0.02..0.15f64, -1.5..1.5f64), 3..6),
+        clamped in any::<bool>(),
+        scale in (0.5..2.0f64, 0.5..2.0f64, 0.5..2.0f64, 1.5..3.0f64),
+        joint in prop::option::of((0.6..1.5f64, 0.6..1.5f64)),
+    ) {
+        let params = robot(l1, ratio, masses);
+        let q: Vec<Vec<f64>> = waypoints.iter().map(|w| vec![w.0, w.1, w.2, w.3]).collect();
+        let ends = if clamped { SplineEnds::Clamped } else { SplineEnds::Natural };
+        let path = JointSplinePath::through(&q, None, ends);
+        prop_assume!(path.is_ok(), "consecutive waypoints must differ");
+        let path = path.unwrap();
+        let limits = limits(&params, [scale.0, scale.1, scale.2, scale.3], joint);
+        let robot: Arc<dyn Robot> = Arc::new(Scara::new(params).unwrap());
+        check(&problem(robot, Arc::new(path), limits))?;
+    }
+}
