@@ -32,7 +32,7 @@ struct OutputArgs {
     /// Skip the plots.
     #[arg(long)]
     no_plots: bool,
-    /// The plain grid solution: skip tightening until the sampled trajectory keeps the limits.
+    /// The plain grid solution: skip the refinement that makes the sampled trajectory keep the limits.
     #[arg(long)]
     plain: bool,
 }
@@ -277,18 +277,33 @@ fn print_summary(
         );
     }
     match &s.guarantee {
-        Some(g) if g.satisfied => println!(
-            "  limits        hold on the samples within {} % ({} re-solves, {:.1} ms in all vs {:.1} ms plain)",
-            g.tolerance * 100.0,
-            g.rounds,
-            g.total_time_ms,
-            g.plain_time_ms
-        ),
-        Some(g) => println!(
-            "  warning       limits NOT held within {} % after {} re-solves: see max_violation in summary.json",
-            g.tolerance * 100.0,
-            g.rounds
-        ),
+        Some(g) => {
+            let how = if g.tightened {
+                "rows tightened after the refinement budget ran out"
+            } else {
+                "by refinement, no row tightened"
+            };
+            println!(
+                "  limits        hold on the samples and both sides of every grid point within {} % ({how})",
+                g.tolerance * 100.0
+            );
+            println!(
+                "  refinement    grid {} → {} points, {} re-solves, {} end-point rows; last round changed the duration by {:+.1e}; {:.1} ms in all vs {:.1} ms for the first solve",
+                g.initial_grid_points,
+                g.grid_points,
+                g.rounds,
+                g.end_point_rows,
+                g.last_round_duration_change,
+                g.total_time_ms,
+                g.first_solve_time_ms
+            );
+            if let Some(w) = &g.worst {
+                println!(
+                    "  largest       {} {} at {:.4} of its limit (s = {:.4})",
+                    w.name, w.limit, w.ratio, w.s
+                );
+            }
+        }
         None => println!("  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between"),
     }
     for sim in &s.simulation {

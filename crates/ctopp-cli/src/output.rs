@@ -127,11 +127,24 @@ pub fn tracking_csv(sims: &[SimulationReport]) -> Result<Vec<u8>> {
 pub struct GuaranteeSummary {
     pub satisfied: bool,
     pub tolerance: f64,
+    /// Re-solves after the first solve.
     pub rounds: usize,
+    /// Grid points given (`[grid] points`) and of the final, refined grid.
+    pub initial_grid_points: usize,
     pub grid_points: usize,
-    /// Per joint, max `value/limit − 1` over the samples and both sides of every grid point.
+    /// Exact end-point rows the refinement added.
+    pub end_point_rows: usize,
+    /// Whether rows had to be tightened (the refinement budget ran out).
+    pub tightened: bool,
+    /// Per limit and joint, max `value/limit − 1` over the samples and both sides of every
+    /// grid point.
     pub max_violation: LimitRatios,
-    pub plain_time_ms: f64,
+    /// The largest checked value: where, which limit, its ratio.
+    pub worst: Option<ctopp::guarantee::Worst>,
+    /// Relative duration change in the last round: an estimate of the distance to the
+    /// converged optimum.
+    pub last_round_duration_change: f64,
+    pub first_solve_time_ms: f64,
     pub total_time_ms: f64,
 }
 
@@ -141,9 +154,14 @@ impl From<&ctopp::GuaranteeReport> for GuaranteeSummary {
             satisfied: r.satisfied,
             tolerance: r.tolerance,
             rounds: r.rounds,
+            initial_grid_points: r.initial_points,
             grid_points: r.grid_points,
+            end_point_rows: r.end_point_rows,
+            tightened: r.tightened,
             max_violation: r.max_violation.clone(),
-            plain_time_ms: r.plain_time.as_secs_f64() * 1e3,
+            worst: r.worst.clone(),
+            last_round_duration_change: r.last_change,
+            first_solve_time_ms: r.plain_time.as_secs_f64() * 1e3,
             total_time_ms: r.total_time.as_secs_f64() * 1e3,
         }
     }

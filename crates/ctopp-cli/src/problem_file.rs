@@ -119,12 +119,15 @@ struct BoundarySection {
 struct GridSection {
     #[serde(default = "default_points")]
     points: i64,
+    /// The guaranteed mode's refinement never makes the grid larger than this.
+    max_points: Option<i64>,
 }
 
 impl Default for GridSection {
     fn default() -> Self {
         GridSection {
             points: default_points(),
+            max_points: None,
         }
     }
 }
@@ -159,7 +162,7 @@ fn default_tolerance() -> f64 {
 }
 
 fn default_rounds() -> usize {
-    6
+    ctopp::LimitGuarantee::default().max_rounds
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -289,7 +292,7 @@ fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
                 SolverName::Socp => SolverChoice::Socp,
                 SolverName::Reachability => SolverChoice::Reachability,
             },
-            guarantee: guarantee_settings(&file.guarantee)?,
+            guarantee: guarantee_settings(&file.guarantee, &file.grid, points)?,
             limit_sources,
             warnings,
         },
@@ -404,7 +407,39 @@ fn build_spline(
     Ok(spline)
 }
 
-fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarantee>> {
+/// The refinement's grid budget: `[grid] max_points`, by default the larger of 100 001 and
+/// 4 × `points` (within the supported maximum); never below `points`.
+fn max_points(grid: &GridSection, points: usize) -> Result<usize> {
+    let default = ctopp::LimitGuarantee::default().max_points;
+    let Some(given) = grid.max_points else {
+        return Ok(default.max(4 * points).min(ctopp::problem::MAX_GRID_POINTS));
+    };
+    match usize::try_from(given) {
+        Ok(m) if m >= points && m <= ctopp::problem::MAX_GRID_POINTS => Ok(m),
+        _ => bail!(ctopp::Error::invalid(
+            "grid.max_points",
+            format!(
+                "bounds the refined grid of the guaranteed mode: it must be at least grid.points ({points}) and at most {}, got {given}",
+                ctopp::problem::MAX_GRID_POINTS
+            )
+        )),
+    }
+}
+
+fn guarantee_settings(
+    g: &GuaranteeSection,
+    grid: &GridSection,
+    points: usize,
+) -> Result<Option<ctopp::LimitGuarantee>> {
+    if !(1..=100).contains(&g.max_rounds) {
+        bail!(ctopp::Error::invalid(
+            "guarantee.max_rounds",
+            format!(
+                "is the number of solves (refinement and tightening) allowed, 1 … 100; got {}",
+                g.max_rounds
+            )
+        ));
+    }
     if !(g.tolerance.is_finite() && g.tolerance > 0.0 && g.tolerance < 0.5) {
         bail!(ctopp::Error::invalid(
             "guarantee.tolerance",
@@ -414,9 +449,11 @@ fn guarantee_settings(g: &GuaranteeSection) -> Result<Option<ctopp::LimitGuarant
             )
         ));
     }
+    let max_points = max_points(grid, points)?;
     Ok(g.enabled.then_some(ctopp::LimitGuarantee {
         tolerance: g.tolerance,
         max_rounds: g.max_rounds,
+        max_points,
         ..ctopp::LimitGuarantee::default()
     }))
 }

@@ -120,11 +120,15 @@ fn demo_writes_every_file_with_the_documented_header() {
     }
     let duration = s["duration"].as_f64().unwrap();
     assert!((duration - 1.0955).abs() / 1.0955 < 0.005, "{duration}");
-    assert_eq!(s["grid_points"], 1001);
+    // the guaranteed mode refines the 1001-point grid; profile.csv lists the final one
+    assert_eq!(s["guarantee"]["initial_grid_points"], 1001);
+    let points = s["grid_points"].as_u64().unwrap() as usize;
+    assert!(points >= 1001, "{points}");
+    assert_eq!(s["guarantee"]["grid_points"], s["grid_points"]);
     assert_eq!(s["max_torque_ratio"].as_array().unwrap().len(), 4);
     let profile = std::fs::read_to_string(res.join("profile.csv")).unwrap();
     assert!(profile.starts_with("k,s,t,b,sd,a\n"));
-    assert_eq!(profile.lines().count(), 1002);
+    assert_eq!(profile.lines().count(), points + 1);
 }
 
 #[test]
@@ -151,7 +155,7 @@ fn solve_honours_the_file_settings() {
     });
     assert!(out.status.success(), "{}", stderr(&out));
     let s = summary(&dir.path().join("out"));
-    assert_eq!(s["grid_points"], 201);
+    assert_eq!(s["guarantee"]["initial_grid_points"], 201);
     assert_eq!(s["rate_hz"], 250.0);
     assert!(s["duration"].as_f64().unwrap() > 1.1);
     assert_eq!(s["solver"], "socp");
@@ -485,4 +489,86 @@ fn waypoints_outside_limits_can_be_a_warning() {
         msg.contains("warning") && msg.contains("panda_joint4"),
         "{msg}"
     );
+}
+
+/// Largest `value/limit` in a summary's `guarantee.max_violation`, plus 1.
+fn worst_ratio(s: &Value) -> f64 {
+    let v = &s["guarantee"]["max_violation"];
+    let mut worst = f64::NEG_INFINITY;
+    for kind in ["torque", "velocity", "acceleration"] {
+        for x in v[kind].as_array().into_iter().flatten() {
+            worst = worst.max(x.as_f64().unwrap());
+        }
+    }
+    1.0 + worst
+}
+
+/// Coarse grids (issue 14: `points = 9` used to exit 0 at 2.7× the limit): the default mode
+/// refines until the limits hold, or fails with a message saying what to change.
+#[test]
+fn coarse_grids_hold_the_limits_or_fail() {
+    for points in [3, 5, 9, 20, 50] {
+        let (dir, out) =
+            solve_edited(|t| t.replace("points = 1001", &format!("points = {points}")));
+        if !out.status.success() {
+            let e = stderr(&out);
+            assert!(
+                e.contains("max_points") || e.contains("max_rounds"),
+                "{points}: {e}"
+            );
+            continue;
+        }
+        let s = summary(&dir.path().join("out"));
+        let sampled = s["max_torque_ratio"].as_array().unwrap();
+        for r in sampled {
+            assert!(
+                r.as_f64().unwrap() <= 1.001,
+                "points {points}: sampled ratio {r}"
+            );
+        }
+        assert!(worst_ratio(&s) <= 1.001, "points {points}");
+        assert!(s["grid_points"].as_u64().unwrap() > points, "refined");
+    }
+}
+
+/// A spent grid budget ends in tightened rows that hold the limits (and the summary says so).
+#[test]
+fn a_spent_grid_budget_ends_in_tightening() {
+    let (dir, out) = solve_edited(|t| {
+        t.replace("points = 1001", "points = 9")
+            .replace("max_points = 100001", "max_points = 12")
+    });
+    assert!(out.status.success(), "{}", stderr(&out));
+    let s = summary(&dir.path().join("out"));
+    assert_eq!(s["guarantee"]["tightened"], true);
+    assert!(s["grid_points"].as_u64().unwrap() <= 12);
+    assert!(worst_ratio(&s) <= 1.001);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("rows tightened"), "{text}");
+}
+
+/// Limits that still do not hold when the rounds are spent are an error that says where and
+/// what to change, not a trajectory over the limits.
+#[test]
+fn limits_not_held_are_an_error() {
+    let (dir, out) = solve_edited(|t| {
+        t.replace("points = 1001", "points = 9")
+            .replace("max_rounds = 8", "max_rounds = 1")
+    });
+    assert!(!out.status.success(), "must not exit 0");
+    let e = stderr(&out);
+    assert!(e.contains("limits do not hold"), "{e}");
+    assert!(e.contains("its limit at s ="), "names where: {e}");
+    assert!(
+        e.contains("max_points") || e.contains("max_rounds"),
+        "says what to change: {e}"
+    );
+    assert!(!dir.path().join("out").exists(), "nothing written");
+}
+
+#[test]
+fn max_points_below_points_is_rejected() {
+    let (_dir, out) = solve_edited(|t| t.replace("max_points = 100001", "max_points = 10"));
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("grid.max_points"), "{}", stderr(&out));
 }

@@ -47,6 +47,25 @@ impl DiscreteProblem {
         })
     }
 
+    /// A problem on a grid whose samples are already evaluated (the refinement reuses the
+    /// old grid's samples at the points it keeps): builds the rows of `limits` on `samples`,
+    /// which must be `problem`'s path and robot sampled on `problem.grid`.
+    pub fn with_samples(
+        problem: Arc<Problem>,
+        samples: Arc<PathSamples>,
+        limits: LimitSet,
+    ) -> Result<Self> {
+        let started = Instant::now();
+        let constraints = Constraints::build(&samples, &limits, &problem.boundary, None)?;
+        Ok(DiscreteProblem {
+            problem,
+            samples,
+            limits,
+            constraints,
+            build_time: started.elapsed(),
+        })
+    }
+
     /// The same problem and samples with other rows (tightened, or re-linearized).
     pub fn with_constraints(&self, constraints: Constraints) -> Self {
         DiscreteProblem {

@@ -79,6 +79,11 @@ pub enum Error {
         status: String,
         iterations: u32,
     },
+
+    /// The guaranteed mode could not bring every sampled limit within its tolerance: `what`
+    /// says which limit, where and by how much, and what to change.
+    #[error("the limits do not hold within the tolerance on the sampled trajectory: {what}")]
+    LimitsNotHeld { what: String },
 }
 
 fn infeasible_message(at: &InfeasibleAt) -> String {

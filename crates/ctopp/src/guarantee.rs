@@ -1,22 +1,37 @@
-//! Limits that hold on the sampled trajectory, not only at the grid.
+//! Limits that hold on the sampled trajectory, not only at the grid: refine first, tighten last.
 //!
 //! The discretization of SPEC §2 imposes torque and acceleration limits at interval midpoints
-//! and velocity limits at grid points; in between, the exact trajectory can exceed them by
-//! O(Δs). This module measures the excess with the exact model on both sides of every grid
-//! point (where `s̈` jumps) and at every output sample, tightens the rows of the offending
-//! intervals by that excess (through [`Constraints::tightened`], for every kind of limit
-//! alike), and re-solves, for a bounded number of rounds.
+//! and caps at grid points; in between, the exact trajectory can exceed them. Each round solves
+//! on the current grid and checks the exact model on both sides of every grid point (where `s̈`
+//! jumps) and, once those hold, at every output sample:
+//! - a limit used beyond `1 − ROW_MARGIN` at a grid point gets that interval side's exact
+//!   end-point row ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the tolerance);
+//! - an interval whose interior exceeds the tolerance at a sample is split by the O(Δs²)
+//!   model of the excess, and intervals where the end-point values stand far off the midpoint
+//!   value (the saw-tooth of a piecewise-constant `s̈`, which costs time) are halved — in the
+//!   first round, and again while the duration still moves;
+//! - path ends where `q' = 0` are graded from the start ([`LimitGuarantee::max_points`] bounds
+//!   the grid; refined grids keep every old point, and only new points are evaluated).
+//!
+//! When the grid budget or the rounds run out with a limit still exceeded, the rows of the last
+//! grid are tightened by the measured excess ([`Constraints::tightened`](crate::constraints::Constraints::tightened)) as a last resort, and
+//! the report says so; if even that fails the result is [`Error::LimitsNotHeld`], naming the
+//! limit, where, and what to change.
 //!
 //! Contract: a [`DiscreteProblem`], a [`Solver`] and [`LimitGuarantee`] settings in; the
 //! [`Solution`] (carrying its [`GuaranteeReport`]) and its trajectory at the guarantee's rate out.
 
+use std::collections::{BTreeSet, HashMap};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{Backoff, Constraints, LimitSet, State, Tightening};
+use crate::constraints::{Backoff, LimitSet, Row, State, Tightening};
 use crate::discrete::DiscreteProblem;
-use crate::error::Result;
+use crate::error::{Error, LimitKind, Result};
+use crate::problem::{Grid, Problem};
 use crate::profile::Profile;
+use crate::refine::{self, at_rest, End, GridCoefficients, Marks, Motion};
+use crate::samples::PathSamples;
 use crate::solution::Solution;
 use crate::solve::Solver;
 use crate::trajectory::{LimitRatios, Trajectory};
@@ -26,37 +41,68 @@ use crate::trajectory::{LimitRatios, Trajectory};
 pub struct LimitGuarantee {
     /// Allowed relative excess over a limit (0.001 = 0.1 %).
     pub tolerance: f64,
-    /// Re-solves at most.
+    /// Solves at most, the first included: the refinement uses all but the last two, which are
+    /// kept for tightening rows should the refinement not get within the tolerance.
     pub max_rounds: usize,
     /// The rate (Hz) of the samples on which the limits must hold.
     pub rate_hz: f64,
+    /// The refined grid never has more points than this (`[grid] max_points`).
+    pub max_points: usize,
 }
 
 impl Default for LimitGuarantee {
     fn default() -> Self {
         LimitGuarantee {
             tolerance: 1e-3,
-            max_rounds: 6,
+            max_rounds: 8,
             rate_hz: 1000.0,
+            max_points: 100_001,
         }
     }
+}
+
+/// The largest checked value: where, which limit, and its `value/limit`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Worst {
+    /// Path parameter.
+    pub s: f64,
+    /// The kind of limit.
+    pub limit: LimitKind,
+    /// Its component (the joint, for joint limits).
+    pub component: usize,
+    /// A name for the component ("joint 2").
+    pub name: String,
+    /// `value/limit`.
+    pub ratio: f64,
 }
 
 /// What the guaranteed-limits mode did.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct GuaranteeReport {
-    /// Whether every limit holds within the tolerance at the grid points and samples.
+    /// Whether every limit holds within the tolerance at the grid points and samples (always,
+    /// for a report that comes with a solution: otherwise the mode returns an error).
     pub satisfied: bool,
     /// The tolerance asked for.
     pub tolerance: f64,
-    /// Re-solves done (0: the plain solution already satisfied the limits).
+    /// Re-solves done after the first solve.
     pub rounds: usize,
+    /// Grid points of the problem as given.
+    pub initial_points: usize,
     /// Grid points of the final solution.
     pub grid_points: usize,
+    /// Exact end-point rows added by the refinement.
+    pub end_point_rows: usize,
+    /// Whether rows had to be tightened (the refinement budget ran out).
+    pub tightened: bool,
     /// Largest `value/limit − 1` per limit and component over grid points and samples
     /// (≤ 0: within).
     pub max_violation: LimitRatios,
-    /// Time of the plain solve, including sampling.
+    /// The largest checked value.
+    pub worst: Option<Worst>,
+    /// Relative change of the duration in the last round: an estimate of the distance to the
+    /// converged optimum (0 after a single solve).
+    pub last_change: f64,
+    /// Time of the first solve, including its checks.
     #[serde(skip)]
     pub plain_time: Duration,
     /// Time of the whole guaranteed run.
@@ -64,196 +110,725 @@ pub struct GuaranteeReport {
     pub total_time: Duration,
 }
 
-/// Solves, then tightens and re-solves until the trajectory sampled at `guarantee.rate_hz`
-/// keeps every limit within `guarantee.tolerance`; returns the solution (with its
-/// [`GuaranteeReport`], see [`Solution::guarantee`]) and that trajectory.
+/// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point.
+const ROW_MARGIN: f64 = 2e-3;
+/// ... and allow this fraction of the tolerance (the rest is left for the interiors).
+const ROW_ALLOWANCE: f64 = 0.75;
+/// Interior excesses beyond this fraction of the tolerance split their interval.
+const SPLIT_AT: f64 = 0.9;
+/// The saw-tooth splits aim at a predicted time loss below this fraction of the duration.
+const LOSS_BUDGET: f64 = 3e-4;
+/// Most pieces a saw-tooth split cuts an interval into in one round.
+const MAX_SAW_PIECES: u32 = 8;
+/// A relative duration change per round below which the grid counts as converged.
+const CONVERGED: f64 = 1e-3;
+/// Solves of `max_rounds` kept for the last resort, tightening.
+const TIGHTENING_ROUNDS: usize = 2;
+/// The first and last interval at a path end with `q' = 0`, relative to their initial width.
+const END_GRADING: f64 = 1.0 / 64.0;
+
+/// Solves, refines (and as a last resort tightens) until the trajectory sampled at
+/// `guarantee.rate_hz` keeps every limit within `guarantee.tolerance`; returns the solution
+/// (with its [`GuaranteeReport`], see [`Solution::guarantee`]) and that trajectory, or
+/// [`Error::LimitsNotHeld`].
 pub fn solve_within_limits(
     problem: Arc<DiscreteProblem>,
     solver: &dyn Solver,
     guarantee: &LimitGuarantee,
 ) -> Result<(Solution, Trajectory)> {
+    check_settings(guarantee)?;
     let started = Instant::now();
-    let mut solution = Solution::solve(problem.clone(), solver, None)?;
-    let plain_solve = started.elapsed();
-    let ctx = Context {
-        base: problem,
-        solver,
-        tolerance: guarantee.tolerance,
-    };
-    let limits = ctx.base.limits();
-    let mut backoff = Backoff::new(ctx.base.constraints());
-    let within = |r: &LimitRatios| r.max() <= 1.0 + guarantee.tolerance;
-    let mut rounds = 0;
-    let mut stuck = false;
-    // The grid check of the current solution, when it has had one.
-    let mut grid_ratios: Option<LimitRatios> = None;
-    // The grid phase: both sides of every grid point, where `s̈` jumps and the excess peaks;
-    // the geometry is already known there, so a check costs inverse dynamics only.
-    while rounds < guarantee.max_rounds {
-        let ratios = ctx.check_grid_points(&solution, &mut backoff);
-        if within(&ratios) {
-            grid_ratios = Some(ratios);
-            break;
-        }
-        match ctx.resolve(&backoff) {
-            Some(next) => solution = next,
-            None => {
-                stuck = true;
-                grid_ratios = Some(ratios);
-                break;
-            }
-        }
-        rounds += 1;
-    }
-    // The sample phase: the trajectory at the output rate, checked as the controller sees it.
-    let sampling_started = Instant::now();
-    let mut trajectory = solution.trajectory(guarantee.rate_hz)?;
-    let sampling = sampling_started.elapsed();
-    let ratios = loop {
-        let mut ratios = trajectory.limit_ratios(limits);
-        ctx.check_samples(&solution, &trajectory, &mut backoff);
-        let grid = match grid_ratios.take() {
-            Some(g) => g,
-            None => ctx.check_grid_points(&solution, &mut backoff),
+    let mut run = Run::new(problem, guarantee, true)?;
+    let mut reference: Option<Profile> = None;
+    let mut first_time = None;
+    let (solution, trajectory, findings) = loop {
+        let discrete = run.discrete()?;
+        let solution = Solution::solve(discrete, solver, reference.as_ref())?;
+        run.durations.push(solution.terms().duration);
+        let mut found = run.check_grid(&solution);
+        let new_rows = run.add_rows(&found);
+        let grid_holds = found.worst_ratio() <= 1.0 + SPLIT_AT * guarantee.tolerance;
+        let last = run.durations.len() >= refine_rounds(guarantee);
+        let trajectory = if grid_holds || last {
+            let tr = solution.trajectory(guarantee.rate_hz)?;
+            run.check_samples(&solution, &tr, &mut found);
+            Some(tr)
+        } else {
+            None
         };
-        ratios.merge_max(&grid);
-        if within(&ratios) || stuck || rounds >= guarantee.max_rounds {
-            break ratios;
-        }
-        match ctx.resolve(&backoff) {
-            Some(next) => solution = next,
-            None => {
-                stuck = true;
-                continue;
+        first_time.get_or_insert_with(|| started.elapsed());
+        let next = run.next_grid(&solution, &found);
+        let over_budget = next
+            .as_ref()
+            .is_some_and(|p| p.len() > guarantee.max_points);
+        match trajectory {
+            Some(tr) if (next.is_none() && new_rows == 0) || over_budget || last => {
+                break (solution, tr, found)
             }
+            Some(tr) if next.is_none() && found.within(guarantee.tolerance) => {
+                break (solution, tr, found)
+            }
+            _ => {}
         }
-        trajectory = solution.trajectory(guarantee.rate_hz)?;
-        rounds += 1;
+        reference = match &next {
+            Some(points) => Some(interpolated(solution.profile(), points)?),
+            None => Some(solution.profile().clone()),
+        };
+        run.advance(&solution, next)?;
     };
+    let before = run.durations.len();
+    let (solution, trajectory, findings) = run.tighten(solution, trajectory, findings, solver)?;
+    let tightened = run.durations.len() > before;
+    finish(
+        &run, solution, trajectory, findings, tightened, first_time, started,
+    )
+}
+
+/// The report, or [`Error::LimitsNotHeld`] if the last check failed.
+fn finish(
+    run: &Run<'_>,
+    solution: Solution,
+    trajectory: Trajectory,
+    findings: Findings,
+    tightened: bool,
+    first_time: Option<Duration>,
+    started: Instant,
+) -> Result<(Solution, Trajectory)> {
+    let g = run.guarantee;
+    if !findings.within(g.tolerance) {
+        return Err(not_held(run, &findings, tightened));
+    }
     let report = GuaranteeReport {
-        satisfied: within(&ratios),
-        tolerance: guarantee.tolerance,
-        rounds,
+        satisfied: true,
+        tolerance: g.tolerance,
+        rounds: run.durations.len() - 1,
+        initial_points: run.initial_points,
         grid_points: solution.profile().s().len(),
-        max_violation: ratios.shifted(1.0),
-        plain_time: plain_solve + sampling,
+        end_point_rows: run.exact.len(),
+        tightened,
+        max_violation: findings.ratios.shifted(1.0),
+        worst: findings.worst,
+        last_change: relative_change(&run.durations),
+        plain_time: first_time.unwrap_or_default(),
         total_time: started.elapsed(),
     };
     Ok((solution.with_guarantee(report), trajectory))
 }
 
-/// What every re-solve needs: the untightened problem, the solver and the tolerance.
-struct Context<'a> {
-    base: Arc<DiscreteProblem>,
-    solver: &'a dyn Solver,
-    tolerance: f64,
+/// The guaranteed mode as it was before refinement, for comparison: the rows of the given grid
+/// tightened by the measured excess and re-solved, up to `max_rounds` solves.
+pub fn solve_by_tightening(
+    problem: Arc<DiscreteProblem>,
+    solver: &dyn Solver,
+    guarantee: &LimitGuarantee,
+) -> Result<(Solution, Trajectory)> {
+    check_settings(guarantee)?;
+    let started = Instant::now();
+    let mut run = Run::new(problem, guarantee, false)?;
+    let solution = Solution::solve(run.discrete()?, solver, None)?;
+    run.durations.push(solution.terms().duration);
+    let trajectory = solution.trajectory(guarantee.rate_hz)?;
+    let mut found = run.check_grid(&solution);
+    run.check_samples(&solution, &trajectory, &mut found);
+    let first_time = Some(started.elapsed());
+    let (solution, trajectory, found) = run.tighten(solution, trajectory, found, solver)?;
+    let tightened = run.durations.len() > 1;
+    finish(
+        &run, solution, trajectory, found, tightened, first_time, started,
+    )
 }
 
-impl Context<'_> {
-    fn limits(&self) -> &LimitSet {
+/// Solves the refinement may use: all but [`TIGHTENING_ROUNDS`] of `max_rounds` (at least one).
+fn refine_rounds(g: &LimitGuarantee) -> usize {
+    g.max_rounds.saturating_sub(TIGHTENING_ROUNDS).max(1)
+}
+
+fn check_settings(g: &LimitGuarantee) -> Result<()> {
+    if !(g.tolerance.is_finite() && g.tolerance > 0.0 && g.tolerance < 0.5) {
+        return Err(Error::invalid(
+            "guarantee.tolerance",
+            format!("must be in (0, 0.5), got {}", g.tolerance),
+        ));
+    }
+    if g.max_rounds == 0 || g.max_rounds > 100 {
+        return Err(Error::invalid(
+            "guarantee.max_rounds",
+            format!("must be 1 … 100, got {}", g.max_rounds),
+        ));
+    }
+    if g.max_points > crate::problem::MAX_GRID_POINTS {
+        return Err(Error::invalid(
+            "grid.max_points",
+            format!(
+                "{} is more than the {} points supported",
+                g.max_points,
+                crate::problem::MAX_GRID_POINTS
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// An exact row: grid point (its `s` as bits, kept exactly by refinement), side, constraint
+/// index in the limit set, component.
+type RowKey = (u64, End, usize, usize);
+
+/// The state of the refinement across rounds.
+struct Run<'a> {
+    base: Arc<DiscreteProblem>,
+    guarantee: &'a LimitGuarantee,
+    /// The current grid's samples and grid-point coefficients.
+    samples: Arc<PathSamples>,
+    coefficients: GridCoefficients,
+    /// Whether `samples` is still the given problem's (no refinement yet).
+    original: bool,
+    exact: BTreeSet<RowKey>,
+    durations: Vec<f64>,
+    initial_points: usize,
+    /// The discretized problem of the current round.
+    current: Option<Arc<DiscreteProblem>>,
+    /// Whether a refinement was refused for passing `max_points`.
+    budget_hit: bool,
+}
+
+/// Where the current solution is exceeded.
+struct Findings {
+    ratios: LimitRatios,
+    worst: Option<Worst>,
+    /// Limits near or over their bound at a grid point.
+    rows: Vec<RowKey>,
+    /// Intervals whose interior exceeds a limit, with the largest excess.
+    splits: Vec<(usize, f64)>,
+    /// Per interval, the largest excess at its two ends.
+    end_excess: Vec<f64>,
+}
+
+impl Findings {
+    fn worst_ratio(&self) -> f64 {
+        self.worst.as_ref().map_or(0.0, |w| w.ratio)
+    }
+
+    fn within(&self, tolerance: f64) -> bool {
+        self.worst_ratio() <= 1.0 + tolerance
+    }
+}
+
+/// Raises the maxima `max` and the `worst` by `ratios` (per constraint of `set`) at `s`; calls
+/// `each(source, component, ratio)` for every value.
+fn observe(
+    (max, worst): (&mut LimitRatios, &mut Option<Worst>),
+    set: &LimitSet,
+    s: f64,
+    ratios: &[Vec<f64>],
+    mut each: impl FnMut(usize, usize, f64),
+) {
+    max.observe_ratios(ratios);
+    for (source, values) in ratios.iter().enumerate() {
+        for (i, &r) in values.iter().enumerate() {
+            each(source, i, r);
+            if worst.as_ref().is_none_or(|w| r > w.ratio) {
+                let c = set.get(source);
+                *worst = Some(Worst {
+                    s,
+                    limit: c.kind(),
+                    component: i,
+                    name: c.component_name(i),
+                    ratio: r,
+                });
+            }
+        }
+    }
+}
+
+impl<'a> Run<'a> {
+    /// The run on `base`'s grid, graded toward rest ends if `grade`.
+    fn new(base: Arc<DiscreteProblem>, guarantee: &'a LimitGuarantee, grade: bool) -> Result<Self> {
+        let p = base.problem();
+        let samples = base.samples().clone();
+        let initial_points = samples.s.len();
+        let coefficients = GridCoefficients::evaluate(p.robot.as_ref(), &samples, None);
+        let mut run = Run {
+            base,
+            guarantee,
+            samples: Arc::new(samples),
+            coefficients,
+            original: true,
+            exact: BTreeSet::new(),
+            durations: Vec::new(),
+            initial_points,
+            current: None,
+            budget_hit: false,
+        };
+        if grade {
+            run.grade_rest_ends()?;
+        }
+        Ok(run)
+    }
+
+    fn set(&self) -> &LimitSet {
         self.base.limits()
     }
 
-    fn rows(&self) -> &Constraints {
-        self.base.constraints()
+    /// Grades the grid toward a path end where `q' = 0` (a zero-inertia end: the speed can
+    /// jump there, and the first interval's width sets how much time the discretization loses);
+    /// every row kind gets its end-point rows in the graded zone from the start, since the
+    /// exact values there are O(1) off the midpoint ones whatever the width.
+    fn grade_rest_ends(&mut self) -> Result<()> {
+        let s = &self.samples.s;
+        let last = s.len() - 1;
+        let mut marks = Marks::new(last);
+        let mut zones = Vec::new();
+        for (k, zone) in [(0, (s[0], s[1])), (last, (s[last - 1], s[last]))] {
+            if at_rest(&self.samples, k) {
+                marks.focus(s[k], (zone.1 - zone.0) * END_GRADING);
+                zones.push(zone);
+            }
+        }
+        if !marks.any() {
+            return Ok(());
+        }
+        let points = refine::refine(s, &marks);
+        if points.len() > self.guarantee.max_points {
+            return Ok(());
+        }
+        let rows = self.row_components();
+        for &x in points
+            .iter()
+            .filter(|x| zones.iter().any(|z| z.0 <= **x && **x <= z.1))
+        {
+            for &(source, i) in &rows {
+                for end in [End::Start, End::Finish] {
+                    self.exact.insert((x.to_bits(), end, source, i));
+                }
+            }
+        }
+        self.regrid(points)
     }
 
-    /// Re-solves with the back-off applied to the base rows; `None` if that fails (then the
-    /// last solution stands, reported as not within the tolerance).
-    fn resolve(&self, backoff: &Backoff) -> Option<Solution> {
-        let tightened = self
-            .rows()
-            .tightened(backoff, self.limits(), self.tolerance);
-        let problem = Arc::new(self.base.with_constraints(tightened));
-        Solution::solve(problem, self.solver, None).ok()
+    /// Every `(source, component)` of a kind with linear rows.
+    fn row_components(&self) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for (source, c) in self.set().iter().enumerate() {
+            if c.tightening() == Tightening::Rows {
+                out.extend((0..c.components()).map(|i| (source, i)));
+            }
+        }
+        out
     }
 
-    /// Violations at the output samples add to `backoff`.
-    fn check_samples(&self, sol: &Solution, tr: &Trajectory, backoff: &mut Backoff) {
+    /// Moves to the grid `points` (which contains the current one).
+    fn regrid(&mut self, points: Vec<f64>) -> Result<()> {
+        let p = self.base.problem();
+        let (robot, path) = (p.robot.as_ref(), p.path.as_ref());
+        let samples = refine::resample(&self.samples, &points, robot, path)?;
+        self.coefficients = GridCoefficients::evaluate(robot, &samples, Some(&self.coefficients));
+        self.samples = Arc::new(samples);
+        self.original = false;
+        self.current = None;
+        Ok(())
+    }
+
+    /// The discretized problem of this round: the current grid with its exact rows.
+    fn discrete(&mut self) -> Result<Arc<DiscreteProblem>> {
+        let plain = if self.original {
+            self.base.clone()
+        } else {
+            let problem = Problem {
+                grid: Grid::from_points(self.samples.s.clone())?,
+                ..self.base.problem().clone()
+            };
+            Arc::new(DiscreteProblem::with_samples(
+                Arc::new(problem),
+                self.samples.clone(),
+                self.set().clone(),
+            )?)
+        };
+        let discrete = if self.exact.is_empty() {
+            plain
+        } else {
+            let rows = self.exact_rows();
+            Arc::new(plain.with_constraints(plain.constraints().with_rows(&rows)))
+        };
+        self.current = Some(discrete.clone());
+        Ok(discrete)
+    }
+
+    /// The end-point rows of `exact` on the current grid.
+    fn exact_rows(&self) -> Vec<(usize, Row)> {
+        let s = &self.samples.s;
+        let mut out = Vec::new();
+        let keys: Vec<&RowKey> = self.exact.iter().collect();
+        for group in keys.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
+            let (at, end) = (f64::from_bits(group[0].0), group[0].1);
+            let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
+                continue;
+            };
+            let k = match end {
+                End::Start if p + 1 < s.len() => p,
+                End::Finish if p > 0 => p - 1,
+                _ => continue,
+            };
+            let wanted = |source: usize, i: usize| group.iter().any(|g| (g.2, g.3) == (source, i));
+            refine::end_point_rows(
+                &self.samples,
+                &self.coefficients,
+                self.set(),
+                (k, end),
+                ROW_ALLOWANCE * self.guarantee.tolerance,
+                wanted,
+                &mut out,
+            );
+        }
+        out
+    }
+
+    /// The exact model on both sides of every grid point.
+    fn check_grid(&self, sol: &Solution) -> Findings {
+        let set = self.set();
         let p = sol.profile();
         let intervals = p.intervals();
+        let mut found = Findings {
+            ratios: LimitRatios::zeros(set),
+            worst: None,
+            rows: Vec::new(),
+            splits: Vec::new(),
+            end_excess: vec![0.0; intervals],
+        };
+        let rows_kind: Vec<bool> = set
+            .iter()
+            .map(|c| c.tightening() == Tightening::Rows)
+            .collect();
+        let mut motion = Motion::new(self.samples.dof);
+        for k in 0..=intervals {
+            let b = p.b()[k];
+            let sides = [
+                (k.checked_sub(1), End::Finish),
+                ((k < intervals).then_some(k), End::Start),
+            ];
+            for (side, end) in sides {
+                let Some(side) = side else { continue };
+                let a = p.a()[side];
+                self.coefficients
+                    .motion(&self.samples, k, a, b, &mut motion);
+                let ratios = set.ratios(&motion.state(&self.samples, k, a, b));
+                let bits = p.s()[k].to_bits();
+                let (rows, excess) = (&mut found.rows, &mut found.end_excess[side]);
+                let target = (&mut found.ratios, &mut found.worst);
+                observe(target, set, p.s()[k], &ratios, |source, i, r| {
+                    if rows_kind[source] && r > 1.0 - ROW_MARGIN {
+                        rows.push((bits, end, source, i));
+                    }
+                    *excess = excess.max(r - 1.0);
+                });
+            }
+        }
+        found
+    }
+
+    /// The exact model at every sample: intervals whose interior exceeds a limit are split.
+    fn check_samples(&self, sol: &Solution, tr: &Trajectory, found: &mut Findings) {
+        let set = self.set();
+        let p = sol.profile();
+        let intervals = p.intervals();
+        let mut excess = vec![0.0f64; intervals];
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
-            self.record(backoff, p, k, &tr.state(j));
+            let ratios = set.ratios(&tr.state(j));
+            let target = (&mut found.ratios, &mut found.worst);
+            observe(target, set, tr.s[j], &ratios, |_, _, r| {
+                excess[k] = excess[k].max(r - 1.0);
+            });
+        }
+        let trigger = SPLIT_AT * self.guarantee.tolerance;
+        found.splits = excess
+            .into_iter()
+            .enumerate()
+            .filter(|(_, e)| *e > trigger)
+            .collect();
+    }
+
+    /// Adds the rows `found` asks for; returns how many are new.
+    fn add_rows(&mut self, found: &Findings) -> usize {
+        found
+            .rows
+            .iter()
+            .map(|key| self.exact.insert(*key) as usize)
+            .sum()
+    }
+
+    /// The next grid, if anything is to be split.
+    fn next_grid(&self, sol: &Solution, found: &Findings) -> Option<Vec<f64>> {
+        let tol = self.guarantee.tolerance;
+        let mut marks = Marks::new(sol.profile().intervals());
+        for &(k, excess) in &found.splits {
+            marks.split(k, excess, tol / 8.0);
+        }
+        let moving = relative_change(&self.durations).abs() > CONVERGED;
+        if self.durations.len() == 1 || moving {
+            self.split_saw_tooth(sol, found, &mut marks);
+        }
+        marks
+            .any()
+            .then(|| refine::refine(sol.profile().s(), &marks))
+    }
+
+    /// The saw-tooth of a piecewise-constant `s̈` costs time where the end-point rows bind: an
+    /// interval whose end values stand `e` (relative) off its midpoint value must slow down by
+    /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)`. Splitting it in p
+    /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
+    /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
+    /// excess does not fall with Δs (zero-inertia points) are left to their rows.
+    fn split_saw_tooth(&self, sol: &Solution, found: &Findings, marks: &mut Marks) {
+        let Ok(dt) = sol.profile().interval_times() else {
+            return;
+        };
+        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
+        let loss =
+            |k: usize, p: u32| 0.5 * dt[k] * (found.end_excess[k] / p as f64 - allowance).max(0.0);
+        let mut pieces = vec![1u32; dt.len()];
+        let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..dt.len())
+            .filter(|&k| loss(k, 1) > 0.0)
+            .map(|k| (Ordered(loss(k, 1)), k))
+            .collect();
+        let mut total: f64 = heap.iter().map(|(l, _)| l.0).sum();
+        let budget = LOSS_BUDGET * sol.terms().duration;
+        while total > budget {
+            let Some((Ordered(l), k)) = heap.pop() else {
+                break;
+            };
+            if pieces[k] >= MAX_SAW_PIECES || self.rest_end(k) {
+                continue;
+            }
+            pieces[k] *= 2;
+            let now = loss(k, pieces[k]);
+            total -= l - now;
+            if now > 0.0 {
+                heap.push((Ordered(now), k));
+            }
+        }
+        for (k, &p) in pieces.iter().enumerate() {
+            if p > 1 {
+                marks.cut(k, p);
+            }
         }
     }
 
-    /// Exact values on both sides of each grid point (the end of interval k−1 and the start of
-    /// interval k); violations add to `backoff`. Returns the ratios seen there.
-    fn check_grid_points(&self, sol: &Solution, backoff: &mut Backoff) -> LimitRatios {
-        let mut ratios = LimitRatios::zeros(self.limits());
-        let (p, samples) = (sol.profile(), sol.samples());
-        let robot = sol.problem().robot.as_ref();
-        let n = samples.dof;
+    /// Whether interval k lies in a graded rest-end zone (its excess does not fall with Δs).
+    fn rest_end(&self, k: usize) -> bool {
+        let s = &self.samples.s;
+        let n = s.len() - 1;
+        (k < 8 && at_rest(&self.samples, 0)) || (k + 8 >= n && at_rest(&self.samples, n))
+    }
+
+    /// Moves to the next round: the refined grid (if any), its split intervals' new points
+    /// inheriting the rows of their ends.
+    fn advance(&mut self, sol: &Solution, next: Option<Vec<f64>>) -> Result<()> {
+        let Some(points) = next.filter(|p| p.len() <= self.guarantee.max_points) else {
+            return Ok(());
+        };
+        self.inherit_rows(sol.profile().s(), &points);
+        self.regrid(points)
+    }
+
+    /// New points of a split interval get, on both sides, the rows its end points have (the
+    /// limits that bind at its ends bind inside it too), so that splitting needs no extra round.
+    fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
+        let mut kinds: HashMap<u64, Vec<(usize, usize)>> = HashMap::new();
+        for &(bits, _, source, i) in &self.exact {
+            kinds.entry(bits).or_default().push((source, i));
+        }
+        let mut j = 0;
+        let mut added = Vec::new();
+        for &x in new {
+            while j + 1 < old.len() && old[j + 1] <= x {
+                j += 1;
+            }
+            if old[j] == x || j + 1 >= old.len() {
+                continue;
+            }
+            let parents = [old[j].to_bits(), old[j + 1].to_bits()];
+            for (source, i) in parents.iter().filter_map(|b| kinds.get(b)).flatten() {
+                for end in [End::Start, End::Finish] {
+                    added.push((x.to_bits(), end, *source, *i));
+                }
+            }
+        }
+        self.exact.extend(added);
+    }
+
+    /// The last resort: the last grid's rows tightened by the measured excess, re-solved while
+    /// rounds remain.
+    fn tighten(
+        &mut self,
+        mut solution: Solution,
+        mut trajectory: Trajectory,
+        mut found: Findings,
+        solver: &dyn Solver,
+    ) -> Result<(Solution, Trajectory, Findings)> {
+        let Some(base) = self.current.clone() else {
+            return Ok((solution, trajectory, found));
+        };
+        let mut backoff = Backoff::new(base.constraints());
+        let tol = self.guarantee.tolerance;
+        while !found.within(tol) && self.durations.len() < self.guarantee.max_rounds {
+            self.back_off(&solution, &trajectory, &mut backoff);
+            let rows = base.constraints().tightened(&backoff, self.set(), tol);
+            let problem = Arc::new(base.with_constraints(rows));
+            let Ok(next) = Solution::solve(problem, solver, Some(solution.profile())) else {
+                break;
+            };
+            self.durations.push(next.terms().duration);
+            trajectory = next.trajectory(self.guarantee.rate_hz)?;
+            solution = next;
+            found = self.check_grid(&solution);
+            self.check_samples(&solution, &trajectory, &mut found);
+        }
+        Ok((solution, trajectory, found))
+    }
+
+    /// Adds the excess of every grid side and sample of `sol` to `backoff`.
+    fn back_off(&self, sol: &Solution, tr: &Trajectory, backoff: &mut Backoff) {
+        let p = sol.profile();
         let intervals = p.intervals();
-        let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut motion = Motion::new(self.samples.dof);
         for k in 0..=intervals {
-            let (q, dq, ddq) = (samples.q.at(k), samples.dq.at(k), samples.ddq.at(k));
             let b = p.b()[k];
             for side in [k.checked_sub(1), (k < intervals).then_some(k)]
                 .into_iter()
                 .flatten()
             {
                 let a = p.a()[side];
-                for i in 0..n {
-                    qd[i] = dq[i] * b.sqrt();
-                    qdd[i] = dq[i] * a + ddq[i] * b;
-                }
-                robot.inverse_dynamics(q, &qd, &qdd, &mut tau);
-                let state = State {
-                    s: samples.s[k],
-                    b,
-                    sd: b.sqrt(),
-                    sdd: a,
-                    q,
-                    qd: &qd,
-                    qdd: &qdd,
-                    tau: &tau,
-                };
-                self.record(backoff, p, side, &state);
-                ratios.observe(self.limits(), &state);
+                self.coefficients
+                    .motion(&self.samples, k, a, b, &mut motion);
+                let state = motion.state(&self.samples, k, a, b);
+                record_backoff(sol, side, &state, backoff);
             }
         }
-        ratios
+        for j in 0..tr.len() {
+            let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
+            record_backoff(sol, k, &tr.state(j), backoff);
+        }
     }
+}
 
-    /// Adds what `state`, a point of interval k, needs taken off to `backoff`: for each kind
-    /// as its [`Tightening`] says.
-    fn record(&self, backoff: &mut Backoff, p: &Profile, k: usize, state: &State<'_>) {
-        let (limits, rows) = (self.limits(), self.rows());
-        let values = limits.values(state);
-        let (a, b_mid) = (p.a()[k], p.b_mid(k));
-        for index in rows.interval_row_range(k) {
-            let r = &rows.rows()[index];
-            let v = values[r.source][r.component];
-            let (lo, hi) = limits.get(r.source).bounds(r.component);
-            let mid = r.value(a, b_mid) + r.offset;
-            let above = if v > hi { v - mid } else { 0.0 };
-            let below = if v < lo { mid - v } else { 0.0 };
-            backoff.raise_row(index, above, below);
+/// What `state`, a point of interval k, needs taken off the rows of `sol`'s problem, for each
+/// kind as its [`Tightening`] says.
+fn record_backoff(sol: &Solution, k: usize, state: &State<'_>, backoff: &mut Backoff) {
+    let (limits, rows, p) = (sol.limits(), sol.constraints(), sol.profile());
+    let values = limits.values(state);
+    let (a, b_mid) = (p.a()[k], p.b_mid(k));
+    for index in rows.interval_row_range(k) {
+        let r = &rows.rows()[index];
+        let v = values[r.source][r.component];
+        let (lo, hi) = limits.get(r.source).bounds(r.component);
+        let mid = r.value(a, b_mid) + r.offset;
+        let above = if v > hi { v - mid } else { 0.0 };
+        let below = if v < lo { mid - v } else { 0.0 };
+        backoff.raise_row(index, above, below);
+    }
+    for index in rows.interval_cone_range(k) {
+        let cone = &rows.interval_cones(k)[index - rows.interval_cone_range(k).start];
+        let v = values[cone.source][cone.component];
+        let (_, hi) = limits.get(cone.source).bounds(cone.component);
+        if v > hi {
+            backoff.raise_cone(index, v - cone.norm(a, b_mid));
         }
-        for index in rows.interval_cone_range(k) {
-            let cone = &rows.interval_cones(k)[index - rows.interval_cone_range(k).start];
-            let v = values[cone.source][cone.component];
-            let (_, hi) = limits.get(cone.source).bounds(cone.component);
-            if v > hi {
-                backoff.raise_cone(index, v - cone.norm(a, b_mid));
+    }
+    for (source, c) in limits.iter().enumerate() {
+        if c.tightening() != Tightening::SpeedCap {
+            continue;
+        }
+        for (i, &v) in values[source].iter().enumerate() {
+            let (lo, hi) = c.bounds(i);
+            if v > hi || v < lo {
+                // b is linear on the interval: capping both ends caps b at this point
+                let limit = if v > 0.0 { hi } else { lo };
+                let cap = state.b * (limit / v).powi(2);
+                backoff.cap_speed(k, cap);
+                backoff.cap_speed(k + 1, cap);
             }
         }
-        for (source, c) in limits.iter().enumerate() {
-            if c.tightening() != Tightening::SpeedCap {
-                continue;
-            }
-            for (i, &v) in values[source].iter().enumerate() {
-                let (lo, hi) = c.bounds(i);
-                if v > hi || v < lo {
-                    // b is linear on the interval: capping both ends caps b at this point
-                    let limit = if v > 0.0 { hi } else { lo };
-                    let cap = state.b * (limit / v).powi(2);
-                    backoff.cap_speed(k, cap);
-                    backoff.cap_speed(k + 1, cap);
-                }
-            }
-        }
+    }
+}
+
+/// A loss, ordered for the heap (losses are finite and ≥ 0).
+#[derive(Debug, Clone, Copy)]
+struct Ordered(f64);
+
+impl PartialEq for Ordered {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Ordered {}
+
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+/// The relative change of the last duration against the one before (0 with one).
+fn relative_change(durations: &[f64]) -> f64 {
+    match durations {
+        [.., before, last] => (last - before) / before,
+        _ => 0.0,
+    }
+}
+
+/// `profile` on the finer grid `points` (b is linear in s on every old interval).
+fn interpolated(profile: &Profile, points: &[f64]) -> Result<Profile> {
+    let (s, b) = (profile.s(), profile.b());
+    let n = profile.intervals();
+    let values = points
+        .iter()
+        .map(|&x| {
+            let k = s.partition_point(|&v| v <= x).clamp(1, n) - 1;
+            let t = (x - s[k]) / (s[k + 1] - s[k]);
+            b[k] + t * (b[k + 1] - b[k])
+        })
+        .collect();
+    Profile::from_b(points.to_vec(), values)
+}
+
+/// The error when the limits still do not hold: which, where, by how much, what to change.
+fn not_held(run: &Run<'_>, found: &Findings, tightened: bool) -> Error {
+    let g = run.guarantee;
+    let points = run.samples.s.len();
+    let worst = match &found.worst {
+        Some(w) => format!(
+            "{} {} reaches {:.4} × its limit at s = {:.6}",
+            w.name, w.limit, w.ratio, w.s
+        ),
+        None => "a limit is exceeded".into(),
+    };
+    let budget = if run.budget_hit {
+        format!(
+            "the grid reached {points} points and the next refinement would pass grid.max_points = {}; raise [grid] max_points",
+            g.max_points
+        )
+    } else {
+        format!(
+            "{} solves (guarantee.max_rounds) were not enough; raise [guarantee] max_rounds or [grid] points (now {})",
+            g.max_rounds, run.initial_points
+        )
+    };
+    let tightened = if tightened {
+        ", even after tightening the rows"
+    } else {
+        ""
+    };
+    Error::LimitsNotHeld {
+        what: format!(
+            "{worst} (tolerance {} %){tightened}: {budget}, or allow more with [guarantee] tolerance; --plain gives the plain grid solution",
+            g.tolerance * 100.0
+        ),
     }
 }

@@ -38,7 +38,7 @@ use std::sync::Arc;
 pub use constraints::{Constraint, Constraints, LimitSet, Row};
 pub use discrete::DiscreteProblem;
 pub use error::{Error, InfeasibleAt, LimitKind, Result};
-pub use guarantee::{solve_within_limits, GuaranteeReport, LimitGuarantee};
+pub use guarantee::{solve_by_tightening, solve_within_limits, GuaranteeReport, LimitGuarantee};
 pub use objective::ObjectiveTerms;
 pub use path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use path::{JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};

@@ -226,6 +226,15 @@ impl LimitRatios {
         }
     }
 
+    /// Raises the maxima by ratios already computed (as [`LimitSet::ratios`] gives them).
+    pub fn observe_ratios(&mut self, ratios: &[Vec<f64>]) {
+        for ((_, max), ratios) in self.entries.iter_mut().zip(ratios) {
+            for (m, r) in max.iter_mut().zip(ratios) {
+                *m = m.max(*r);
+            }
+        }
+    }
+
     /// The values of the first constraint of `kind`, if the set has one.
     pub fn get(&self, kind: LimitKind) -> Option<&[f64]> {
         self.entries

@@ -6,23 +6,15 @@
 use std::f64::consts::PI;
 use std::sync::Arc;
 
-use ctopp::refine::{solve_refined, RefineSettings};
 use ctopp::{
-    solve, solve_within_limits, Boundary, EllipticArc, Grid, IkPath, JointPath, JointSplinePath,
-    LimitGuarantee, LimitRatios, Limits, Objective, Problem, Robot, Scara, ScaraParams,
-    SolverSettings, SplineEnds,
+    solve, solve_by_tightening, solve_within_limits, Boundary, DiscreteProblem, EllipticArc, Grid,
+    IkPath, JointPath, JointSplinePath, LimitGuarantee, Limits, Objective, Problem, Robot, Scara,
+    ScaraParams, SolveOptions, SolverSettings, SplineEnds,
 };
 use proptest::prelude::*;
 
 const POINTS: usize = 1001;
 const FINE: usize = 16_001;
-
-fn max_ratio(r: &LimitRatios) -> f64 {
-    let mut all = r.torque.clone();
-    all.extend(r.velocity.iter().flatten());
-    all.extend(r.acceleration.iter().flatten());
-    all.into_iter().fold(0.0, f64::max)
-}
 
 fn robot(l1: f64, ratio: f64, m: (f64, f64, f64)) -> ScaraParams {
     let lengths = [l1, l1 * ratio];
@@ -67,32 +59,38 @@ fn problem(robot: Arc<dyn Robot>, path: Arc<dyn JointPath>, limits: Limits) -> P
 /// Checks the three properties on `problem`.
 fn check(problem: &Problem) -> Result<(), TestCaseError> {
     let settings = SolverSettings::default();
-    let (sol, tr, report) =
-        solve_refined(problem, &settings, &RefineSettings::default(), 1000.0).unwrap();
+    let solver = settings.solver();
+    let discrete = || Arc::new(DiscreteProblem::new(Arc::new(problem.clone())).unwrap());
+    let g = LimitGuarantee::default();
+    let (sol, tr) = solve_within_limits(discrete(), solver.as_ref(), &g).unwrap();
+    let report = sol.guarantee().unwrap();
     prop_assert!(report.satisfied, "{report:?}");
-    let r1 = max_ratio(&tr.limit_ratios(&problem.limits));
-    let fast = sol.trajectory(problem, 4000.0).unwrap();
-    let r4 = max_ratio(&fast.limit_ratios(&problem.limits));
+    let r1 = sol.limit_ratios(&tr).max();
+    let r4 = sol.limit_ratios(&sol.trajectory(4000.0).unwrap()).max();
     prop_assert!(
         r1 <= 1.001 && r4 <= 1.001,
         "sampled ratios {r1} (1 kHz), {r4} (4 kHz)"
     );
     let mut fine = problem.clone();
     fine.grid = Grid::uniform(FINE).unwrap();
-    let optimum = solve(&fine, &settings).unwrap().terms.duration;
-    let t = sol.terms.duration;
+    let optimum = solve(&fine, &SolveOptions::plain(settings.clone()))
+        .unwrap()
+        .terms()
+        .duration;
+    let t = sol.terms().duration;
     prop_assert!(
         t <= optimum * (1.0 + 5e-4),
         "refined {t} vs plain {optimum} at {FINE} points: +{:.3} %",
         (t / optimum - 1.0) * 100.0
     );
-    let (old, _, _) =
-        solve_within_limits(problem, &settings, &LimitGuarantee::default(), 1000.0).unwrap();
-    prop_assert!(
-        t <= old.terms.duration * (1.0 + 1e-6),
-        "refined {t} slower than tightened {}",
-        old.terms.duration
-    );
+    // the old mode: tightening the rows of the given grid (when it gets within the limits)
+    if let Ok((old, _)) = solve_by_tightening(discrete(), solver.as_ref(), &g) {
+        prop_assert!(
+            t <= old.terms().duration * (1.0 + 1e-6),
+            "refined {t} slower than tightened {}",
+            old.terms().duration
+        );
+    }
     Ok(())
 }
 

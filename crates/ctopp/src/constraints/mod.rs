@@ -451,6 +451,28 @@ impl Constraints {
             .collect()
     }
 
+    /// These rows with `extra` rows added to their intervals (`(interval, row)` pairs in any
+    /// order; each row's `source` must be set): the refinement's exact end-point rows.
+    pub fn with_rows(&self, extra: &[(usize, Row)]) -> Constraints {
+        if extra.is_empty() {
+            return self.clone();
+        }
+        let mut sorted: Vec<&(usize, Row)> = extra.iter().collect();
+        sorted.sort_by_key(|(k, _)| *k);
+        let mut next = sorted.into_iter().peekable();
+        let mut out = self.clone();
+        out.rows = Vec::with_capacity(self.rows.len() + extra.len());
+        for k in 0..self.intervals() {
+            out.row_start[k] = out.rows.len();
+            out.rows.extend_from_slice(self.interval_rows(k));
+            while let Some((_, row)) = next.next_if(|(kk, _)| *kk == k) {
+                out.rows.push(*row);
+            }
+        }
+        out.row_start[self.intervals()] = out.rows.len();
+        out
+    }
+
     /// These rows with `backoff` taken off (plus half the tolerance of the limit's size, to
     /// land inside): the guaranteed mode's only way to change rows.
     pub fn tightened(&self, backoff: &Backoff, set: &LimitSet, tolerance: f64) -> Constraints {

@@ -15,21 +15,18 @@
 //!   [`Marks::focus`] grades it toward chosen points (path ends, zero-inertia points).
 //! - **end-point rows**: where a grid point itself is exceeded (on the side of interval k), the
 //!   exact value there, `m(s_p) a_k + c(s_p) b_p + g(s_p)` with `b_p = b̂_k ∓ Δs_k a_k`, is linear
-//!   in `(a_k, b̂_k)` and becomes one more row of interval k ([`end_point_rows`]).
+//!   in `(a_k, b̂_k)` and becomes one more row of interval k ([`end_point_rows`], for every
+//!   kind of limit with linear rows).
 //!
 //! Refined grids keep every old point, so [`resample`] evaluates the path and the model only at
 //! the new points.
 
-pub mod driver;
-
-pub use driver::{solve_refined, RefineReport, RefineSettings, Worst};
-
-use crate::constraints::{Constraints, Row};
-use crate::error::{LimitKind, Result};
+use crate::constraints::{LimitSet, Row, State, Tightening};
+use crate::error::Result;
 use crate::path::JointPath;
-use crate::problem::Limits;
 use crate::robot::{PathCoefficients, Robot};
 use crate::samples::PathSamples;
+use crate::series::JointSeries;
 
 /// Most pieces one interval is cut into in one round.
 pub const MAX_PIECES: u32 = 64;
@@ -214,24 +211,22 @@ fn balance(mut points: Vec<f64>) -> Vec<f64> {
 /// interpolation of the crossing), plus an end of the path where `q' = 0`: the zero-inertia
 /// points, where the discretization error does not shrink with Δs.
 pub fn zero_inertia_points(samples: &PathSamples) -> Vec<f64> {
-    let n = samples.dof;
     let mut out = Vec::new();
     let points = samples.s.len();
-    let at_rest = |k: usize| at_rest(samples, k);
-    if at_rest(0) {
+    if at_rest(samples, 0) {
         out.push(samples.s[0]);
     }
     for k in 1..samples.intervals() {
-        let (m0, m1) = (samples.at(&samples.m, k - 1), samples.at(&samples.m, k));
-        for i in 0..n {
-            if m0[i] * m1[i] < 0.0 || (m0[i] == 0.0 && m1[i] != 0.0) {
-                let t = m0[i] / (m0[i] - m1[i]);
+        let (m0, m1) = (samples.m.at(k - 1), samples.m.at(k));
+        for (a, b) in m0.iter().zip(m1) {
+            if a * b < 0.0 || (*a == 0.0 && *b != 0.0) {
+                let t = a / (a - b);
                 let (s0, s1) = (samples.s_mid[k - 1], samples.s_mid[k]);
                 out.push(s0 + t * (s1 - s0));
             }
         }
     }
-    if at_rest(points - 1) {
+    if at_rest(samples, points - 1) {
         out.push(samples.s[points - 1]);
     }
     out.sort_by(f64::total_cmp);
@@ -242,11 +237,12 @@ pub fn zero_inertia_points(samples: &PathSamples) -> Vec<f64> {
 /// True when `q'` at grid point k is zero (relative to the largest `|q'|` on the grid), as at a
 /// clamped spline end.
 pub fn at_rest(samples: &PathSamples, k: usize) -> bool {
-    let top = samples.dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    samples
-        .at(&samples.dq, k)
+    let top = samples
+        .dq
+        .as_slice()
         .iter()
-        .all(|v| v.abs() <= 1e-9 * top)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    samples.dq.at(k).iter().all(|v| v.abs() <= 1e-9 * top)
 }
 
 /// Samples on a refined grid `points` that contains every point of `old.s`: grid-point and
@@ -263,65 +259,66 @@ pub fn resample(
     let mut out = PathSamples {
         dof: n,
         s: points.to_vec(),
-        q: vec![0.0; np * n],
-        dq: vec![0.0; np * n],
-        ddq: vec![0.0; np * n],
+        q: JointSeries::zeros(np, n),
+        dq: JointSeries::zeros(np, n),
+        ddq: JointSeries::zeros(np, n),
         s_mid: points.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect(),
-        mid_dq: vec![0.0; nm * n],
-        mid_ddq: vec![0.0; nm * n],
-        m: vec![0.0; nm * n],
-        c: vec![0.0; nm * n],
-        g: vec![0.0; nm * n],
+        mid_q: JointSeries::zeros(nm, n),
+        mid_dq: JointSeries::zeros(nm, n),
+        mid_ddq: JointSeries::zeros(nm, n),
+        m: JointSeries::zeros(nm, n),
+        c: JointSeries::zeros(nm, n),
+        g: JointSeries::zeros(nm, n),
     };
-    let mut q = vec![0.0; n];
     // `j` walks the old grid: old point j is the largest one ≤ the current new point.
     let mut j = 0;
     for k in 0..np {
         while j + 1 < old.s.len() && old.s[j + 1] <= points[k] {
             j += 1;
         }
-        let r = k * n..(k + 1) * n;
         if old.s[j] == points[k] {
-            let o = j * n..(j + 1) * n;
-            out.q[r.clone()].copy_from_slice(&old.q[o.clone()]);
-            out.dq[r.clone()].copy_from_slice(&old.dq[o.clone()]);
-            out.ddq[r].copy_from_slice(&old.ddq[o]);
+            out.q.at_mut(k).copy_from_slice(old.q.at(j));
+            out.dq.at_mut(k).copy_from_slice(old.dq.at(j));
+            out.ddq.at_mut(k).copy_from_slice(old.ddq.at(j));
         } else {
             path.eval(
                 points[k],
-                &mut out.q[r.clone()],
-                &mut out.dq[r.clone()],
-                &mut out.ddq[r],
+                out.q.at_mut(k),
+                out.dq.at_mut(k),
+                out.ddq.at_mut(k),
             )?;
         }
         if k + 1 == np {
             break;
         }
-        let r = k * n..(k + 1) * n;
         let kept = old.s[j] == points[k] && old.s.get(j + 1) == Some(&points[k + 1]);
         if kept {
-            let o = j * n..(j + 1) * n;
-            out.mid_dq[r.clone()].copy_from_slice(&old.mid_dq[o.clone()]);
-            out.mid_ddq[r.clone()].copy_from_slice(&old.mid_ddq[o.clone()]);
-            out.m[r.clone()].copy_from_slice(&old.m[o.clone()]);
-            out.c[r.clone()].copy_from_slice(&old.c[o.clone()]);
-            out.g[r].copy_from_slice(&old.g[o]);
+            for (to, from) in [
+                (&mut out.mid_q, &old.mid_q),
+                (&mut out.mid_dq, &old.mid_dq),
+                (&mut out.mid_ddq, &old.mid_ddq),
+                (&mut out.m, &old.m),
+                (&mut out.c, &old.c),
+                (&mut out.g, &old.g),
+            ] {
+                to.at_mut(k).copy_from_slice(from.at(j));
+            }
             continue;
         }
         path.eval(
             out.s_mid[k],
-            &mut q,
-            &mut out.mid_dq[r.clone()],
-            &mut out.mid_ddq[r.clone()],
+            out.mid_q.at_mut(k),
+            out.mid_dq.at_mut(k),
+            out.mid_ddq.at_mut(k),
         )?;
         robot.path_coefficients(
-            &q,
-            &out.mid_dq[r.clone()],
-            &out.mid_ddq[r.clone()],
+            out.mid_q.at(k),
+            out.mid_dq.at(k),
+            out.mid_ddq.at(k),
             &mut PathCoefficients {
-                m: &mut out.m[r.clone()],
-                c: &mut out.c[r.clone()],
-                g: &mut out.g[r],
+                m: out.m.at_mut(k),
+                c: out.c.at_mut(k),
+                g: out.g.at_mut(k),
             },
         );
     }
@@ -329,15 +326,18 @@ pub fn resample(
 }
 
 /// The path coefficients `m, c, g` of SPEC §1 at the grid points (the samples hold them at
-/// the midpoints), row-major: the exact torque on either side of a grid point is
-/// `m a + c b + g` with that side's `a`.
+/// the midpoints): the exact torque on either side of a grid point is `m a + c b + g` with
+/// that side's `a`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GridCoefficients {
-    pub dof: usize,
+    /// The grid points.
     pub s: Vec<f64>,
-    pub m: Vec<f64>,
-    pub c: Vec<f64>,
-    pub g: Vec<f64>,
+    /// `m` at the grid points.
+    pub m: JointSeries,
+    /// `c` at the grid points.
+    pub c: JointSeries,
+    /// `g` at the grid points.
+    pub g: JointSeries,
 }
 
 impl GridCoefficients {
@@ -347,45 +347,84 @@ impl GridCoefficients {
         let n = samples.dof;
         let np = samples.s.len();
         let mut out = GridCoefficients {
-            dof: n,
             s: samples.s.clone(),
-            m: vec![0.0; np * n],
-            c: vec![0.0; np * n],
-            g: vec![0.0; np * n],
+            m: JointSeries::zeros(np, n),
+            c: JointSeries::zeros(np, n),
+            g: JointSeries::zeros(np, n),
         };
         let mut j = 0;
         for k in 0..np {
-            let r = k * n..(k + 1) * n;
             if let Some(old) = old {
                 while j + 1 < old.s.len() && old.s[j + 1] <= samples.s[k] {
                     j += 1;
                 }
                 if old.s.get(j) == Some(&samples.s[k]) {
-                    let o = j * n..(j + 1) * n;
-                    out.m[r.clone()].copy_from_slice(&old.m[o.clone()]);
-                    out.c[r.clone()].copy_from_slice(&old.c[o.clone()]);
-                    out.g[r].copy_from_slice(&old.g[o]);
+                    out.m.at_mut(k).copy_from_slice(old.m.at(j));
+                    out.c.at_mut(k).copy_from_slice(old.c.at(j));
+                    out.g.at_mut(k).copy_from_slice(old.g.at(j));
                     continue;
                 }
             }
             robot.path_coefficients(
-                samples.at(&samples.q, k),
-                samples.at(&samples.dq, k),
-                samples.at(&samples.ddq, k),
+                samples.q.at(k),
+                samples.dq.at(k),
+                samples.ddq.at(k),
                 &mut PathCoefficients {
-                    m: &mut out.m[r.clone()],
-                    c: &mut out.c[r.clone()],
-                    g: &mut out.g[r],
+                    m: out.m.at_mut(k),
+                    c: out.c.at_mut(k),
+                    g: out.g.at_mut(k),
                 },
             );
         }
         out
     }
 
-    /// `(m, c, g)` at grid point k.
-    pub fn at(&self, k: usize) -> (&[f64], &[f64], &[f64]) {
-        let r = k * self.dof..(k + 1) * self.dof;
-        (&self.m[r.clone()], &self.c[r.clone()], &self.g[r])
+    /// The exact joint velocity, acceleration and torque at grid point k for `(a, b)`.
+    pub fn motion(&self, samples: &PathSamples, k: usize, a: f64, b: f64, out: &mut Motion) {
+        let (dq, ddq) = (samples.dq.at(k), samples.ddq.at(k));
+        let (m, c, g) = (self.m.at(k), self.c.at(k), self.g.at(k));
+        let v = b.max(0.0).sqrt();
+        for i in 0..dq.len() {
+            out.qd[i] = dq[i] * v;
+            out.qdd[i] = dq[i] * a + ddq[i] * b;
+            out.tau[i] = m[i] * a + c[i] * b + g[i];
+        }
+    }
+}
+
+/// Joint velocity, acceleration and torque at one point (scratch for [`GridCoefficients::motion`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Motion {
+    /// `q̇`.
+    pub qd: Vec<f64>,
+    /// `q̈`.
+    pub qdd: Vec<f64>,
+    /// `τ`.
+    pub tau: Vec<f64>,
+}
+
+impl Motion {
+    /// Zeros for `dof` joints.
+    pub fn new(dof: usize) -> Self {
+        Motion {
+            qd: vec![0.0; dof],
+            qdd: vec![0.0; dof],
+            tau: vec![0.0; dof],
+        }
+    }
+
+    /// The state the limits see at grid point k of `samples` with this motion.
+    pub fn state<'a>(&'a self, samples: &'a PathSamples, k: usize, a: f64, b: f64) -> State<'a> {
+        State {
+            s: samples.s[k],
+            b,
+            sd: b.max(0.0).sqrt(),
+            sdd: a,
+            q: samples.q.at(k),
+            qd: &self.qd,
+            qdd: &self.qdd,
+            tau: &self.tau,
+        }
     }
 }
 
@@ -398,62 +437,60 @@ pub enum End {
     Finish,
 }
 
-/// The exact torque (and, with acceleration limits, joint acceleration) rows of interval k at
-/// one of its end points, for the `(kind, joint)` pairs `wanted` picks:
-/// `value(s_p) = m(s_p) a_k + c(s_p) b_p + g(s_p)` with `b_p = b̂_k ∓ Δs_k a_k`, i.e.
-/// `α = m ∓ c Δs_k`, `β = c`. The limits are widened by the relative `allowance` (as
-/// [`crate::trajectory::torque_ratio`] measures them). Rows that do not depend on `(a, b̂)`
-/// are left out (the midpoint rows and the velocity bounds cover those).
+/// The exact rows of interval k at one of its end points `s_p`, for every constraint of `set`
+/// whose rows are linear ([`Tightening::Rows`]) and every `(source, component)` that `wanted`
+/// picks. At a fixed point such a value is affine in `(a, b)`: `v = α a + β b + v₀`, read off
+/// [`Constraint::values`](crate::constraints::Constraint::values) at three states; on interval k's side `b_p = b̂_k ∓ Δs_k a_k`, so the
+/// row is `α ∓ β Δs_k` on `a_k` and `β` on `b̂_k`. The bounds are widened by the relative
+/// `allowance` (as [`range_ratio`](crate::constraints::range_ratio) measures them). Rows that do not depend on `(a, b̂)` are
+/// left out (the midpoint rows and the speed caps cover those).
 pub fn end_point_rows(
     samples: &PathSamples,
     coefficients: &GridCoefficients,
-    limits: &Limits,
+    set: &LimitSet,
     (k, end): (usize, End),
     allowance: f64,
-    wanted: impl Fn(LimitKind, usize) -> bool,
-) -> Vec<Row> {
-    let n = samples.dof;
-    let p = match end {
-        End::Start => k,
-        End::Finish => k + 1,
+    wanted: impl Fn(usize, usize) -> bool,
+    out: &mut Vec<(usize, Row)>,
+) {
+    let (p, sign) = match end {
+        End::Start => (k, -1.0),
+        End::Finish => (k + 1, 1.0),
     };
     let ds = samples.s[k + 1] - samples.s[k];
-    let sign = match end {
-        End::Start => -1.0,
-        End::Finish => 1.0,
+    let mut motion = Motion::new(samples.dof);
+    let mut values = |a: f64, b: f64| {
+        coefficients.motion(samples, p, a, b, &mut motion);
+        set.values(&motion.state(samples, p, a, b))
     };
-    let (dq, ddq) = (samples.at(&samples.dq, p), samples.at(&samples.ddq, p));
-    let (m, c, g) = coefficients.at(p);
-    let mut rows = Vec::with_capacity(2 * n);
-    let mut push = |alpha: f64, beta: f64, (lo, hi): (f64, f64), kind: LimitKind, joint: usize| {
-        if (alpha != 0.0 || beta != 0.0) && wanted(kind, joint) {
-            rows.push(Row {
-                alpha,
-                beta,
-                lo,
-                hi,
-                kind,
-                joint,
-            });
+    let (base, along_a, along_b) = (values(0.0, 1.0), values(1.0, 1.0), values(0.0, 2.0));
+    for (source, c) in set.iter().enumerate() {
+        if c.tightening() != Tightening::Rows {
+            continue;
         }
-    };
-    for i in 0..n {
-        let (lo, hi) = widened(limits.torque_min[i], limits.torque_max[i], allowance);
-        let bounds = (lo - g[i], hi - g[i]);
-        push(m[i] + sign * c[i] * ds, c[i], bounds, LimitKind::Torque, i);
-    }
-    if let Some(acc) = &limits.acceleration {
-        for i in 0..n {
-            let bounds = widened(-acc[i], acc[i], allowance);
-            let alpha = dq[i] + sign * ddq[i] * ds;
-            push(alpha, ddq[i], bounds, LimitKind::Acceleration, i);
+        for i in 0..c.components() {
+            if !wanted(source, i) {
+                continue;
+            }
+            let alpha = along_a[source][i] - base[source][i];
+            let beta = along_b[source][i] - base[source][i];
+            let offset = base[source][i] - beta;
+            let row_alpha = alpha + sign * beta * ds;
+            if row_alpha == 0.0 && beta == 0.0 {
+                continue;
+            }
+            let (lo, hi) = c.bounds(i);
+            let (lo, hi) = widened(lo, hi, allowance);
+            let mut row = Row::new(c.kind(), i, [row_alpha, beta], [lo - offset, hi - offset])
+                .with_offset(offset);
+            row.source = source;
+            out.push((k, row));
         }
     }
-    rows
 }
 
-/// The range `[lo, hi]` widened so that a value at a new bound has
-/// [`crate::trajectory::torque_ratio`] `1 + allowance`.
+/// The range `[lo, hi]` widened so that a value at a new bound has [`range_ratio`](crate::constraints::range_ratio)
+/// `1 + allowance`.
 pub fn widened(lo: f64, hi: f64, allowance: f64) -> (f64, f64) {
     let f = 1.0 + allowance;
     if lo < 0.0 && hi > 0.0 {
@@ -464,32 +501,12 @@ pub fn widened(lo: f64, hi: f64, allowance: f64) -> (f64, f64) {
     }
 }
 
-/// `base` with `extra` rows appended to their intervals (`(interval, row)` pairs, any order).
-pub fn with_rows(base: &Constraints, extra: &[(usize, Row)]) -> Constraints {
-    if extra.is_empty() {
-        return base.clone();
-    }
-    let mut sorted: Vec<&(usize, Row)> = extra.iter().collect();
-    sorted.sort_by_key(|(k, _)| *k);
-    let mut out = base.clone();
-    out.rows = Vec::with_capacity(base.rows.len() + extra.len());
-    let mut next = sorted.into_iter().peekable();
-    for k in 0..base.intervals() {
-        out.row_start[k] = out.rows.len();
-        out.rows.extend_from_slice(base.interval_rows(k));
-        while let Some((_, row)) = next.next_if(|(kk, _)| *kk == k) {
-            out.rows.push(*row);
-        }
-    }
-    out.row_start[base.intervals()] = out.rows.len();
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Grid;
-    use crate::{demo_problem, Boundary};
+    use crate::demo_problem;
+    use crate::error::LimitKind;
+    use crate::problem::{Grid, Limits};
 
     fn uniform(n: usize) -> Vec<f64> {
         (0..n).map(|k| k as f64 / (n - 1) as f64).collect()
@@ -652,42 +669,65 @@ mod tests {
     }
 
     #[test]
-    fn end_point_rows_give_the_exact_torque_at_the_ends() {
+    fn end_point_rows_give_the_exact_values_at_the_ends() {
         let problem = demo_problem(11).unwrap();
         let (robot, path) = (problem.robot.as_ref(), problem.path.as_ref());
         let samples = PathSamples::evaluate(robot, path, &problem.grid).unwrap();
+        let coefficients = GridCoefficients::evaluate(robot, &samples, None);
         let k = 4;
         let (b0, b1) = (0.7, 1.3);
         let ds = samples.s[k + 1] - samples.s[k];
         let a = (b1 - b0) / (2.0 * ds);
         let b_hat = 0.5 * (b0 + b1);
         let limits = Limits::symmetric(&[8.0, 4.0, 1.0, 15.0]).with_acceleration(&[1.0; 4]);
+        let set = LimitSet::from_limits(&limits);
         for (end, p, b) in [(End::Start, k, b0), (End::Finish, k + 1, b1)] {
-            let coefficients = GridCoefficients::evaluate(robot, &samples, None);
-            let rows = end_point_rows(&samples, &coefficients, &limits, (k, end), 0.0, |_, _| true);
-            let (q, dq, ddq) = (
-                samples.at(&samples.q, p),
-                samples.at(&samples.dq, p),
-                samples.at(&samples.ddq, p),
+            let mut rows = Vec::new();
+            end_point_rows(
+                &samples,
+                &coefficients,
+                &set,
+                (k, end),
+                0.0,
+                |_, _| true,
+                &mut rows,
             );
+            assert_eq!(rows.len(), 8, "torque and acceleration rows for 4 joints");
+            let (q, dq, ddq) = (samples.q.at(p), samples.dq.at(p), samples.ddq.at(p));
             let qd: Vec<f64> = dq.iter().map(|d| d * b.sqrt()).collect();
             let qdd: Vec<f64> = (0..4).map(|i| dq[i] * a + ddq[i] * b).collect();
             let mut tau = vec![0.0; 4];
             robot.inverse_dynamics(q, &qd, &qdd, &mut tau);
-            for row in rows {
-                let value = row.alpha * a + row.beta * b_hat;
-                let (exact, offset) = match row.kind {
-                    LimitKind::Torque => (tau[row.joint], limits.torque_max[row.joint] - row.hi),
-                    _ => (qdd[row.joint], 0.0),
+            for (kk, row) in rows {
+                assert_eq!(kk, k);
+                let value = row.alpha * a + row.beta * b_hat + row.offset;
+                let exact = match row.kind {
+                    LimitKind::Torque => tau[row.component],
+                    _ => qdd[row.component],
                 };
                 assert!(
-                    (value + offset - exact).abs() < 1e-9 * (1.0 + exact.abs()),
-                    "{end:?} {:?} joint {}: {} vs {exact}",
+                    (value - exact).abs() < 1e-9 * (1.0 + exact.abs()),
+                    "{end:?} {:?} joint {}: {value} vs {exact}",
                     row.kind,
-                    row.joint,
-                    value + offset
+                    row.component
+                );
+                // the bounds are the limit's, shifted by the offset
+                let (lo, hi) = set.get(row.source).bounds(row.component);
+                assert!(
+                    (row.hi + row.offset - hi).abs() < 1e-12
+                        && (row.lo + row.offset - lo).abs() < 1e-12
                 );
             }
+        }
+    }
+
+    #[test]
+    fn widened_bounds_have_the_allowed_ratio() {
+        use crate::constraints::range_ratio;
+        for (lo, hi) in [(-2.0, 3.0), (1.0, 4.0), (-5.0, -1.0)] {
+            let (l, h) = widened(lo, hi, 0.01);
+            assert!((range_ratio(h, lo, hi) - 1.01).abs() < 1e-12);
+            assert!((range_ratio(l, lo, hi) - 1.01).abs() < 1e-12);
         }
     }
 
@@ -719,13 +759,11 @@ mod tests {
     #[test]
     fn extra_rows_land_in_their_intervals() {
         let problem = demo_problem(11).unwrap();
-        let samples =
-            PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)
-                .unwrap();
-        let base = Constraints::build(&samples, &problem.limits, &Boundary::default()).unwrap();
+        let discrete = problem.discretize().unwrap();
+        let base = discrete.constraints();
         let row = base.interval_rows(0)[0];
         let extra = vec![(7, row), (2, row), (7, row)];
-        let out = with_rows(&base, &extra);
+        let out = base.with_rows(&extra);
         for k in 0..base.intervals() {
             let added = out.interval_rows(k).len() - base.interval_rows(k).len();
             assert_eq!(added, [0, 0, 1, 0, 0, 0, 0, 2, 0, 0][k]);
