@@ -118,6 +118,11 @@ impl DiscreteProblem {
         &self.samples
     }
 
+    /// Path and model samples on the grid, shared.
+    pub fn samples_arc(&self) -> &Arc<PathSamples> {
+        &self.samples
+    }
+
     /// The problem's limits, as the one list every stage loops over.
     pub fn limits(&self) -> &LimitSet {
         &self.limits

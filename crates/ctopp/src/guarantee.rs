@@ -21,7 +21,7 @@
 //! Contract: a [`DiscreteProblem`], a [`Solver`] and [`LimitGuarantee`] settings in; the
 //! [`Solution`] (carrying its [`GuaranteeReport`]) and its trajectory at the guarantee's rate out.
 
-use std::collections::{BTreeSet, HashMap};
+use std::collections::HashMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -30,7 +30,7 @@ use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::problem::{Grid, Problem};
 use crate::profile::Profile;
-use crate::refine::{self, at_rest, End, GridCoefficients, Marks, Motion};
+use crate::refine::{self, at_rest, End, EndPointRows, GridCoefficients, Marks, Motion};
 use crate::samples::PathSamples;
 use crate::solution::Solution;
 use crate::solve::Solver;
@@ -111,13 +111,13 @@ pub struct GuaranteeReport {
 }
 
 /// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point.
-const ROW_MARGIN: f64 = 2e-3;
+const ROW_MARGIN: f64 = 5e-3;
 /// ... and allow this fraction of the tolerance (the rest is left for the interiors).
 const ROW_ALLOWANCE: f64 = 0.75;
 /// Interior excesses beyond this fraction of the tolerance split their interval.
 const SPLIT_AT: f64 = 0.9;
 /// The saw-tooth splits aim at a predicted time loss below this fraction of the duration.
-const LOSS_BUDGET: f64 = 3e-4;
+const LOSS_BUDGET: f64 = 5e-4;
 /// Most pieces a saw-tooth split cuts an interval into in one round.
 const MAX_SAW_PIECES: u32 = 8;
 /// A relative duration change per round below which the grid counts as converged.
@@ -145,7 +145,7 @@ pub fn solve_within_limits(
         let discrete = run.discrete()?;
         let solution = Solution::solve(discrete, solver, reference.as_ref())?;
         run.durations.push(solution.terms().duration);
-        let mut found = run.check_grid(&solution);
+        let mut found = run.check_grid(solution.profile());
         let new_rows = run.add_rows(&found);
         let grid_holds = found.worst_ratio() <= 1.0 + SPLIT_AT * guarantee.tolerance;
         let last = run.durations.len() >= refine_rounds(guarantee);
@@ -161,6 +161,7 @@ pub fn solve_within_limits(
         let over_budget = next
             .as_ref()
             .is_some_and(|p| p.len() > guarantee.max_points);
+        run.budget_hit |= over_budget;
         match trajectory {
             Some(tr) if (next.is_none() && new_rows == 0) || over_budget || last => {
                 break (solution, tr, found)
@@ -228,7 +229,7 @@ pub fn solve_by_tightening(
     let solution = Solution::solve(run.discrete()?, solver, None)?;
     run.durations.push(solution.terms().duration);
     let trajectory = solution.trajectory(guarantee.rate_hz)?;
-    let mut found = run.check_grid(&solution);
+    let mut found = run.check_grid(solution.profile());
     run.check_samples(&solution, &trajectory, &mut found);
     let first_time = Some(started.elapsed());
     let (solution, trajectory, found) = run.tighten(solution, trajectory, found, solver)?;
@@ -273,6 +274,34 @@ fn check_settings(g: &LimitGuarantee) -> Result<()> {
 /// index in the limit set, component.
 type RowKey = (u64, End, usize, usize);
 
+/// The exact rows: per grid point (as bits) and side, the `(source, component)` pairs.
+#[derive(Debug, Default)]
+struct ExactRows {
+    by_point: HashMap<(u64, End), Vec<(usize, usize)>>,
+    count: usize,
+}
+
+impl ExactRows {
+    /// Adds one; true if it is new.
+    fn insert(&mut self, (bits, end, source, i): RowKey) -> bool {
+        let list = self.by_point.entry((bits, end)).or_default();
+        if list.contains(&(source, i)) {
+            return false;
+        }
+        list.push((source, i));
+        self.count += 1;
+        true
+    }
+
+    fn len(&self) -> usize {
+        self.count
+    }
+
+    fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+}
+
 /// The state of the refinement across rounds.
 struct Run<'a> {
     base: Arc<DiscreteProblem>,
@@ -282,7 +311,7 @@ struct Run<'a> {
     coefficients: GridCoefficients,
     /// Whether `samples` is still the given problem's (no refinement yet).
     original: bool,
-    exact: BTreeSet<RowKey>,
+    exact: ExactRows,
     durations: Vec<f64>,
     initial_points: usize,
     /// The discretized problem of the current round.
@@ -310,6 +339,31 @@ impl Findings {
 
     fn within(&self, tolerance: f64) -> bool {
         self.worst_ratio() <= 1.0 + tolerance
+    }
+}
+
+/// Reusable buffers for the ratios of every constraint of a set at one state.
+struct RatioBuffer {
+    values: Vec<Vec<f64>>,
+}
+
+impl RatioBuffer {
+    fn new(set: &LimitSet) -> Self {
+        RatioBuffer {
+            values: set.iter().map(|c| vec![0.0; c.components()]).collect(),
+        }
+    }
+
+    /// `value/limit` of every component of every constraint at `state` (as
+    /// [`LimitSet::ratios`], without allocating).
+    fn ratios(&mut self, set: &LimitSet, state: &State<'_>) -> &[Vec<f64>] {
+        for (c, v) in set.iter().zip(self.values.iter_mut()) {
+            c.values(state, v);
+            for (i, x) in v.iter_mut().enumerate() {
+                *x = c.ratio(*x, i);
+            }
+        }
+        &self.values
     }
 }
 
@@ -344,16 +398,16 @@ impl<'a> Run<'a> {
     /// The run on `base`'s grid, graded toward rest ends if `grade`.
     fn new(base: Arc<DiscreteProblem>, guarantee: &'a LimitGuarantee, grade: bool) -> Result<Self> {
         let p = base.problem();
-        let samples = base.samples().clone();
+        let samples = base.samples_arc().clone();
         let initial_points = samples.s.len();
         let coefficients = GridCoefficients::evaluate(p.robot.as_ref(), &samples, None);
         let mut run = Run {
             base,
             guarantee,
-            samples: Arc::new(samples),
+            samples,
             coefficients,
             original: true,
-            exact: BTreeSet::new(),
+            exact: ExactRows::default(),
             durations: Vec::new(),
             initial_points,
             current: None,
@@ -456,10 +510,11 @@ impl<'a> Run<'a> {
     /// The end-point rows of `exact` on the current grid.
     fn exact_rows(&self) -> Vec<(usize, Row)> {
         let s = &self.samples.s;
-        let mut out = Vec::new();
-        let keys: Vec<&RowKey> = self.exact.iter().collect();
-        for group in keys.chunk_by(|a, b| (a.0, a.1) == (b.0, b.1)) {
-            let (at, end) = (f64::from_bits(group[0].0), group[0].1);
+        let mut out = Vec::with_capacity(self.exact.len());
+        let mut scratch = EndPointRows::new(self.set(), self.samples.dof);
+        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
+        for (&(bits, end), wanted) in &self.exact.by_point {
+            let at = f64::from_bits(bits);
             let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
                 continue;
             };
@@ -468,13 +523,13 @@ impl<'a> Run<'a> {
                 End::Finish if p > 0 => p - 1,
                 _ => continue,
             };
-            let wanted = |source: usize, i: usize| group.iter().any(|g| (g.2, g.3) == (source, i));
-            refine::end_point_rows(
-                &self.samples,
-                &self.coefficients,
+            let (samples, coefficients) = (&self.samples, &self.coefficients);
+            scratch.build(
+                samples,
+                coefficients,
                 self.set(),
                 (k, end),
-                ROW_ALLOWANCE * self.guarantee.tolerance,
+                allowance,
                 wanted,
                 &mut out,
             );
@@ -483,9 +538,8 @@ impl<'a> Run<'a> {
     }
 
     /// The exact model on both sides of every grid point.
-    fn check_grid(&self, sol: &Solution) -> Findings {
+    fn check_grid(&self, p: &Profile) -> Findings {
         let set = self.set();
-        let p = sol.profile();
         let intervals = p.intervals();
         let mut found = Findings {
             ratios: LimitRatios::zeros(set),
@@ -499,6 +553,7 @@ impl<'a> Run<'a> {
             .map(|c| c.tightening() == Tightening::Rows)
             .collect();
         let mut motion = Motion::new(self.samples.dof);
+        let mut buffer = RatioBuffer::new(set);
         for k in 0..=intervals {
             let b = p.b()[k];
             let sides = [
@@ -510,11 +565,11 @@ impl<'a> Run<'a> {
                 let a = p.a()[side];
                 self.coefficients
                     .motion(&self.samples, k, a, b, &mut motion);
-                let ratios = set.ratios(&motion.state(&self.samples, k, a, b));
+                let ratios = buffer.ratios(set, &motion.state(&self.samples, k, a, b));
                 let bits = p.s()[k].to_bits();
                 let (rows, excess) = (&mut found.rows, &mut found.end_excess[side]);
                 let target = (&mut found.ratios, &mut found.worst);
-                observe(target, set, p.s()[k], &ratios, |source, i, r| {
+                observe(target, set, p.s()[k], ratios, |source, i, r| {
                     if rows_kind[source] && r > 1.0 - ROW_MARGIN {
                         rows.push((bits, end, source, i));
                     }
@@ -531,11 +586,12 @@ impl<'a> Run<'a> {
         let p = sol.profile();
         let intervals = p.intervals();
         let mut excess = vec![0.0f64; intervals];
+        let mut buffer = RatioBuffer::new(set);
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
-            let ratios = set.ratios(&tr.state(j));
+            let ratios = buffer.ratios(set, &tr.state(j));
             let target = (&mut found.ratios, &mut found.worst);
-            observe(target, set, tr.s[j], &ratios, |_, _, r| {
+            observe(target, set, tr.s[j], ratios, |_, _, r| {
                 excess[k] = excess[k].max(r - 1.0);
             });
         }
@@ -634,8 +690,8 @@ impl<'a> Run<'a> {
     /// limits that bind at its ends bind inside it too), so that splitting needs no extra round.
     fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
         let mut kinds: HashMap<u64, Vec<(usize, usize)>> = HashMap::new();
-        for &(bits, _, source, i) in &self.exact {
-            kinds.entry(bits).or_default().push((source, i));
+        for (&(bits, _), pairs) in &self.exact.by_point {
+            kinds.entry(bits).or_default().extend(pairs);
         }
         let mut j = 0;
         let mut added = Vec::new();
@@ -653,7 +709,9 @@ impl<'a> Run<'a> {
                 }
             }
         }
-        self.exact.extend(added);
+        for key in added {
+            self.exact.insert(key);
+        }
     }
 
     /// The last resort: the last grid's rows tightened by the measured excess, re-solved while
@@ -680,7 +738,7 @@ impl<'a> Run<'a> {
             self.durations.push(next.terms().duration);
             trajectory = next.trajectory(self.guarantee.rate_hz)?;
             solution = next;
-            found = self.check_grid(&solution);
+            found = self.check_grid(solution.profile());
             self.check_samples(&solution, &trajectory, &mut found);
         }
         Ok((solution, trajectory, found))

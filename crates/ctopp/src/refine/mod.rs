@@ -437,39 +437,66 @@ pub enum End {
     Finish,
 }
 
-/// The exact rows of interval k at one of its end points `s_p`, for every constraint of `set`
-/// whose rows are linear ([`Tightening::Rows`]) and every `(source, component)` that `wanted`
-/// picks. At a fixed point such a value is affine in `(a, b)`: `v = α a + β b + v₀`, read off
-/// [`Constraint::values`](crate::constraints::Constraint::values) at three states; on interval k's side `b_p = b̂_k ∓ Δs_k a_k`, so the
-/// row is `α ∓ β Δs_k` on `a_k` and `β` on `b̂_k`. The bounds are widened by the relative
-/// `allowance` (as [`range_ratio`](crate::constraints::range_ratio) measures them). Rows that do not depend on `(a, b̂)` are
-/// left out (the midpoint rows and the speed caps cover those).
-pub fn end_point_rows(
-    samples: &PathSamples,
-    coefficients: &GridCoefficients,
-    set: &LimitSet,
-    (k, end): (usize, End),
-    allowance: f64,
-    wanted: impl Fn(usize, usize) -> bool,
-    out: &mut Vec<(usize, Row)>,
-) {
-    let (p, sign) = match end {
-        End::Start => (k, -1.0),
-        End::Finish => (k + 1, 1.0),
-    };
-    let ds = samples.s[k + 1] - samples.s[k];
-    let mut motion = Motion::new(samples.dof);
-    let mut values = |a: f64, b: f64| {
-        coefficients.motion(samples, p, a, b, &mut motion);
-        set.values(&motion.state(samples, p, a, b))
-    };
-    let (base, along_a, along_b) = (values(0.0, 1.0), values(1.0, 1.0), values(0.0, 2.0));
-    for (source, c) in set.iter().enumerate() {
-        if c.tightening() != Tightening::Rows {
-            continue;
+/// Builds the exact rows of interval k at one of its end points `s_p`, for every constraint of
+/// a set whose rows are linear ([`Tightening::Rows`]) and every `(source, component)` asked
+/// for. At a fixed point such a value is affine in `(a, b)`: `v = α a + β b + v₀`, read off
+/// [`Constraint::values`](crate::constraints::Constraint::values) at three states; on interval
+/// k's side `b_p = b̂_k ∓ Δs_k a_k`, so the row is `α ∓ β Δs_k` on `a_k` and `β` on `b̂_k`. The
+/// bounds are widened by the relative `allowance` (as
+/// [`range_ratio`](crate::constraints::range_ratio) measures them). Rows that do not depend
+/// on `(a, b̂)` are left out (the midpoint rows and the speed caps cover those). Holds its
+/// scratch buffers, so that building many rows does not allocate.
+#[derive(Debug, Clone)]
+pub struct EndPointRows {
+    motion: Motion,
+    values: [Vec<Vec<f64>>; 3],
+}
+
+impl EndPointRows {
+    /// Scratch for `set` on a robot of `dof` joints.
+    pub fn new(set: &LimitSet, dof: usize) -> Self {
+        let buffer = || set.iter().map(|c| vec![0.0; c.components()]).collect();
+        EndPointRows {
+            motion: Motion::new(dof),
+            values: [buffer(), buffer(), buffer()],
         }
-        for i in 0..c.components() {
-            if !wanted(source, i) {
+    }
+
+    /// Appends interval k's rows at `end` for the `(source, component)` pairs in `wanted` to
+    /// `out`, as `(k, row)`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        &mut self,
+        samples: &PathSamples,
+        coefficients: &GridCoefficients,
+        set: &LimitSet,
+        (k, end): (usize, End),
+        allowance: f64,
+        wanted: &[(usize, usize)],
+        out: &mut Vec<(usize, Row)>,
+    ) {
+        let (p, sign) = match end {
+            End::Start => (k, -1.0),
+            End::Finish => (k + 1, 1.0),
+        };
+        let ds = samples.s[k + 1] - samples.s[k];
+        for (values, (a, b)) in self
+            .values
+            .iter_mut()
+            .zip([(0.0, 1.0), (1.0, 1.0), (0.0, 2.0)])
+        {
+            coefficients.motion(samples, p, a, b, &mut self.motion);
+            let state = self.motion.state(samples, p, a, b);
+            for (source, c) in set.iter().enumerate() {
+                if c.tightening() == Tightening::Rows {
+                    c.values(&state, &mut values[source]);
+                }
+            }
+        }
+        let [base, along_a, along_b] = &self.values;
+        for &(source, i) in wanted {
+            let c = set.get(source);
+            if c.tightening() != Tightening::Rows {
                 continue;
             }
             let alpha = along_a[source][i] - base[source][i];
@@ -487,6 +514,34 @@ pub fn end_point_rows(
             out.push((k, row));
         }
     }
+}
+
+/// [`EndPointRows::build`] for every row component of `set` that `wanted` picks (allocating
+/// its scratch; for one-off use).
+pub fn end_point_rows(
+    samples: &PathSamples,
+    coefficients: &GridCoefficients,
+    set: &LimitSet,
+    at: (usize, End),
+    allowance: f64,
+    wanted: impl Fn(usize, usize) -> bool,
+    out: &mut Vec<(usize, Row)>,
+) {
+    let pairs: Vec<(usize, usize)> = set
+        .iter()
+        .enumerate()
+        .flat_map(|(source, c)| (0..c.components()).map(move |i| (source, i)))
+        .filter(|&(source, i)| wanted(source, i))
+        .collect();
+    EndPointRows::new(set, samples.dof).build(
+        samples,
+        coefficients,
+        set,
+        at,
+        allowance,
+        &pairs,
+        out,
+    );
 }
 
 /// The range `[lo, hi]` widened so that a value at a new bound has [`range_ratio`](crate::constraints::range_ratio)
