@@ -33,7 +33,7 @@ use crate::profile::Profile;
 use crate::refine::{self, at_rest, End, EndPointRows, GridCoefficients, Marks, Motion};
 use crate::samples::PathSamples;
 use crate::solution::Solution;
-use crate::solve::Solver;
+use crate::solve::{Reachability, Solver};
 use crate::trajectory::{LimitRatios, Trajectory};
 
 /// Settings of the guaranteed-limits mode.
@@ -94,6 +94,8 @@ pub struct GuaranteeReport {
     pub end_point_rows: usize,
     /// Whether rows had to be tightened (the refinement budget ran out).
     pub tightened: bool,
+    /// Whether tightened rows became infeasible (the solution before stands).
+    pub tightened_infeasible: bool,
     /// Largest `value/limit − 1` per limit and component over grid points and samples
     /// (≤ 0: within).
     pub max_violation: LimitRatios,
@@ -143,7 +145,7 @@ pub fn solve_within_limits(
     let mut first_time = None;
     let (solution, trajectory, findings) = loop {
         let discrete = run.discrete()?;
-        let solution = Solution::solve(discrete, solver, reference.as_ref())?;
+        let solution = solve_round(discrete, solver, reference.as_ref())?;
         run.durations.push(solution.terms().duration);
         let mut found = run.check_grid(solution.profile());
         let new_rows = run.add_rows(&found);
@@ -207,6 +209,7 @@ fn finish(
         grid_points: solution.profile().s().len(),
         end_point_rows: run.exact.len(),
         tightened,
+        tightened_infeasible: run.tightened_infeasible,
         max_violation: findings.ratios.shifted(1.0),
         worst: findings.worst,
         last_change: relative_change(&run.durations),
@@ -237,6 +240,33 @@ pub fn solve_by_tightening(
     finish(
         &run, solution, trajectory, found, tightened, first_time, started,
     )
+}
+
+/// One refinement round's solve. The previous round's profile only scales the SOCP, so a
+/// failure with it is retried without, as at first; a SOCP that still fails under `auto` (a
+/// refined grid with end-point rows can be harder for the interior point method than the
+/// given one) leaves the round to reachability, whose profile is feasible and certified
+/// near-optimal.
+fn solve_round(
+    discrete: Arc<DiscreteProblem>,
+    solver: &dyn Solver,
+    reference: Option<&Profile>,
+) -> Result<Solution> {
+    let failed = match Solution::solve(discrete.clone(), solver, reference) {
+        Err(e @ Error::SolverFailed { .. }) => e,
+        other => return other,
+    };
+    let failed = match reference {
+        Some(_) => match Solution::solve(discrete.clone(), solver, None) {
+            Err(e @ Error::SolverFailed { .. }) => e,
+            other => return other,
+        },
+        None => failed,
+    };
+    if solver.name() == "auto" && Reachability.check(&discrete).is_ok() {
+        return Solution::solve(discrete, &Reachability, None);
+    }
+    Err(failed)
 }
 
 /// Solves the refinement may use: all but [`TIGHTENING_ROUNDS`] of `max_rounds` (at least one).
@@ -318,6 +348,8 @@ struct Run<'a> {
     current: Option<Arc<DiscreteProblem>>,
     /// Whether a refinement was refused for passing `max_points`.
     budget_hit: bool,
+    /// Whether tightened rows became infeasible.
+    tightened_infeasible: bool,
 }
 
 /// Where the current solution is exceeded.
@@ -412,6 +444,7 @@ impl<'a> Run<'a> {
             initial_points,
             current: None,
             budget_hit: false,
+            tightened_infeasible: false,
         };
         if grade {
             run.grade_rest_ends()?;
@@ -732,8 +765,14 @@ impl<'a> Run<'a> {
             self.back_off(&solution, &trajectory, &mut backoff);
             let rows = base.constraints().tightened(&backoff, self.set(), tol);
             let problem = Arc::new(base.with_constraints(rows));
-            let Ok(next) = Solution::solve(problem, solver, Some(solution.profile())) else {
-                break;
+            // tightened rows may be infeasible: the last solution stands (and is reported)
+            let next = match Solution::solve(problem, solver, Some(solution.profile())) {
+                Ok(next) => next,
+                Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => {
+                    self.tightened_infeasible = true;
+                    break;
+                }
+                Err(e) => return Err(e),
             };
             self.durations.push(next.terms().duration);
             trajectory = next.trajectory(self.guarantee.rate_hz)?;
@@ -878,10 +917,10 @@ fn not_held(run: &Run<'_>, found: &Findings, tightened: bool) -> Error {
             g.max_rounds, run.initial_points
         )
     };
-    let tightened = if tightened {
-        ", even after tightening the rows"
-    } else {
-        ""
+    let tightened = match (tightened, run.tightened_infeasible) {
+        (_, true) => ", and tightening the rows made them infeasible",
+        (true, false) => ", even after tightening the rows",
+        _ => "",
     };
     Error::LimitsNotHeld {
         what: format!(

@@ -4,7 +4,7 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Stage};
 use crate::problem::Problem;
 use crate::profile::Profile;
 use crate::trajectory::{joint_state, Timing};
@@ -128,7 +128,7 @@ pub fn simulate(
         step: settings.step,
         t: Vec::new(),
         joint_error: Vec::new(),
-        tool_error: problem.robot.tool_kinematics().map(|_| Vec::new()),
+        tool_error: tool_position(problem, &state.0).map(|_| Vec::new()),
         max_joint_error: 0.0,
         max_tool_error: None,
         end_position_error: 0.0,
@@ -205,12 +205,20 @@ fn acceleration(
             &m * command + &bias
         }
     };
-    let chol = m.cholesky().ok_or_else(|| Error::SolverFailed {
-        solver: "simulation".into(),
-        status: format!("the mass matrix is not positive definite at t = {t:.4} s"),
-        iterations: 0,
+    let chol = m.cholesky().ok_or_else(|| Error::Numerical {
+        stage: Stage::Simulation,
+        why: format!("the mass matrix is not positive definite at t = {t:.4} s"),
     })?;
     Ok(chol.solve(&(tau - bias)))
+}
+
+/// The tool position at `q`, for robots with tool kinematics.
+fn tool_position(problem: &Problem, q: &DVector<f64>) -> Option<nalgebra::Vector3<f64>> {
+    let zeros = vec![0.0; q.len()];
+    problem
+        .robot
+        .tool_motion(q.as_slice(), &zeros, &zeros)
+        .map(|m| m.position)
 }
 
 fn record(
@@ -223,13 +231,10 @@ fn record(
     let (q_ref, _, _) = r.at(t)?;
     report.t.push(t);
     report.joint_error.push((q - &q_ref).norm());
-    if let (Some(errors), Some(kin)) = (report.tool_error.as_mut(), problem.robot.tool_kinematics())
-    {
-        if q.len() == 4 {
-            let p = |q: &DVector<f64>| {
-                kin.forward_kinematics(&nalgebra::Vector4::from_column_slice(q.as_slice()))
-            };
-            errors.push((p(q) - p(&q_ref)).fixed_rows::<3>(0).norm());
+    if let Some(errors) = report.tool_error.as_mut() {
+        if let (Some(p), Some(p_ref)) = (tool_position(problem, q), tool_position(problem, &q_ref))
+        {
+            errors.push((p - p_ref).norm());
         }
     }
     Ok(())
