@@ -1,12 +1,16 @@
 //! Criterion benches of the pipeline stages on the demo problem (SPEC §3):
-//! path evaluation, constraint build, reachability, SOCP time-only and time + energy (γ₁ = 0.1).
+//! path evaluation, constraint build, reachability, SOCP time-only and time + energy (γ₁ = 0.1),
+//! and the whole plain solve against the whole default (guaranteed-limits) one.
 //!
 //!     cargo bench -p ctopp --bench pipeline
+
+use std::sync::Arc;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use ctopp::solve::{reach, Socp, Solver};
 use ctopp::{
-    demo_problem, Constraints, DiscreteProblem, Objective, PathSamples, Problem, SolverSettings,
+    demo_problem, solve_within_limits, Constraints, DiscreteProblem, LimitGuarantee, Objective,
+    PathSamples, Problem, Solution, SolverSettings,
 };
 
 fn prepared(points: usize) -> (Problem, DiscreteProblem) {
@@ -58,5 +62,30 @@ fn socp_stages(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, fast_stages, socp_stages);
+/// The whole plain solve (path evaluation, rows, solve, one 1 kHz sampling) and the whole
+/// default solve on the same initial grid; their ratio is the guaranteed mode's cost.
+fn guaranteed(c: &mut Criterion) {
+    let mut group = c.benchmark_group("guaranteed");
+    let solver = SolverSettings::default().solver();
+    let guarantee = LimitGuarantee::default();
+    for points in [101, 1001] {
+        let problem = Arc::new(demo_problem(points).expect("demo problem"));
+        group.bench_with_input(BenchmarkId::new("plain", points), &problem, |b, p| {
+            b.iter(|| {
+                let discrete = Arc::new(DiscreteProblem::new(p.clone()).expect("discretizes"));
+                let solution = Solution::solve(discrete, solver.as_ref(), None).expect("solves");
+                solution.trajectory(guarantee.rate_hz).expect("samples")
+            })
+        });
+        group.bench_with_input(BenchmarkId::new("default", points), &problem, |b, p| {
+            b.iter(|| {
+                let discrete = Arc::new(DiscreteProblem::new(p.clone()).expect("discretizes"));
+                solve_within_limits(discrete, solver.as_ref(), &guarantee).expect("holds")
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, fast_stages, socp_stages, guaranteed);
 criterion_main!(benches);
