@@ -44,13 +44,20 @@ fn main() -> Result<()> {
         let (mut plain_t, mut default_t) = (Vec::new(), Vec::new());
         let mut last = None;
         let mut plain_duration = 0.0;
+        // ONLY=plain or ONLY=default runs one side alone (e.g. under `perf stat`)
+        let only = std::env::var("ONLY").unwrap_or_default();
         for _ in 0..repeats {
-            let t = Instant::now();
-            let discrete = Arc::new(ctopp::DiscreteProblem::new(problem.clone())?);
-            let plain = Solution::solve(discrete, solver.as_ref(), None)?;
-            let _tr = plain.trajectory(1000.0)?;
-            plain_t.push(t.elapsed());
-            plain_duration = plain.terms().duration;
+            if only != "default" {
+                let t = Instant::now();
+                let discrete = Arc::new(ctopp::DiscreteProblem::new(problem.clone())?);
+                let plain = Solution::solve(discrete, solver.as_ref(), None)?;
+                let _tr = plain.trajectory(1000.0)?;
+                plain_t.push(t.elapsed());
+                plain_duration = plain.terms().duration;
+            }
+            if only == "plain" {
+                continue;
+            }
             let t = Instant::now();
             let discrete = Arc::new(ctopp::DiscreteProblem::new(problem.clone())?);
             let out = ctopp::solve_within_limits(
@@ -64,7 +71,19 @@ fn main() -> Result<()> {
             default_t.push(t.elapsed());
             last = Some(out);
         }
-        let Some((sol, tr)) = last else { continue };
+        let Some((sol, tr)) = last.or(None) else {
+            println!(
+                "| {file} | plain only: {plain_duration:.6} s, {:.2} ms |",
+                median(plain_t).as_secs_f64() * 1e3
+            );
+            continue;
+        };
+        if default_t.is_empty() {
+            default_t.push(Duration::ZERO);
+        }
+        if plain_t.is_empty() {
+            plain_t.push(Duration::ZERO);
+        }
         let Some(report) = sol.guarantee() else {
             continue;
         };
