@@ -2,7 +2,8 @@
 //! (seed SCARA, ellipse, torque limits only), timed in one process on the same machine.
 //!
 //!     cargo run --release -q -p ctopp --example copp_compare -- \
-//!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--json out.json]
+//!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--energy-weight 0.1] \
+//!         [--json out.json]
 //!
 //! Both libraries get the same data: copp's path evaluator hands back ctopp's own samples of
 //! `q, q', q''` at the grid points (exact lookups, no re-evaluation), its inverse dynamics is
@@ -11,8 +12,9 @@
 //! it at every grid point `s_k` with `ṡ²(s_k)` and the accelerations of *both* adjacent
 //! intervals), so each profile is also checked against the other scheme's rows.
 //!
-//! Timed (medians): the solver call alone, on rows built beforehand — ctopp
-//! `reach::solve` / `socp::solve` (the SOCP figure includes assembling the conic program),
+//! Timed (medians; minima for the SOCP speed-ups): the solver call alone, on rows built
+//! beforehand — ctopp `reach::solve`, the SOCP by Clarabel (`Socp`, "socp") and by ctopp's own
+//! interior point (`Ipm`, "ipm") on the same program (both include assembling it),
 //! copp `topp2_ra` / `copp2_socp` (same: problem assembly + Clarabel). The row setup of each
 //! library (ctopp `Constraints::build` from `m, c, g`; copp `Robot::with_q_from_path_2nd` +
 //! `with_axial_torque`, four inverse-dynamics calls per point) is timed apart. Every duration
@@ -20,7 +22,6 @@
 //! (`T = Σ 2Δs/(√b_k + √b_{k+1})`), and the energy term with `ctopp::objective::evaluate`.
 
 use std::sync::Arc;
-use std::time::Instant;
 
 use copp::diag::{PathError, RobotDynamicsError};
 use copp::path::{Path, PathEvaluator2nd};
@@ -29,11 +30,13 @@ use copp::solver::copp2_socp::{
     copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
 };
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
-use ctopp::solve::{reach, Socp, Solver};
+use ctopp::solve::{reach, Ipm, Socp, Solver};
 use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
 
-/// Energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
+/// Default energy weight γ₁ of the time + energy runs (as in `ctopp bench`).
 const ENERGY_WEIGHT: f64 = 0.1;
+/// Torque-variation weight γ₂ of the ctopp-only time + variation runs.
+const VARIATION_WEIGHT: f64 = 0.01;
 
 /// ctopp's robot model as copp's inverse dynamics.
 struct Dynamics(Arc<dyn ctopp::Robot>);
@@ -96,25 +99,8 @@ impl PathEvaluator2nd for Samples {
 
 type AnyResult<T> = Result<T, Box<dyn std::error::Error>>;
 
-/// Median wall time (s) of `repeats` calls and the last call's value.
-fn timed<T>(repeats: usize, mut f: impl FnMut() -> AnyResult<T>) -> AnyResult<(f64, T)> {
-    let mut times = Vec::with_capacity(repeats);
-    let mut last = None;
-    for _ in 0..repeats.max(1) {
-        let started = Instant::now();
-        let value = f()?;
-        times.push(started.elapsed().as_secs_f64());
-        last = Some(value);
-    }
-    times.sort_by(f64::total_cmp);
-    let n = times.len();
-    let median = if n % 2 == 1 {
-        times[n / 2]
-    } else {
-        0.5 * (times[n / 2 - 1] + times[n / 2])
-    };
-    Ok((median, last.expect("at least one run")))
-}
+mod common;
+use common::{timed, timed_min};
 
 /// One solver's figures at one size.
 #[derive(serde::Serialize)]
@@ -123,6 +109,7 @@ struct Run {
     solver: &'static str,
     objective: &'static str,
     median_solve_s: f64,
+    min_solve_s: f64,
     /// `T` recomputed from the profile (SPEC formula).
     duration: f64,
     /// Energy `Σ Δt_k Σ τ²/τ̄²` (SPEC midpoint torques) and `T + γ₁ E`.
@@ -134,6 +121,8 @@ struct Run {
     /// The same over copp's scheme: every grid point `s_k` with `ṡ² = b_k` and the path
     /// acceleration of each adjacent interval. ≤ 1 when feasible in copp's discretization.
     peak_torque_ratio_grid: f64,
+    /// The run's own objective (time, time + γ₁E or time + γ₂V) from the profile.
+    own_objective: f64,
 }
 
 #[derive(serde::Serialize)]
@@ -149,6 +138,7 @@ struct Size {
 fn main() -> AnyResult<()> {
     let mut sizes = vec![101usize, 1001, 10001];
     let (mut repeats, mut socp_repeats, mut json) = (15usize, 5usize, None::<String>);
+    let mut energy_weight = ENERGY_WEIGHT;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or(format!("{arg} needs a value"));
@@ -161,6 +151,7 @@ fn main() -> AnyResult<()> {
             }
             "--repeats" => repeats = value()?.parse()?,
             "--socp-repeats" => socp_repeats = value()?.parse()?,
+            "--energy-weight" => energy_weight = value()?.parse()?,
             "--json" => json = Some(value()?),
             other => return Err(format!("unknown argument {other}").into()),
         }
@@ -171,7 +162,7 @@ fn main() -> AnyResult<()> {
     );
     let mut out = Vec::new();
     for &points in &sizes {
-        let size = measure(points, repeats, socp_repeats)?;
+        let size = measure(points, repeats, socp_repeats, energy_weight)?;
         print_size(&size);
         out.push(size);
     }
@@ -186,7 +177,12 @@ fn copp_version() -> &'static str {
     "0.2"
 }
 
-fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size> {
+fn measure(
+    points: usize,
+    repeats: usize,
+    socp_repeats: usize,
+    energy_weight: f64,
+) -> AnyResult<Size> {
     let problem = ctopp::demo_problem(points)?;
     let discrete = problem.discretize()?;
     let samples = discrete.samples();
@@ -201,11 +197,15 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
     })?;
     let (setup_copp, robot) = timed(repeats, || copp_robot(&problem, samples))?;
     let energy = Objective {
-        energy: ENERGY_WEIGHT,
+        energy: energy_weight,
+        ..Objective::default()
+    };
+    let variation = Objective {
+        torque_variation: VARIATION_WEIGHT,
         ..Objective::default()
     };
     let time = Objective::time_only();
-    let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 5])> {
+    let check = |b: Vec<f64>, objective: &Objective| -> AnyResult<(Profile, [f64; 6])> {
         let profile = Profile::from_b(samples.s.clone(), b)?;
         let terms = ctopp::objective::evaluate(&profile, samples, objective, &problem.limits)?;
         let energy = ctopp::objective::evaluate(&profile, samples, &energy, &problem.limits)?;
@@ -215,58 +215,66 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
             energy.total,
             peak_ratio_midpoints(&problem, samples, &profile),
             peak_ratio_grid(&problem, samples, &profile),
+            terms.total,
         ];
         Ok((profile, figures))
     };
     let mut runs = Vec::new();
-    let mut push = |library, solver, objective, t: f64, figures: [f64; 5]| {
+    let mut push = |library, solver, objective, t: (f64, f64), figures: [f64; 6]| {
         runs.push(Run {
             library,
             solver,
             objective,
-            median_solve_s: t,
+            median_solve_s: t.0,
+            min_solve_s: t.1,
             duration: figures[0],
             energy: figures[1],
             objective_value: figures[2],
             peak_torque_ratio_midpoints: figures[3],
             peak_torque_ratio_grid: figures[4],
+            own_objective: figures[5],
         })
     };
 
     // ctopp reachability and SOCP.
-    let (t, (p, _)) = timed(repeats, || Ok(reach::solve(&cons)?))?;
+    let (t, t_min, (p, _)) = timed_min(repeats, || Ok(reach::solve(&cons)?))?;
     push(
         "ctopp",
         "reachability",
         "time",
-        t,
+        (t, t_min),
         check(p.b().to_vec(), &time)?.1,
     );
     let settings = SolverSettings {
         solver: SolverChoice::Socp,
         ..SolverSettings::default()
     };
-    let socp = Socp::new(settings);
-    for (name, objective) in [("time", &time), ("time+energy", &energy)] {
+    // Clarabel and ctopp's interior point on the same program (both figures include building it)
+    let clarabel = Socp::new(settings.clone());
+    let ipm = Ipm::new(settings);
+    let objectives = [
+        ("time", &time),
+        ("time+energy", &energy),
+        ("time+variation", &variation),
+    ];
+    for (name, objective) in objectives {
         let with_objective = discrete.with_objective(objective.clone())?;
-        let (t, (p, _)) = timed(socp_repeats, || Ok(socp.solve(&with_objective, None)?))?;
-        push(
-            "ctopp",
-            "socp",
-            name,
-            t,
-            check(p.b().to_vec(), objective)?.1,
-        );
+        for (label, solver) in [("socp", &clarabel as &dyn Solver), ("ipm", &ipm)] {
+            let (t, t_min, (p, _)) =
+                timed_min(socp_repeats, || Ok(solver.solve(&with_objective, None)?))?;
+            let figures = check(p.b().to_vec(), objective)?.1;
+            push("ctopp", label, name, (t, t_min), figures);
+        }
     }
 
     // copp TOPP2-RA and COPP2-SOCP.
     let n = points;
     let options = ReachSet2OptionsBuilder::new().build()?;
-    let (t, a) = timed(repeats, || {
+    let (t, t_min, a) = timed_min(repeats, || {
         let topp = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0)).build()?;
         Ok(topp2_ra(&topp, &options)?)
     })?;
-    push("copp", "TOPP2-RA", "time", t, check(a, &time)?.1);
+    push("copp", "TOPP2-RA", "time", (t, t_min), check(a, &time)?.1);
     let nu: Vec<f64> = energy
         .scale(&problem.limits)
         .iter()
@@ -275,18 +283,24 @@ fn measure(points: usize, repeats: usize, socp_repeats: usize) -> AnyResult<Size
     let socp_options = ClarabelOptionsBuilder::new().build()?;
     for (name, weight, objective) in [
         ("time", 0.0, &time),
-        ("time+energy", ENERGY_WEIGHT, &energy),
+        ("time+energy", energy_weight, &energy),
     ] {
         let mut terms = vec![CoppObjective::Time(1.0)];
         if weight > 0.0 {
             terms.push(CoppObjective::ThermalEnergy(weight, &nu));
         }
-        let (t, a) = timed(socp_repeats, || {
+        let (t, t_min, a) = timed_min(socp_repeats, || {
             let copp_problem =
                 Copp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0), &terms).build()?;
             Ok(copp2_socp(&copp_problem, &socp_options)?)
         })?;
-        push("copp", "COPP2-SOCP", name, t, check(a, objective)?.1);
+        push(
+            "copp",
+            "COPP2-SOCP",
+            name,
+            (t, t_min),
+            check(a, objective)?.1,
+        );
     }
     Ok(Size {
         points,
@@ -380,14 +394,15 @@ fn print_size(size: &Size) {
         ms(size.median_setup_copp_s)
     );
     println!(
-        "{:<26} {:>12} {:>16} {:>14} {:>13} {:>13}",
-        "solver", "solve", "T (s, SPEC)", "T+0.1E", "τ/lim mid", "τ/lim grid"
+        "{:<30} {:>12} {:>12} {:>16} {:>14} {:>13} {:>13}",
+        "solver", "solve", "min", "T (s, SPEC)", "T+γ₁E", "τ/lim mid", "τ/lim grid"
     );
     for r in &size.runs {
         println!(
-            "{:<26} {:>12} {:>16.9} {:>14.9} {:>13.7} {:>13.7}",
+            "{:<30} {:>12} {:>12} {:>16.9} {:>14.9} {:>13.7} {:>13.7}",
             format!("{} {} {}", r.library, r.solver, r.objective),
             ms(r.median_solve_s),
+            ms(r.min_solve_s),
             r.duration,
             r.objective_value,
             r.peak_torque_ratio_midpoints,
@@ -412,6 +427,34 @@ fn print_size(size: &Size) {
             a.1,
             x.median_solve_s / y.median_solve_s,
             (x.duration - y.duration) / y.duration
+        );
+    }
+    // the SOCP targets of issue 12 compare minima
+    for (a, b) in [
+        (
+            ("ctopp", "ipm", "time+energy"),
+            ("copp", "COPP2-SOCP", "time+energy"),
+        ),
+        (
+            ("ctopp", "ipm", "time+energy"),
+            ("ctopp", "socp", "time+energy"),
+        ),
+        (
+            ("ctopp", "ipm", "time+variation"),
+            ("ctopp", "socp", "time+variation"),
+        ),
+        (("ctopp", "ipm", "time"), ("ctopp", "socp", "time")),
+    ] {
+        let (x, y) = (find(a.0, a.1, a.2), find(b.0, b.1, b.2));
+        println!(
+            "speed-up (min) {} {} over {} {} {}: {:.1}×   objective {:+.3e} rel",
+            a.1,
+            a.2,
+            b.0,
+            b.1,
+            b.2,
+            y.min_solve_s / x.min_solve_s,
+            (x.own_objective - y.own_objective) / y.own_objective
         );
     }
 }
