@@ -245,6 +245,14 @@ pub enum Error {
         iterations: u32,
     },
 
+    /// The guaranteed mode could not bring every sampled limit within its tolerance: `what`
+    /// says which limit, where and by how much, and what to change.
+    #[error("the limits do not hold within the tolerance on the sampled trajectory: {what}")]
+    LimitsNotHeld {
+        /// Which limit, where, by how much, and what to change.
+        what: String,
+    },
+
     /// The chosen solver cannot take this problem (an objective or a limit kind it lacks).
     #[error("the {solver} solver cannot solve this problem: {why}")]
     Unsupported {
