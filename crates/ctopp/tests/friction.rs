@@ -317,7 +317,9 @@ fn stiff_damping_on_light_links_shortens_the_simulation_step() {
         boundary: ctopp::Boundary::default(),
         grid: ctopp::Grid::uniform(201).unwrap(),
     };
-    let solution = ctopp::solve(&problem, &ctopp::SolveOptions::default()).unwrap();
+    // the plain grid solution: what is tested here is the simulation's step, not the limits
+    let plain = ctopp::SolveOptions::plain(ctopp::SolverSettings::default());
+    let solution = ctopp::solve(&problem, &plain).unwrap();
     let settings = SimulationSettings {
         step: 1e-4,
         record_every: 1e-3,
