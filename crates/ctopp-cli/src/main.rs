@@ -410,6 +410,13 @@ fn print_summary(
         s.solve_time_ms, s.build_time_ms, s.grid_points
     )?;
     writeln!(w, "  solver        {}", s.solver_reason)?;
+    if let Some(g) = &s.grid_check {
+        writeln!(
+            w,
+            "  grid rows     hold to {:.0e} of each row's scale (largest excess {:.1e})",
+            g.tolerance, g.max_relative_excess
+        )?;
+    }
     let ratios = |kind: ctopp::LimitKind, r: &[f64]| {
         if output::is_tool_kind(kind) {
             return r

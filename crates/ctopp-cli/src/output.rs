@@ -49,6 +49,9 @@ pub struct Summary {
     pub max_acceleration_ratio: Option<Vec<f64>>,
     /// Per joint, the torque ratio at the grid's midpoints (what the optimizer constrains).
     pub max_torque_ratio_grid: Vec<f64>,
+    /// How well the profile keeps its rows at the grid: the largest excess of any row, cap or
+    /// limit relative to its own scale, and the tolerance a result must meet to be reported.
+    pub grid_check: Option<ctopp::solve::check::RowCheck>,
     pub limits: LimitsUsed,
     /// The guaranteed-limits mode's report; absent for the plain grid solution.
     pub guarantee: Option<GuaranteeSummary>,
@@ -213,6 +216,13 @@ impl Summary {
             max_velocity_ratio: of(LimitKind::Velocity),
             max_acceleration_ratio: of(LimitKind::Acceleration),
             max_torque_ratio_grid: grid_torque_ratios(problem, solution),
+            grid_check: ctopp::solve::check::check_solution(
+                solution.discrete(),
+                solution.profile(),
+                report,
+                ctopp::solve::check::ROW_TOLERANCE,
+            )
+            .ok(),
             max_ratio: ratios,
             limits: LimitsUsed {
                 torque_min: l.torque_min.clone(),
