@@ -76,6 +76,14 @@ impl PyRobot {
         matches!(self.spec, RobotSpec::Callback { .. })
     }
 
+    /// The URDF file a URDF robot was read from.
+    pub(crate) fn urdf_file(&self) -> Option<std::path::PathBuf> {
+        match &self.spec {
+            RobotSpec::Urdf { file, .. } => Some(file.into()),
+            _ => None,
+        }
+    }
+
     /// True for the URDF robots (whose model limits the CLI labels "URDF").
     pub(crate) fn is_urdf(&self) -> bool {
         matches!(self.spec, RobotSpec::Urdf { .. })
@@ -144,12 +152,10 @@ impl PyRobot {
         ignore_damping: bool,
     ) -> PyResult<Self> {
         let text = std::fs::read_to_string(&file).map_err(|e| {
-            to_py(
-                py,
-                &ctopp::Error::Urdf {
-                    at: file.display().to_string(),
-                    why: format!("cannot read the file: {e}"),
-                },
+            crate::errors::io_error(
+                &file,
+                &e,
+                format!("cannot read the URDF file {}: {e}", file.display()),
             )
         })?;
         let options = UrdfOptions {

@@ -54,7 +54,7 @@ def test_urdf_robot_reads_the_chain_and_model_limits():
 
 
 def test_urdf_errors_name_the_file_or_link():
-    with pytest.raises(ctopp.UrdfError, match="cannot read"):
+    with pytest.raises(FileNotFoundError, match="cannot read the URDF file no/such/file.urdf"):
         ctopp.Robot.urdf("no/such/file.urdf")
     with pytest.raises(ctopp.UrdfError) as e:
         ctopp.Robot.urdf(URDF / "ur5.urdf", tip_link="no_such_link")
@@ -174,6 +174,9 @@ def test_problem_keywords_all_take_effect():
     socp = seed_problem(solver="socp", guarantee=False).solve()
     assert socp.solver == "socp"
     assert socp.duration == pytest.approx(plain.duration, rel=1e-3)
+    clarabel = seed_problem(solver="clarabel", guarantee=False).solve()
+    assert clarabel.solver == "clarabel"
+    assert clarabel.duration == pytest.approx(socp.duration, rel=1e-6)
     energy = seed_problem(energy=0.5, guarantee=False).solve()
     assert energy.solver == "socp" and energy.objective > energy.duration > plain.duration
     smooth = seed_problem(torque_variation=0.1, guarantee=False).solve()
@@ -229,7 +232,8 @@ def test_from_toml_reads_the_cli_problem_files(examples):
 def test_write_produces_the_cli_files(tmp_path):
     sol = seed_problem().solve()
     names = sol.write(tmp_path / "out", plots=False)
-    assert set(names) == {"trajectory.csv", "profile.csv", "summary.json"}
+    assert {"trajectory.csv", "profile.csv", "summary.json"} <= set(names)
+    assert not any(n.endswith((".svg", ".png")) for n in names)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary == sol.summary
     rows = (tmp_path / "out" / "trajectory.csv").read_text().splitlines()

@@ -189,7 +189,7 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Bench { sizes, repeats } => {
             check_bench(&sizes, repeats)?;
-            bench::run(&sizes, repeats)
+            bench::print(&sizes, repeats)
         }
     }
 }
