@@ -20,7 +20,7 @@ pub use kkt::FactorStats;
 use self::cones::{dot, Cones};
 use self::kkt::{inf_norm, mul_a, mul_at, Normal};
 use super::socp::{self, ConicProgram};
-use super::{locate_infeasibility, SolveStatus, Solver, SolverReport, SolverSettings};
+use super::{check, locate_infeasibility, SolveStatus, Solver, SolverReport, SolverSettings};
 use crate::constraints::Constraints;
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, Result, Stage, Termination};
@@ -564,8 +564,9 @@ pub fn solve_profile(
 
 /// The SOCP of SPEC §2 solved by ctopp's interior point, as a [`Solver`] (`solver = "socp"`):
 /// the program [`socp::build`] makes, so every objective term and cone row. When the interior
-/// point fails numerically (or meets a cone kind it does not handle), Clarabel solves the same
-/// program and the report names it (`"clarabel"`).
+/// point fails numerically, meets a cone kind it does not handle, or returns an answer that
+/// fails [`check::check_solution`], Clarabel solves the same program and the report names it
+/// (`"clarabel"`).
 #[derive(Debug, Clone)]
 pub struct Ipm {
     settings: SolverSettings,
@@ -595,9 +596,15 @@ impl Solver for Ipm {
         let program = socp::build(problem, reference);
         let cons = problem.constraints();
         match solve_profile(&program, cons, &self.settings) {
-            Ok(solved) => Ok(solved),
+            // an answer that fails ctopp's own check (badly scaled rows) goes to Clarabel too
+            Ok((profile, report))
+                if check::check_solution(problem, &profile, &report, check::ROW_TOLERANCE)
+                    .is_ok() =>
+            {
+                Ok((profile, report))
+            }
             Err(e @ Error::InfeasibleUnlocated { .. }) => Err(locate_infeasibility(e, cons)),
-            Err(_) => clarabel(&program, cons, &self.settings),
+            _ => clarabel(&program, cons, &self.settings),
         }
     }
 }
