@@ -137,7 +137,7 @@ fn a_tiny_limit_is_blamed_for_a_huge_sample_count_not_the_rate() {
 fn unbounded_work_is_refused() {
     let ex = example();
     let (_d, out) = solve_text(
-        &ex.replace("max_rounds = 6", "max_rounds = 1000000000"),
+        &ex.replace("max_rounds = 8", "max_rounds = 1000000000"),
         &[],
     );
     assert_fails(&out, &["guarantee.max_rounds", "at most"]);
