@@ -1,12 +1,12 @@
 <?xml version="1.0"?>
-<!-- The seed SCARA of SPEC section 3 (RRRP): L1 = 0.3 m, L2 = 0.2 m, l0 = 0.1 m,
+<!-- The seed SCARA of formulation §3 (docs/formulation.md) (RRRP): L1 = 0.3 m, L2 = 0.2 m, l0 = 0.1 m,
      m = 2.0, 1.5, 0.3, 0.5 kg, I1 = m1 L1^2/12, I2 = m2 L2^2/12, I3 = 0.001, I4 = 0.0005 kg m^2
      (about the vertical axis through each COM), stroke -0.1 ... 0.2 m, torque limits 8, 4, 1 N m
      and 15 N. At q = 0 the arm is stretched along +y. Links 1-2 have their COM at mid-length,
      links 3 and 4 on the tool axis; link 3 turns with joint 3 but does not slide with joint 4,
      so joint 4 carries m4 only. Only izz matters for the dynamics (all revolute axes are vertical);
      ixx, iyy are slender-rod values for links 1-2 and equal to izz for links 3-4.
-     The SPEC gives no velocity limits: the values below (100 rad/s, 10 m/s) never bind. -->
+     The formulation gives no velocity limits: the values below (100 rad/s, 10 m/s) never bind. -->
 <robot name="seed_scara">
   <link name="world"/>
   <joint name="world_to_base" type="fixed">

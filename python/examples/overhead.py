@@ -19,7 +19,7 @@ import numpy as np
 import ctopp
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests"))
-import scara_dynamics  # noqa: E402  (the SPEC's SCARA in numpy, from the test suite)
+import scara_dynamics  # noqa: E402  (the formulation's SCARA in numpy, from the test suite)
 
 SEED_TORQUE = [8.0, 4.0, 1.0, 15.0]
 

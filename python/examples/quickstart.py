@@ -3,7 +3,7 @@ import pathlib
 import numpy as np
 import ctopp
 
-robot = ctopp.Robot.scara()                                  # SPEC §3's seed SCARA
+robot = ctopp.Robot.scara()                                  # formulation §3's seed SCARA
 path = ctopp.ToolPath.ellipse(center=[0, .3, .2], u=[.35, 0, 0], v=[0, 0, .1])
 sol = ctopp.Problem(robot, path, torque=[8, 4, 1, 15]).solve()
 traj = sol.sample(rate_hz=1000.0)                            # t (n,), q, qd, qdd, tau (n, 4)

@@ -16,7 +16,7 @@ use crate::solve::{self, Prepared, Solved};
 /// The solution of a Problem: the optimal profile ṡ(s) on the grid, its duration and objective,
 /// how it was obtained, and the CLI's summary.
 ///
-/// - duration (s), objective (SPEC §2's objective; the duration for time-only problems)
+/// - duration (s), objective (formulation §2's objective; the duration for time-only problems)
 /// - status: "optimal" or "almost_optimal" (feasible and within the certified gap);
 ///   solver: "reachability" or "socp"; iterations
 /// - s, sd (ṡ), t (time) at the grid points, b = ṡ²; sdd: s̈ on each interval (one fewer)

@@ -22,7 +22,7 @@ def examples():
 
 
 def seed_ellipse():
-    """The seed problem's path of SPEC §3: a vertical ellipse at constant yaw."""
+    """The seed problem's path of formulation §3: a vertical ellipse at constant yaw."""
     return ctopp.ToolPath.ellipse(center=[0, 0.3, 0.2], u=[0.35, 0, 0], v=[0, 0, 0.1], yaw=0.0)
 
 

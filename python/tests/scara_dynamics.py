@@ -1,4 +1,4 @@
-"""The seed SCARA's inverse dynamics written out in numpy from SPEC §3 (Lagrange form), as an
+"""The seed SCARA's inverse dynamics written out in numpy from formulation §3 (Lagrange form), as an
 independent model for ctopp.Robot.from_inverse_dynamics."""
 
 import numpy as np

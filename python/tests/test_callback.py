@@ -38,7 +38,7 @@ def test_callback_robot_solves_like_the_built_in_scara(guarantee):
 
 
 def test_callback_robot_agrees_with_the_scara_urdf():
-    """The SCARA's URDF (examples/urdf/scara.urdf) and the numpy SPEC model: one robot."""
+    """The SCARA's URDF (examples/urdf/scara.urdf) and the numpy formulation model: one robot."""
     urdf = ctopp.Robot.urdf(URDF / "scara.urdf", base_link="world", tip_link="tool0")
     path = scara_spline()
     a = ctopp.Problem(urdf, path, torque=SEED_TORQUE, guarantee=False).solve()

@@ -2,7 +2,7 @@
 
 toppra gets ctopp's own joint path (through Problem.path_eval) and ctopp's robot's inverse
 dynamics, so the two differ only in the method: the durations must agree within 0.5 % at
-N = 1001 (SPEC §3's cross-check)."""
+N = 1001 (formulation §3's cross-check)."""
 
 import numpy as np
 import pytest

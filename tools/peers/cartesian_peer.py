@@ -21,7 +21,7 @@ rtol 1e-12) from the min-norm Newton projection of ik_seed at s = 0, each point 
 onto the pose by min-norm Newton steps; q'' = J^+ (x'' - Jdot q') + (I - J^+ J) Jdot^T (J J^T)^-1 x'
 with Pinocchio's frame Jacobian time variation.
 
-Discretization (ctopp's, SPEC section 2): uniform grid s_0..s_N, b = sdot^2 at the grid points,
+Discretization (ctopp's, formulation §2): uniform grid s_0..s_N, b = sdot^2 at the grid points,
 a = sddot per interval, b_{k+1} - b_k = 2 a_k ds; torque rows at the midpoints
 |m a_k + c (b_k + b_{k+1})/2 + g| <= effort; velocity caps b_k <= min_i (v_i / |q'_i(s_k)|)^2 and
 tool-speed caps b_k <= (v_tool / ||p'(s_k)||)^2 at the grid points; b_0 = b_N = 0; minimise

@@ -56,7 +56,7 @@ doc = {
              "(constraint setup + compute_parameterization, collocation, seidel). copp: "
              "examples/copp_compare.rs (ctopp vs copp 0.2 TOPP2-RA / COPP2-SOCP on the same "
              "samples, dynamics and limits; each duration recomputed from the profile with the "
-             "SPEC formula; peak torque ratios in both discretizations)."),
+             "formulation formula; peak torque ratios in both discretizations)."),
     "date": datetime.date.today().isoformat(),
     "machine": {"cores": os.cpu_count(), "arch": platform.machine(), "shared": True},
     "ctopp_bench": ctopp,

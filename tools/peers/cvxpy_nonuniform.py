@@ -1,4 +1,4 @@
-"""The SPEC section 2 SOCP of cvxpy_scara.py on a NON-uniform grid (per-interval ds).
+"""The formulation §2 SOCP of cvxpy_scara.py on a NON-uniform grid (per-interval ds).
 
 Writes crates/ctopp/tests/fixtures/cvxpy_scara_nonuniform.json.  Developer tool; CI never runs it.
 
@@ -48,8 +48,8 @@ def main():
     vers = {p: version(p) for p in ("cvxpy", "clarabel", "numpy")}
     note = (f"Made by tools/peers/cvxpy_nonuniform.py on {datetime.date.today().isoformat()} "
             f"with cvxpy {vers['cvxpy']}, clarabel {vers['clarabel']}, numpy {vers['numpy']}; "
-            f"solver {solver} {C.SOLVER_OPTS.get(solver, {})}. The cvxpy_scara.py problem (SPEC demo, "
-            "SPEC section 2 scheme with per-interval ds) on the seeded random non-uniform grid 's' "
+            f"solver {solver} {C.SOLVER_OPTS.get(solver, {})}. The cvxpy_scara.py problem (formulation demo, "
+            "formulation §2 scheme with per-interval ds) on the seeded random non-uniform grid 's' "
             f"({POINTS} points, widths uniform in [0.25, 1] normalised); vel/acc limits as in "
             "cvxpy_scara.json's extra case. 'recomputed' from b alone.")
     out = {"note": note, "versions": vers, "s": s.tolist(),

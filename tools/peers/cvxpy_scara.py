@@ -1,4 +1,4 @@
-"""The SPEC section 2 discretized SOCP written in cvxpy, solved with Clarabel, on the SPEC demo.
+"""The formulation §2 discretized SOCP written in cvxpy, solved with Clarabel, on the formulation's demo.
 
 Writes crates/ctopp/tests/fixtures/cvxpy_scara.json.  Developer tool; CI never runs it.
 
@@ -38,7 +38,7 @@ FIXTURES = os.path.normpath(os.path.join(HERE, "..", "..", "crates", "ctopp", "t
 
 GAMMAS = [(0.0, 0.0), (0.1, 0.0), (1.0, 0.0), (0.0, 0.01), (0.1, 0.01)]
 SIZES = [101, 1001]
-# the vel/acc limits of toppra_scara.py, for an extra SPEC-scheme cross-check
+# the vel/acc limits of toppra_scara.py, for an extra formulation-scheme cross-check
 VEL_LIM = np.array([5.2, 4.4, 1.0e2, 0.45])
 ACC_LIM = np.array([33.0, 60.0, 1.0e3, 26.0])
 
@@ -136,7 +136,7 @@ def main():
                   f"{prob.value:.9f} T={terms['T']:.9f} E={terms['energy']:.6f} "
                   f"V={terms['variation']:.6f} obj={terms['objective']:.9f} "
                   f"tau/lim={np.round(terms['max_torque_ratio'], 6)} ({wall:.2f}s)")
-    # extra: the toppra_scara.py velocity/acceleration case in the SPEC scheme
+    # extra: the toppra_scara.py velocity/acceleration case in the formulation scheme
     extra = []
     for n in SIZES:
         s, b, prob, wall = build_and_solve(n, 0.0, 0.0, solver, vel=VEL_LIM, acc=ACC_LIM)
@@ -149,9 +149,9 @@ def main():
         f"Made by tools/peers/cvxpy_scara.py on {date} with cvxpy {vers['cvxpy']}, "
         f"clarabel {vers['clarabel']}, numpy {vers['numpy']}, scipy {vers['scipy']}, "
         f"Python {vers['python']}; solver {solver} with options {SOLVER_OPTS.get(solver, {})}. "
-        "Problem: SPEC.md demo -- seed SCARA (SPEC section 3 defaults, elbow +1), path "
+        "Problem: docs/formulation.md demo -- seed SCARA (formulation §3 defaults, elbow +1), path "
         "x=0.35cos(2 pi s), y=0.3, z=0.1sin(2 pi s)+0.2, yaw 0, s in [0,1], torque limits "
-        "+-8, +-4, +-1 N m, +-15 N, b(0)=b(1)=0. SPEC section 2 discretization on a uniform grid: "
+        "+-8, +-4, +-1 N m, +-15 N, b(0)=b(1)=0. formulation §2 discretization on a uniform grid: "
         "b at gridpoints, a and tau at midpoints with b_mid=(b_k+b_k+1)/2 and m, c, g evaluated at "
         "s_k+1/2; torque limits at midpoints; objective T + gamma1 E + gamma2 V, taubar = torque "
         "limits, T = sum dt_k, dt_k = 2 ds/(sqrt b_k + sqrt b_k+1) via cones c_k <= sqrt b_k, "
@@ -161,7 +161,7 @@ def main():
         "solver_objective = cvxpy's prob.value; 'recomputed' = T, energy, variation, objective "
         "and max |tau_i|/limit_i recomputed from the returned b profile only (b<0 clipped to 0 "
         "inside sqrt). Profiles (s, b) for all cases at 101 points and for (0,0) at 1001. "
-        "'extra_vel_acc' adds the toppra_scara.json vel/acc limits in the SPEC scheme "
+        "'extra_vel_acc' adds the toppra_scara.json vel/acc limits in the formulation scheme "
         "(velocity b_k <= min_i v_i^2/q'_i(s_k)^2 at gridpoints, |q' a + q'' b_mid| <= alpha at "
         "midpoints), gamma = (0,0)."
     )

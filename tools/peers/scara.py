@@ -1,16 +1,16 @@
-"""The seed 4-DOF SCARA (RRRP) of SPEC.md section 3, and the demo ellipse path.
+"""The seed 4-DOF SCARA (RRRP) of docs/formulation.md section 3, and the demo ellipse path.
 
-Written from the SPEC (not from ctopp's Rust code) so that the peer fixtures are an
+Written from the formulation (not from ctopp's Rust code) so that the peer fixtures are an
 independent cross-check.  Run `python scara.py` to self-test: q', q'' against finite
 differences of the IK, FK(IK(x)) = x, tau_3 == 0 on the constant-yaw path, and
-m, c, g against the inverse-dynamics identities of SPEC section 1.
+m, c, g against the inverse-dynamics identities of formulation §1.
 
 Joint order: theta1, theta2, theta3 (revolute, vertical axes), theta4 (vertical prismatic).
 Task coordinates: (x, y, z, phi) = tool position and yaw.
 """
 import numpy as np
 
-# ---- default parameters ("the seed SCARA", SPEC section 3) ----
+# ---- default parameters ("the seed SCARA", formulation §3) ----
 L1, L2 = 0.3, 0.2
 L0 = 0.1
 M1, M2, M3, M4 = 2.0, 1.5, 0.3, 0.5
@@ -44,7 +44,7 @@ def fk(th):
 
 
 def ik(X, sigma=SIGMA):
-    """X: (..., 4) task coordinates -> (..., 4) joint coordinates (SPEC formula)."""
+    """X: (..., 4) task coordinates -> (..., 4) joint coordinates (formulation formula)."""
     X = np.asarray(X, dtype=float)
     x, y, z, phi = X[..., 0], X[..., 1], X[..., 2], X[..., 3]
     c2 = (x ** 2 + y ** 2 - L1 ** 2 - L2 ** 2) / (2 * L1 * L2)
@@ -162,7 +162,7 @@ def inv_dyn(th, thd, thdd):
 
 
 def path_coeffs(s):
-    """m(s), c(s), g(s) of SPEC section 1 (tau = m sdd + c sd^2 + g); each (..., 4)."""
+    """m(s), c(s), g(s) of formulation §1 (tau = m sdd + c sd^2 + g); each (..., 4)."""
     q, qp, qpp = path_q(s)
     M = mass_matrix(q)
     m = np.einsum("...ij,...j->...i", M, qp)
@@ -172,7 +172,7 @@ def path_coeffs(s):
 
 
 def torque_from_b(s_grid, b):
-    """Torques at midpoints per SPEC section 2 for a piecewise-linear b on s_grid.
+    """Torques at midpoints per formulation §2 for a piecewise-linear b on s_grid.
     Returns (tau (N,4), a (N,), s_mid (N,))."""
     s_grid = np.asarray(s_grid, dtype=float)
     b = np.asarray(b, dtype=float)
@@ -186,7 +186,7 @@ def torque_from_b(s_grid, b):
 
 
 def duration_from_b(s_grid, b):
-    """T = sum 2 ds / (sqrt b_k + sqrt b_{k+1}) (SPEC section 2); negative b clipped to 0."""
+    """T = sum 2 ds / (sqrt b_k + sqrt b_{k+1}) (formulation §2); negative b clipped to 0."""
     r = np.sqrt(np.maximum(np.asarray(b, dtype=float), 0.0))
     ds = np.diff(np.asarray(s_grid, dtype=float))
     return float(np.sum(2 * ds / (r[1:] + r[:-1])))
@@ -199,7 +199,7 @@ def interval_times(s_grid, b):
 
 
 def objective_terms(s_grid, b, gamma1, gamma2, tau_bar=TAU_LIM):
-    """Exact recomputation of T, energy, variation, objective (SPEC section 2 formulas)."""
+    """Exact recomputation of T, energy, variation, objective (formulation §2 formulas)."""
     tau, _, _ = torque_from_b(s_grid, b)
     dt = interval_times(s_grid, b)
     T = float(np.sum(dt))

@@ -5,7 +5,7 @@ Writes crates/ctopp/tests/fixtures/scp_peer.json.  Developer tool; CI never runs
     /work/peers-venv/bin/python tools/peers/scp_peer.py
 
 Method (Debrouwere et al., IEEE TRO 2013), written from the maths, not from ctopp's code: on the
-SPEC section 2 grid (b at grid points, a and the torque at midpoints with bm = (b_k + b_k+1)/2),
+formulation §2 grid (b at grid points, a and the torque at midpoints with bm = (b_k + b_k+1)/2),
 the torque is tau = m a + c bm + g + d sqrt(bm) with d = D q'.  Every limit side has the form
     lin(a, bm) + e sqrt(bm) + h / sqrt(bm) <= r,   h <= 0.
 Each iteration solves, with cvxpy + Clarabel, the convex program that keeps the convex parts
@@ -18,7 +18,7 @@ so the fixture's best_duration is the smallest of those Clarabel solved to full 
 
 Dynamics: the UR5 from Pinocchio (pin.rnea on examples/urdf/ur5_damping.urdf, its damping read by
 Pinocchio's URDF parser as model.damping and added as D qd), the spline as scipy CubicSpline with
-chord-length knots and natural ends; the SCARA from tools/peers/scara.py (SPEC section 3) with
+chord-length knots and natural ends; the SCARA from tools/peers/scara.py (formulation §3) with
 the ellipse of the demo.  Durations are recomputed from b alone: T = sum 2 ds/(sqrt b_k + sqrt b_k+1).
 """
 import datetime
@@ -293,7 +293,7 @@ def main():
         "note": (
             f"Made by tools/peers/scp_peer.py on {date} with cvxpy {vers['cvxpy']}, clarabel "
             f"{vers['clarabel']}, pin {vers['pin']}, numpy {vers['numpy']}, scipy {vers['scipy']}, "
-            f"Python {vers['python']}. SCP (Debrouwere 2013) on the SPEC section 2 grid: convex "
+            f"Python {vers['python']}. SCP (Debrouwere 2013) on the formulation §2 grid: convex "
             "sqrt terms kept as cones, concave ones replaced by tangents at the previous iterate, "
             "first reference the frictionless optimum; stop at |relative change| <= 1e-9. "
             "UR5 from Pinocchio on examples/urdf/ur5_damping.urdf (tau = rnea + D qd), waypoints "

@@ -1,13 +1,13 @@
-"""Times toppra (TOPP-RA, PyPI `toppra`) on the SPEC demo problem, for side-by-side ratios
+"""Times toppra (TOPP-RA, PyPI `toppra`) on the formulation's demo problem, for side-by-side ratios
 with `ctopp bench` (see compare.sh).  Developer tool; CI never runs it.
 
     /work/peers-venv/bin/python tools/peers/toppra_bench.py [--repeats 9] [101 1001 10001]
 
-Same setup as toppra_scara.py (analytic path, JointTorqueConstraint with the SPEC inverse
+Same setup as toppra_scara.py (analytic path, JointTorqueConstraint with the formulation inverse
 dynamics, collocation, seidel).  Timed: constraint setup + `compute_parameterization(0, 0)`
 (the controllable sets and the forward pass); the path evaluation that toppra does inside the
 constraint setup is included, the spline fitting of `compute_trajectory` is not.  The duration
-is recomputed from toppra's sd profile with the SPEC formula (never toppra's own value).
+is recomputed from toppra's sd profile with the formulation's formula (never toppra's own value).
 """
 import argparse
 import os
@@ -42,7 +42,7 @@ def main():
     args = ap.parse_args()
     ta.setup_logging("WARNING")
     print(f"toppra {version('toppra')}, collocation, seidel; medians over {args.repeats} runs")
-    print(f"{'N+1':>8} {'toppra solve':>14} {'T (SPEC formula)':>18}")
+    print(f"{'N+1':>8} {'toppra solve':>14} {'T (formulation formula)':>18}")
     for n in args.sizes:
         times = []
         for _ in range(args.repeats):

@@ -1,4 +1,4 @@
-"""Peer figures from toppra (TOPP-RA, PyPI package `toppra`) on the SPEC demo problem.
+"""Peer figures from toppra (TOPP-RA, PyPI package `toppra`) on the formulation's demo problem.
 
 Writes crates/ctopp/tests/fixtures/toppra_scara.json.  Developer tool; CI never runs it.
 
@@ -8,7 +8,7 @@ The path handed to toppra is a user-defined AbstractGeometricPath that evaluates
 *analytic* q(s), q'(s), q''(s) of scara.py (IK + Jacobian), so no spline approximation
 of the geometric path enters.  Torque limits go through toppra's JointTorqueConstraint
 with scara.inv_dyn as the inverse dynamics (toppra derives m, c, g from it exactly as
-SPEC section 1 does).  Solver wrapper: "seidel" (toppra's default LP solver).
+formulation §1 does).  Solver wrapper: "seidel" (toppra's default LP solver).
 """
 import datetime
 import json
@@ -42,7 +42,7 @@ ACC_LIM = np.array([33.0, 60.0, 1.0e3, 26.0])
 
 
 class AnalyticScaraPath(ta.interpolator.AbstractGeometricPath):
-    """Exact joint-space path q(s) of the SPEC ellipse (scara.path_q)."""
+    """Exact joint-space path q(s) of the formulation's ellipse (scara.path_q)."""
 
     def __call__(self, path_positions, order=0):
         ss = np.asarray(path_positions, dtype=float)
@@ -86,7 +86,7 @@ def solve(n_points, scheme=COLLOC, vel=None, acc=None):
 
 def joint_rates(gp, sd, sdd):
     """q̇ at gridpoints; q̈ two ways: at gridpoints the way toppra's collocation imposes it
-    (q'(s_i) u_i + q''(s_i) x_i, i < N) and at midpoints the SPEC way (a_k, b_{k+1/2})."""
+    (q'(s_i) u_i + q''(s_i) x_i, i < N) and at midpoints the formulation way (a_k, b_{k+1/2})."""
     _, qp, qpp = S.path_q(gp)
     qd = qp * sd[:, None]
     qdd_grid = qp[:-1] * sdd[:, None] + qpp[:-1] * (sd[:-1] ** 2)[:, None]
@@ -176,16 +176,16 @@ def main():
     note = (
         f"Made by tools/peers/toppra_scara.py on {date} with toppra {vers['toppra']}, "
         f"numpy {vers['numpy']}, scipy {vers['scipy']}, Python {vers['python']}. "
-        "Problem: SPEC.md demo -- seed SCARA (SPEC section 3 defaults, elbow +1), path "
+        "Problem: docs/formulation.md demo -- seed SCARA (formulation §3 defaults, elbow +1), path "
         "x=0.35cos(2 pi s), y=0.3, z=0.1sin(2 pi s)+0.2, yaw 0, s in [0,1], torque limits "
         "+-8, +-4, +-1 N m, +-15 N, sd(0)=sd(1)=0, uniform gridpoints. toppra got a custom "
         "AbstractGeometricPath evaluating the analytic q, q', q'' (IK + Jacobian, scara.py), "
         "JointTorqueConstraint(inv_dyn=scara.inv_dyn, fs_coef=0), solver_wrapper='seidel'. "
         "'collocation' = toppra DiscretizationType.Collocation: constraints imposed at each "
         "gridpoint s_i with (u_i, x_i) where u_i is the constant sdd on [s_i, s_i+1] "
-        "(not SPEC's midpoint scheme); 'interpolation' = DiscretizationType.Interpolation. "
+        "(not formulation's midpoint scheme); 'interpolation' = DiscretizationType.Interpolation. "
         "duration_toppra = compute_trajectory(0,0).duration; duration_recomputed = "
-        "sum 2 ds/(sd_k + sd_k+1) from the returned sd profile (SPEC formula with b = sd^2). "
+        "sum 2 ds/(sd_k + sd_k+1) from the returned sd profile (formulation formula with b = sd^2). "
         "Profiles: s = gridpoints, sd = path speed sdot at gridpoints, sdd = toppra's "
         "piecewise-constant path acceleration on each interval."
     )

@@ -1,5 +1,5 @@
 """How far toppra's *output trajectory* (the cubic spline compute_trajectory returns) strays
-outside the torque limits on the SPEC demo problem.
+outside the torque limits on the formulation's demo problem.
 
 Writes crates/ctopp/tests/fixtures/toppra_spline_violation.json.  Developer tool.
 
@@ -11,7 +11,7 @@ scipy CubicSpline through (t_i, q(s_i)) with clamped end velocities.  We sample 
 its first and second time derivatives at 1000 Hz, t_j = j * 1 ms, j = 0 .. floor(T / 1 ms),
 and feed them to the exact SCARA inverse dynamics (scara.inv_dyn).  For comparison, the same
 sd profile timed with toppra's ParametrizeConstAccel (constant sdd on each interval, the
-exact path q(s(t)) -- the motion SPEC section 2 describes) is sampled the same way.
+exact path q(s(t)) -- the motion formulation §2 describes) is sampled the same way.
 """
 import datetime
 import json
@@ -80,14 +80,14 @@ def main():
     note = (
         f"Made by tools/peers/toppra_spline_violation.py on {date} with toppra {vers['toppra']}, "
         f"numpy {vers['numpy']}, scipy {vers['scipy']}, Python {vers['python']}. "
-        "Problem: SPEC.md demo (seed SCARA, ellipse x=0.35cos(2 pi s), y=0.3, "
+        "Problem: docs/formulation.md demo (seed SCARA, ellipse x=0.35cos(2 pi s), y=0.3, "
         "z=0.1sin(2 pi s)+0.2, yaw 0, torque limits +-8, +-4, +-1 N m, +-15 N, sd(0)=sd(1)=0). "
         "toppra TOPPRA, JointTorqueConstraint collocation, 1001 uniform gridpoints, seidel, exact "
         "analytic path (see toppra_scara.py). The trajectory returned by compute_trajectory(0,0) "
         "(ParametrizeSpline: scipy CubicSpline through (t_i, q(s_i)), t_i from "
         "dt = 2 ds/(sd_i+sd_i+1), clamped end velocities q'(s) sd = 0) is sampled at 1000 Hz, "
         "t_j = j/1000 s, j = 0..floor(T*1000); q, qd, qdd from the spline and its derivatives; "
-        "torque = exact inverse dynamics M qdd + C(q,qd) qd + G of SPEC section 3. ratio_i = "
+        "torque = exact inverse dynamics M qdd + C(q,qd) qd + G of formulation §3. ratio_i = "
         "max_j |tau_i(t_j)| / limit_i. 'const_accel_exact_path' = same sd profile through "
         "toppra's ParametrizeConstAccel on the exact path (no spline), sampled identically."
     )

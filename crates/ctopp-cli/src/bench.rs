@@ -1,4 +1,4 @@
-//! `ctopp bench`: timing of the library's pipeline on the demo problem (SPEC §3).
+//! `ctopp bench`: timing of the library's pipeline on the demo problem (formulation §3).
 //!
 //! For each grid size it times, as medians over repeated runs: path evaluation
 //! ([`PathSamples::evaluate`]), constraint build ([`Constraints::build`]), the reachability solve,

@@ -50,7 +50,7 @@ impl OutputArgs {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Solve the built-in example: the seed SCARA following its ellipse (SPEC §3).
+    /// Solve the built-in example: the seed SCARA following its ellipse (formulation §3).
     Demo {
         #[command(flatten)]
         output: OutputArgs,

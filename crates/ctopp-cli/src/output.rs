@@ -23,7 +23,7 @@ use crate::plots;
 pub struct Summary {
     /// Duration of the trajectory (s).
     pub duration: f64,
-    /// Value of the objective of SPEC §2 at the solution.
+    /// Value of the objective of formulation §2 at the solution.
     pub objective: f64,
     pub objective_terms: ctopp::ObjectiveTerms,
     pub objective_weights: Weights,

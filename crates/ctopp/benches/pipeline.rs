@@ -1,4 +1,4 @@
-//! Criterion benches of the pipeline stages on the demo problem (SPEC §3):
+//! Criterion benches of the pipeline stages on the demo problem (formulation §3):
 //! path evaluation, constraint build, reachability, SOCP time-only and time + energy (γ₁ = 0.1),
 //! and the whole plain solve against the whole default (guaranteed-limits) one.
 //!

@@ -1,4 +1,4 @@
-//! Criterion bench of the two SOCP solvers on the same programs (the demo problem, SPEC §3):
+//! Criterion bench of the two SOCP solvers on the same programs (the demo problem, formulation §3):
 //! Clarabel (`clarabel`) and ctopp's own interior point (`ipm`), time + energy (γ₁ = 1) and
 //! time + torque variation (γ₂ = 0.01), at 1001 and 10 001 grid points; 100 001 for the
 //! interior point alone with energy (the linear-growth target of issue 12). Each figure

@@ -1,4 +1,4 @@
-//! ctopp against the Rust crate `copp` (0.2, TOPP2-RA and COPP2-SOCP) on the SPEC demo problem
+//! ctopp against the Rust crate `copp` (0.2, TOPP2-RA and COPP2-SOCP) on the formulation's demo problem
 //! (seed SCARA, ellipse, torque limits only), timed in one process on the same machine.
 //!
 //!     cargo run --release -q -p ctopp --example copp_compare -- \
@@ -8,7 +8,7 @@
 //! Both libraries get the same data: copp's path evaluator hands back ctopp's own samples of
 //! `q, q', q''` at the grid points (exact lookups, no re-evaluation), its inverse dynamics is
 //! ctopp's SCARA model, and the torque limits are the same. The discretizations differ
-//! (SPEC §2 imposes torque at the interval midpoints with `b̂ = (b_k + b_{k+1})/2`; copp imposes
+//! (formulation §2 imposes torque at the interval midpoints with `b̂ = (b_k + b_{k+1})/2`; copp imposes
 //! it at every grid point `s_k` with `ṡ²(s_k)` and the accelerations of *both* adjacent
 //! intervals), so each profile is also checked against the other scheme's rows.
 //!
@@ -110,12 +110,12 @@ struct Run {
     objective: &'static str,
     median_solve_s: f64,
     min_solve_s: f64,
-    /// `T` recomputed from the profile (SPEC formula).
+    /// `T` recomputed from the profile (formulation formula).
     duration: f64,
-    /// Energy `Σ Δt_k Σ τ²/τ̄²` (SPEC midpoint torques) and `T + γ₁ E`.
+    /// Energy `Σ Δt_k Σ τ²/τ̄²` (formulation midpoint torques) and `T + γ₁ E`.
     energy: f64,
     objective_value: f64,
-    /// Peak `τ_i/τ_max,i` (or `τ_i/τ_min,i`) over the SPEC scheme's points: the midpoints, with
+    /// Peak `τ_i/τ_max,i` (or `τ_i/τ_min,i`) over the formulation scheme's points: the midpoints, with
     /// `a_k` and `(b_k + b_{k+1})/2`. ≤ 1 when feasible in ctopp's discretization.
     peak_torque_ratio_midpoints: f64,
     /// The same over copp's scheme: every grid point `s_k` with `ṡ² = b_k` and the path
@@ -157,7 +157,7 @@ fn main() -> AnyResult<()> {
         }
     }
     println!(
-        "ctopp vs copp {} on the SPEC demo (seed SCARA ellipse, torque limits); medians over {repeats} runs ({socp_repeats} for SOCPs)",
+        "ctopp vs copp {} on the formulation's demo (seed SCARA ellipse, torque limits); medians over {repeats} runs ({socp_repeats} for SOCPs)",
         copp_version()
     );
     let mut out = Vec::new();
@@ -344,7 +344,7 @@ fn ratio(problem: &Problem, i: usize, tau: f64) -> f64 {
     }
 }
 
-/// Peak torque ratio at the midpoints (SPEC §2), from ctopp's own midpoint torques.
+/// Peak torque ratio at the midpoints (formulation §2), from ctopp's own midpoint torques.
 fn peak_ratio_midpoints(problem: &Problem, samples: &PathSamples, profile: &Profile) -> f64 {
     let tau = ctopp::objective::midpoint_torques(profile, samples);
     tau.iter()
@@ -395,7 +395,7 @@ fn print_size(size: &Size) {
     );
     println!(
         "{:<30} {:>12} {:>12} {:>16} {:>14} {:>13} {:>13}",
-        "solver", "solve", "min", "T (s, SPEC)", "T+γ₁E", "τ/lim mid", "τ/lim grid"
+        "solver", "solve", "min", "T (s, formulation)", "T+γ₁E", "τ/lim mid", "τ/lim grid"
     );
     for r in &size.runs {
         println!(

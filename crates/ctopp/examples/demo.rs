@@ -1,4 +1,4 @@
-//! Solves the seed SCARA ellipse of SPEC §3 (guaranteed limits, the default) and prints the
+//! Solves the seed SCARA ellipse of formulation §3 (guaranteed limits, the default) and prints the
 //! duration, the solver status and the sampled limit ratios.
 fn main() -> Result<(), ctopp::Error> {
     let problem = ctopp::demo_problem(

@@ -1,6 +1,6 @@
 //! Limits that hold on the sampled trajectory, not only at the grid: refine first, tighten last.
 //!
-//! The discretization of SPEC §2 imposes torque and acceleration limits at interval midpoints
+//! The discretization of formulation §2 imposes torque and acceleration limits at interval midpoints
 //! and caps at grid points; in between, the exact trajectory can exceed them. Each round solves
 //! on the current grid and checks the exact model on both sides of every grid point (where `s̈`
 //! jumps) and, once those hold, at every output sample:

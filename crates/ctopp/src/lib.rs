@@ -1,7 +1,7 @@
 #![warn(missing_docs)]
 //! # ctopp — time-optimal trajectories along a path by convex optimization
 //!
-//! Data flows one way (see `SPEC.md` for the math), one module per stage:
+//! Data flows one way (see `docs/formulation.md` for the math), one module per stage:
 //! [`Problem`] (`problem`) → [`DiscreteProblem`] (`discrete`: [`PathSamples`] from `samples`,
 //! the [`LimitSet`] and its rows [`Constraints`] from `constraints`) → a [`Solver`] (`solve`)
 //! → [`Solution`] (`solution`, holding the [`Profile`] of `profile`) → [`Trajectory`]
@@ -57,7 +57,7 @@ pub use solve::{
 };
 pub use trajectory::{LimitRatios, Trajectory};
 
-/// The seed problem of SPEC §3: the SCARA on its ellipse under the default torque limits.
+/// The seed problem of formulation §3: the SCARA on its ellipse under the default torque limits.
 pub fn demo_problem(grid_points: usize) -> Result<Problem> {
     let robot: Arc<dyn Robot> = Arc::new(Scara::seed());
     let tool = EllipticArc::ellipse([0.0, 0.3, 0.2], [0.35, 0.0, 0.0], [0.0, 0.0, 0.1], 0.0)?;

@@ -1,4 +1,4 @@
-//! The objective of SPEC §1–2 evaluated on a profile: one formula for every solver.
+//! The objective of formulation §1–2 evaluated on a profile: one formula for every solver.
 
 use crate::error::Result;
 use crate::problem::{Limits, Objective};
@@ -39,7 +39,7 @@ pub fn midpoint_torques(profile: &Profile, samples: &PathSamples) -> JointSeries
     tau
 }
 
-/// Evaluates the objective of SPEC §2 on `profile`.
+/// Evaluates the objective of formulation §2 on `profile`.
 pub fn evaluate(
     profile: &Profile,
     samples: &PathSamples,

@@ -1,4 +1,4 @@
-//! The problem: robot, path, limits, objective, boundary speeds and grid (SPEC §1–2).
+//! The problem: robot, path, limits, objective, boundary speeds and grid (formulation §1–2).
 
 use std::sync::Arc;
 
@@ -159,7 +159,7 @@ impl Limits {
     }
 }
 
-/// Objective weights of SPEC §1: time + γ₁·thermal energy + γ₂·torque variation.
+/// Objective weights of formulation §1: time + γ₁·thermal energy + γ₂·torque variation.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Objective {
     /// γ₁, weight of `∫ Σᵢ τᵢ²/τ̄ᵢ² dt`.
@@ -242,7 +242,7 @@ impl Boundary {
     }
 }
 
-/// The grid `0 = s₀ < s₁ < … < s_N = 1` of SPEC §2.
+/// The grid `0 = s₀ < s₁ < … < s_N = 1` of formulation §2.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Grid {
     points: Vec<f64>,

@@ -1,4 +1,4 @@
-//! The solver's output: the profile `(s_k, b_k, a_k)` and its exact timing (SPEC §2).
+//! The solver's output: the profile `(s_k, b_k, a_k)` and its exact timing (formulation §2).
 
 use crate::error::{Error, Result, Stage};
 

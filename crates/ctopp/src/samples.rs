@@ -1,6 +1,6 @@
 //! Path samples: the one pass over the grid that evaluates the path and the robot model.
 //!
-//! Notation of SPEC §1–2: `b = ṡ²`, `a = s̈`; `m`, `c`, `g` are the path coefficients of
+//! Notation of formulation §1–2: `b = ṡ²`, `a = s̈`; `m`, `c`, `g` are the path coefficients of
 //! `τ = m a + c b + g`. Torque and acceleration limits live at the midpoints `s_{k+½}`,
 //! velocity limits at the grid points `s_k`.
 

@@ -31,7 +31,7 @@ pub struct Trajectory {
     pub tau: JointSeries,
 }
 
-/// The exact timing of a profile: `(s, ṡ, s̈)` at any time (SPEC §2: within interval k,
+/// The exact timing of a profile: `(s, ṡ, s̈)` at any time (formulation §2: within interval k,
 /// `s(t) = s_k + √b_k (t − t_k) + ½ a_k (t − t_k)²`, exact for `b` linear in `s`).
 #[derive(Debug, Clone)]
 pub struct Timing<'a> {

@@ -1,4 +1,4 @@
-//! ctopp's interior point against Clarabel on the same conic program (SPEC §2 as
+//! ctopp's interior point against Clarabel on the same conic program (formulation §2 as
 //! `socp::build` makes it): same optimum, a valid certificate, infeasibility detected.
 
 use std::f64::consts::PI;

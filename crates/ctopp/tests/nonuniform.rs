@@ -52,7 +52,7 @@ fn floats(v: &Value) -> Vec<f64> {
     serde_json::from_value(v.clone()).unwrap()
 }
 
-/// cvxpy solved the SPEC §2 program with per-interval Δs on the same random grid: the
+/// cvxpy solved the formulation §2 program with per-interval Δs on the same random grid: the
 /// objectives recomputed from its profile agree with both of ctopp's solvers.
 #[test]
 fn both_solvers_agree_with_cvxpy_on_a_random_grid() {

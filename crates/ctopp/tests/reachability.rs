@@ -1,4 +1,4 @@
-//! Reachability against the SOCP on the same discretization (SPEC §2), and located
+//! Reachability against the SOCP on the same discretization (formulation §2), and located
 //! infeasibility. Run with `--nocapture` to see the gap distribution of the random problems.
 
 use std::sync::Arc;

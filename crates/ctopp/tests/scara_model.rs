@@ -1,4 +1,4 @@
-//! The SCARA model (SPEC §3) against independent computations: FK∘IK, finite-difference
+//! The SCARA model (formulation §3) against independent computations: FK∘IK, finite-difference
 //! Jacobians, the kinetic energy of the links, and the energy balance along a motion.
 
 use ctopp::robot::{Robot, ToolKinematics};

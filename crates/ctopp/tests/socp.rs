@@ -69,7 +69,7 @@ fn demo_duration_agrees_with_toppra_within_half_a_percent() {
     assert!(rel(sol.terms().duration, 1.0955) < 0.005);
 }
 
-/// cvxpy solved the same discretized SOCP (SPEC §2): objectives recomputed from its profile
+/// cvxpy solved the same discretized SOCP (formulation §2): objectives recomputed from its profile
 /// with the same formula must agree to solver accuracy.
 #[test]
 fn objectives_agree_with_cvxpy_on_the_same_discretization() {
@@ -157,7 +157,7 @@ fn joint_three_torque_is_zero_on_the_demo() {
     assert!(worst < 1e-12, "τ₃ reaches {worst}");
 }
 
-/// Velocity limits hold at grid points and torque/acceleration at midpoints (SPEC §2); between
+/// Velocity limits hold at grid points and torque/acceleration at midpoints (formulation §2); between
 /// them the sampled trajectory may exceed a limit by the discretization error, O(Δs) for the
 /// midpoint rule. Measured at N+1 = 1001: velocity 1.00005, acceleration 1.030 (joint 2),
 /// torque 1.0016 — so the bounds below are 0.1 %, 5 % and 2 %. The guaranteed-limits mode

@@ -1,4 +1,4 @@
-//! Limits as constraints of the discretized problem (SPEC §2).
+//! Limits as constraints of the discretized problem (formulation §2).
 //!
 //! Every kind of limit is one [`Constraint`] implementation (one file in this folder) and one
 //! line in [`LimitSet::from_limits`]. From the [`PathSamples`] a kind gives

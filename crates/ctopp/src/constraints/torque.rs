@@ -1,5 +1,5 @@
 //! Joint torque (force) limits `τ_min ≤ τ ≤ τ_max` with `τ = m a + c b + g` at the interval
-//! midpoints; `g` holds gravity and Coulomb friction (SPEC §1–2).
+//! midpoints; `g` holds gravity and Coulomb friction (formulation §1–2).
 
 use super::{Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};

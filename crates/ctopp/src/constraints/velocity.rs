@@ -1,5 +1,5 @@
 //! Joint velocity limits `|q̇ᵢ| ≤ vᵢ`: with `q̇ = q' ṡ` a cap `b_k ≤ minᵢ vᵢ²/q'ᵢ(s_k)²` at every
-//! grid point (SPEC §1).
+//! grid point (formulation §1).
 
 use super::{Constraint, State, Tightening};
 use crate::error::LimitKind;

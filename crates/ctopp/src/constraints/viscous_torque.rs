@@ -1,5 +1,5 @@
 //! Joint torque limits with viscous friction: `τ_min ≤ m a + c b̂ + g + d √b̂ ≤ τ_max` at the
-//! interval midpoints, `d = D q'` (SPEC §1 with the term `D q̇ = d ṡ`).
+//! interval midpoints, `d = D q'` (formulation §1 with the term `D q̇ = d ṡ`).
 //!
 //! With `d > 0` the upper side is concave in `b̂` (its `√b̂` term is linearized by its tangent)
 //! and the lower side convex (bounded by chords); `d < 0` the other way round. The rows are

@@ -1,5 +1,5 @@
 //! Tool path → joint path through inverse kinematics, with exact `q'`, `q''` from the Jacobian:
-//! `q' = J⁻¹ x'`, `q'' = J⁻¹ (x'' − J̇ q')` (SPEC §3).
+//! `q' = J⁻¹ x'`, `q'' = J⁻¹ (x'' − J̇ q')` (formulation §3).
 
 use std::f64::consts::PI;
 use std::sync::Arc;

@@ -1,6 +1,6 @@
 //! Grid refinement: where the exact trajectory leaves a limit, make the grid finer there.
 //!
-//! The discretization of SPEC §2 holds torque and acceleration limits at interval midpoints
+//! The discretization of formulation §2 holds torque and acceleration limits at interval midpoints
 //! (where the exact trajectory has `ṡ² = b̂_k`, so the midpoint row is exact) and velocity limits
 //! at grid points. Inside an interval `s̈ = a_k` is constant, so the exact torque is a smooth
 //! function of `s` there: its excess over the value at the midpoint is O(Δs²) in the interior
@@ -332,7 +332,7 @@ pub fn resample(
     Ok(out)
 }
 
-/// The path coefficients `m, c, g` of SPEC §1 at the grid points (the samples hold them at
+/// The path coefficients `m, c, g` of formulation §1 at the grid points (the samples hold them at
 /// the midpoints): the exact torque on either side of a grid point is `m a + c b + g` with
 /// that side's `a`.
 #[derive(Debug, Clone, PartialEq)]
@@ -817,7 +817,7 @@ mod tests {
 
     #[test]
     fn zero_inertia_points_of_the_demo_include_its_middle() {
-        // the seed SCARA's ellipse turns joint 1 around at s = 0.5 (SPEC §3)
+        // the seed SCARA's ellipse turns joint 1 around at s = 0.5 (formulation §3)
         let problem = demo_problem(1001).unwrap();
         let samples =
             PathSamples::evaluate(problem.robot.as_ref(), problem.path.as_ref(), &problem.grid)

@@ -1,7 +1,7 @@
 //! Robot models: the one trait the rest of ctopp talks to, and the built-in models.
 //!
 //! A robot provides inverse dynamics `τ = ID(q, q̇, q̈)`; everything else the solver needs
-//! (the path coefficients `m`, `c`, `g` of SPEC §1, the mass matrix for simulation) follows
+//! (the path coefficients `m`, `c`, `g` of formulation §1, the mass matrix for simulation) follows
 //! from it, with default implementations a model may override with closed forms.
 //!
 //! Friction: Coulomb `F sign(q̇)` enters `g` (constant along a motion direction); viscous
@@ -68,7 +68,7 @@ pub trait Robot: Send + Sync {
         None
     }
 
-    /// Path coefficients of SPEC §1 at a path point: `τ = m s̈ + c ṡ² + g (+ d ṡ)` for `ṡ > 0`,
+    /// Path coefficients of formulation §1 at a path point: `τ = m s̈ + c ṡ² + g (+ d ṡ)` for `ṡ > 0`,
     /// with `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G(q) + F sign(q')`. The viscous term
     /// `d = D q'` is not among them (see [`viscous_path_coefficient`]).
     ///
@@ -194,7 +194,7 @@ pub struct OutOfReach {
 }
 
 /// Kinematics of a 4-DOF robot whose task is tool position and yaw (a SCARA): FK, IK,
-/// the task Jacobian and `J̇ q̇`, used to map a tool path to a joint path (SPEC §3).
+/// the task Jacobian and `J̇ q̇`, used to map a tool path to a joint path (formulation §3).
 pub trait ToolKinematics: Send + Sync {
     /// Tool pose `(x, y, z, yaw)` at joint position `q`.
     fn forward_kinematics(&self, q: &Vector4<f64>) -> ToolPose;

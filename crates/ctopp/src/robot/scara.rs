@@ -1,11 +1,11 @@
-//! The thesis's 4-DOF SCARA (RRRP), SPEC §3: closed-form kinematics and Lagrange dynamics.
+//! The thesis's 4-DOF SCARA (RRRP), formulation §3: closed-form kinematics and Lagrange dynamics.
 
 use nalgebra::{Matrix4, Vector4};
 
 use super::{JointInfo, JointKind, OutOfReach, PathCoefficients, Robot, ToolKinematics, ToolPose};
 use crate::error::{check_finite, check_positive, Error, Result};
 
-/// SCARA parameters; [`ScaraParams::default`] is the seed SCARA of SPEC §3.
+/// SCARA parameters; [`ScaraParams::default`] is the seed SCARA of formulation §3.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScaraParams {
     /// Link lengths `L₁, L₂` (m).
@@ -47,7 +47,7 @@ impl Default for ScaraParams {
 }
 
 impl ScaraParams {
-    /// SPEC defaults for the inertias: slender rods for links 1–2, fixed small values for 3–4.
+    /// formulation defaults for the inertias: slender rods for links 1–2, fixed small values for 3–4.
     pub fn default_inertias(lengths: [f64; 2], masses: [f64; 4]) -> [f64; 4] {
         [
             masses[0] * lengths[0] * lengths[0] / 12.0,
@@ -62,7 +62,7 @@ impl ScaraParams {
 #[derive(Debug, Clone)]
 pub struct Scara {
     p: ScaraParams,
-    /// Lumped inertial constants of SPEC §3: `a₁, a₂, β, I₃₄`.
+    /// Lumped inertial constants of formulation §3: `a₁, a₂, β, I₃₄`.
     a1: f64,
     a2: f64,
     beta: f64,
@@ -112,9 +112,9 @@ impl Scara {
         })
     }
 
-    /// The seed SCARA of SPEC §3.
+    /// The seed SCARA of formulation §3.
     pub fn seed() -> Self {
-        Self::new(ScaraParams::default()).expect("the SPEC defaults are valid")
+        Self::new(ScaraParams::default()).expect("the formulation defaults are valid")
     }
 
     /// The parameters of this model.
@@ -122,7 +122,7 @@ impl Scara {
         &self.p
     }
 
-    /// Mass matrix `M(θ)` of SPEC §3.
+    /// Mass matrix `M(θ)` of formulation §3.
     pub fn mass_matrix4(&self, q: &[f64]) -> Matrix4<f64> {
         self.mass_matrix_at(q[1].cos())
     }
@@ -150,7 +150,7 @@ impl Scara {
         )
     }
 
-    /// Coriolis/centrifugal vector `C(θ, θ̇) θ̇` of SPEC §3.
+    /// Coriolis/centrifugal vector `C(θ, θ̇) θ̇` of formulation §3.
     pub fn coriolis(&self, q: &[f64], qd: &[f64]) -> Vector4<f64> {
         self.coriolis_at(q[1].sin(), qd)
     }
@@ -215,7 +215,7 @@ impl Robot for Scara {
             .then_some(&self.p.viscous[..])
     }
 
-    /// Closed form of SPEC §1: `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G`, with one
+    /// Closed form of formulation §1: `m = M q'`, `c = M q'' + C(q, q') q'`, `g = G`, with one
     /// `sin_cos` of `θ₂` (the trait default makes three inverse-dynamics calls); the viscous
     /// term stays out, as in the default.
     fn path_coefficients(

@@ -50,7 +50,7 @@ pub enum SolverChoice {
     /// The reachability solver for time-only objectives without cone rows, the SOCP otherwise.
     #[default]
     Auto,
-    /// The convex program of SPEC §2 solved by ctopp's interior point [`Ipm`] (any
+    /// The convex program of formulation §2 solved by ctopp's interior point [`Ipm`] (any
     /// objective; Clarabel as its fallback).
     Socp,
     /// The same program solved by Clarabel (the reference).

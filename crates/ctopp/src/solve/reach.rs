@@ -1,7 +1,7 @@
 //! Reachability solver (TOPP-RA style) for time-only objectives, on the SOCP's discretization.
 //!
 //! Interval k couples `x = b_k` and `y = b_{k+1}`: with `a_k = (y − x)/(2Δs_k)` and
-//! `b̂_k = (x + y)/2` (SPEC §2) every row `lo ≤ α a_k + β b̂_k ≤ hi` is a pair of half-planes in
+//! `b̂_k = (x + y)/2` (formulation §2) every row `lo ≤ α a_k + β b̂_k ≤ hi` is a pair of half-planes in
 //! `(x, y)`. The backward pass computes the controllable sets `K_k = [lo_k, hi_k]` (speeds at `s_k`
 //! from which the end can be reached) by projecting each interval's polygon onto `x`; the forward
 //! pass takes the largest `b_{k+1}` reachable from `b_k`. Projections are exact 2-variable LPs

@@ -1,4 +1,4 @@
-//! The SOCP of SPEC §2 for Clarabel, in scaled variables with `a` eliminated.
+//! The SOCP of formulation §2 for Clarabel, in scaled variables with `a` eliminated.
 //!
 //! `a_k = (b_{k+1} − b_k)/(2Δs_k)` is substituted into every row, and the boundary values
 //! `b_0 = ṡ₀²`, `b_N = ṡ_T²` are constants, so there is no equality row. Each interior
@@ -210,7 +210,7 @@ fn speed_scale(cons: &Constraints, reference: Option<&Profile>) -> Vec<f64> {
     sigma
 }
 
-/// Builds the SOCP of SPEC §2 for `problem`, its variables scaled by `reference` (see
+/// Builds the SOCP of formulation §2 for `problem`, its variables scaled by `reference` (see
 /// the module doc; the reachability profile when `None`).
 pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicProgram {
     let (samples, cons) = (problem.samples(), problem.constraints());
@@ -384,7 +384,7 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
     p
 }
 
-/// The SOCP of SPEC §2 solved by Clarabel, as a [`Solver`]: any objective, cone rows too.
+/// The SOCP of formulation §2 solved by Clarabel, as a [`Solver`]: any objective, cone rows too.
 #[derive(Debug, Clone)]
 pub struct Socp {
     settings: SolverSettings,

@@ -562,7 +562,7 @@ pub fn solve_profile(
     ))
 }
 
-/// The SOCP of SPEC §2 solved by ctopp's interior point, as a [`Solver`] (`solver = "socp"`):
+/// The SOCP of formulation §2 solved by ctopp's interior point, as a [`Solver`] (`solver = "socp"`):
 /// the program [`socp::build`] makes, so every objective term and cone row. When the interior
 /// point fails numerically, meets a cone kind it does not handle, or returns an answer that
 /// fails [`check::check_solution`], Clarabel solves the same program and the report names it
