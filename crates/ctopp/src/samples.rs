@@ -65,35 +65,52 @@ impl PathSamples {
             s_mid,
         };
         for k in 0..np {
-            path.eval(
-                out.s[k],
-                out.q.at_mut(k),
-                out.dq.at_mut(k),
-                out.ddq.at_mut(k),
-            )?;
+            out.evaluate_point(path, k)?;
         }
         for k in 0..nm {
-            path.eval(
-                out.s_mid[k],
-                out.mid_q.at_mut(k),
-                out.mid_dq.at_mut(k),
-                out.mid_ddq.at_mut(k),
-            )?;
-            robot.path_coefficients(
-                out.mid_q.at(k),
-                out.mid_dq.at(k),
-                out.mid_ddq.at(k),
-                &mut PathCoefficients {
-                    m: out.m.at_mut(k),
-                    c: out.c.at_mut(k),
-                    g: out.g.at_mut(k),
-                },
-            );
-            if let Some(d) = out.d.as_mut() {
-                viscous_path_coefficient(robot, out.mid_dq.at(k), d.at_mut(k));
-            }
+            out.evaluate_midpoint(robot, path, k)?;
         }
         Ok(out)
+    }
+
+    /// Evaluates `q, q', q''` at grid point k (`s[k]` set).
+    pub(crate) fn evaluate_point(&mut self, path: &dyn JointPath, k: usize) -> Result<()> {
+        path.eval(
+            self.s[k],
+            self.q.at_mut(k),
+            self.dq.at_mut(k),
+            self.ddq.at_mut(k),
+        )
+    }
+
+    /// Evaluates the path and the model at midpoint k (`s_mid[k]` set): `q, q', q''` and the
+    /// path coefficients `m, c, g` (and `d` with viscous friction) there.
+    pub(crate) fn evaluate_midpoint(
+        &mut self,
+        robot: &dyn Robot,
+        path: &dyn JointPath,
+        k: usize,
+    ) -> Result<()> {
+        path.eval(
+            self.s_mid[k],
+            self.mid_q.at_mut(k),
+            self.mid_dq.at_mut(k),
+            self.mid_ddq.at_mut(k),
+        )?;
+        robot.path_coefficients(
+            self.mid_q.at(k),
+            self.mid_dq.at(k),
+            self.mid_ddq.at(k),
+            &mut PathCoefficients {
+                m: self.m.at_mut(k),
+                c: self.c.at_mut(k),
+                g: self.g.at_mut(k),
+            },
+        );
+        if let Some(d) = self.d.as_mut() {
+            viscous_path_coefficient(robot, self.mid_dq.at(k), d.at_mut(k));
+        }
+        Ok(())
     }
 
     /// Number of intervals N.

@@ -17,7 +17,6 @@
 mod acceleration;
 mod power;
 mod tool_acceleration;
-mod tool_angular_speed;
 mod tool_speed;
 mod torque;
 mod torque_speed;
@@ -30,8 +29,7 @@ use std::sync::Arc;
 pub use acceleration::JointAcceleration;
 pub use power::Power;
 pub use tool_acceleration::ToolAcceleration;
-pub use tool_angular_speed::ToolAngularSpeed;
-pub use tool_speed::ToolSpeed;
+pub use tool_speed::{ToolRate, ToolSpeed};
 pub use torque::JointTorque;
 pub use torque_speed::TorqueSpeed;
 pub use velocity::JointVelocity;
@@ -289,7 +287,7 @@ impl LimitSet {
             self.push(Arc::new(ToolSpeed::new(robot.clone(), v)));
         }
         if let Some(w) = tool.angular_speed {
-            self.push(Arc::new(ToolAngularSpeed::new(robot.clone(), w)));
+            self.push(Arc::new(ToolSpeed::angular(robot.clone(), w)));
         }
         if let Some(a) = tool.acceleration {
             self.push(Arc::new(ToolAcceleration::new(robot.clone(), a)));

@@ -282,12 +282,7 @@ pub fn resample(
             out.dq.at_mut(k).copy_from_slice(old.dq.at(j));
             out.ddq.at_mut(k).copy_from_slice(old.ddq.at(j));
         } else {
-            path.eval(
-                points[k],
-                out.q.at_mut(k),
-                out.dq.at_mut(k),
-                out.ddq.at_mut(k),
-            )?;
+            out.evaluate_point(path, k)?;
         }
         if k + 1 == np {
             break;
@@ -309,25 +304,7 @@ pub fn resample(
             }
             continue;
         }
-        path.eval(
-            out.s_mid[k],
-            out.mid_q.at_mut(k),
-            out.mid_dq.at_mut(k),
-            out.mid_ddq.at_mut(k),
-        )?;
-        robot.path_coefficients(
-            out.mid_q.at(k),
-            out.mid_dq.at(k),
-            out.mid_ddq.at(k),
-            &mut PathCoefficients {
-                m: out.m.at_mut(k),
-                c: out.c.at_mut(k),
-                g: out.g.at_mut(k),
-            },
-        );
-        if let Some(d) = out.d.as_mut() {
-            crate::robot::viscous_path_coefficient(robot, out.mid_dq.at(k), d.at_mut(k));
-        }
+        out.evaluate_midpoint(robot, path, k)?;
     }
     Ok(out)
 }
