@@ -129,7 +129,9 @@ def test_seed_problem_solves_with_limits_held_on_the_samples():
     assert sol.objective == pytest.approx(sol.duration)
     assert sol.status in ("optimal", "almost_optimal")
     assert sol.solver == "reachability"
-    n = problem.grid_points
+    # the guaranteed mode refines the 1001-point initial grid
+    n = sol.summary["grid_points"]
+    assert n >= problem.grid_points and sol.summary["guarantee"]["initial_grid_points"] == 1001
     assert sol.s.shape == (n,) and sol.sd.shape == (n,) and sol.b.shape == (n,)
     assert sol.sdd.shape == (n - 1,) and sol.t.shape == (n,)
     assert sol.t[-1] == pytest.approx(sol.duration, rel=1e-12)
@@ -196,7 +198,7 @@ def test_problem_keywords_all_take_effect():
     assert model_limits.solve().duration == plain.duration
     scaled = seed_problem(energy=0.5, torque_scale=[16, 8, 2, 30], guarantee=False).solve()
     assert scaled.objective != energy.objective
-    loose = seed_problem(tolerance=0.05, max_rounds=1).solve()
+    loose = seed_problem(tolerance=0.05, max_rounds=3).solve()
     assert loose.summary["guarantee"]["tolerance"] == 0.05
     assert seed_problem(rate_hz=250.0).solve().summary["rate_hz"] == 250.0
 

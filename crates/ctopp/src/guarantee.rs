@@ -21,7 +21,7 @@
 //! Contract: a [`DiscreteProblem`], a [`Solver`] and [`LimitGuarantee`] settings in; the
 //! [`Solution`] (carrying its [`GuaranteeReport`]) and its trajectory at the guarantee's rate out.
 
-use std::collections::HashMap;
+use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -307,7 +307,7 @@ type RowKey = (u64, End, usize, usize);
 /// The exact rows: per grid point (as bits) and side, the `(source, component)` pairs.
 #[derive(Debug, Default)]
 struct ExactRows {
-    by_point: HashMap<(u64, End), Vec<(usize, usize)>>,
+    by_point: BTreeMap<(u64, End), Vec<(usize, usize)>>,
     count: usize,
 }
 
@@ -722,7 +722,7 @@ impl<'a> Run<'a> {
     /// New points of a split interval get, on both sides, the rows its end points have (the
     /// limits that bind at its ends bind inside it too), so that splitting needs no extra round.
     fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
-        let mut kinds: HashMap<u64, Vec<(usize, usize)>> = HashMap::new();
+        let mut kinds: BTreeMap<u64, Vec<(usize, usize)>> = BTreeMap::new();
         for (&(bits, _), pairs) in &self.exact.by_point {
             kinds.entry(bits).or_default().extend(pairs);
         }
