@@ -1,26 +1,10 @@
 //! Cartesian paths on URDF arms through the `ctopp` binary: the examples as they are, and the
 //! problem-file errors of the new keys.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-fn examples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
-
-fn ctopp(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ctopp"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::*;
 
 /// Runs `ctopp solve` on an example as it is (plus `extra` flags); returns the summary and the
 /// tool.csv text.
@@ -112,17 +96,6 @@ fn cartesian_examples_run_and_write_the_tool_motion() {
             "{name}"
         );
     }
-}
-
-fn solve_text(problem: &str) -> Output {
-    let dir = tempfile::tempdir().unwrap();
-    let urdf = examples().join("urdf");
-    let text = problem.replace("URDF_DIR", urdf.to_str().unwrap());
-    std::fs::write(dir.path().join("p.toml"), text).unwrap();
-    ctopp(
-        &["solve", "p.toml", "--out", "out", "--no-plots"],
-        dir.path(),
-    )
 }
 
 #[test]

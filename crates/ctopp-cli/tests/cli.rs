@@ -1,21 +1,12 @@
 //! The `ctopp` binary end to end: the demo's files, the example file, and bad input.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::Value;
 
-fn ctopp(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ctopp"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+mod common;
+use common::*;
 
 fn summary(dir: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -380,14 +371,10 @@ fn guaranteed_mode_is_the_default_and_plain_turns_it_off() {
 
 // ---- URDF robots and joint-space paths ----
 
-fn repo_examples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
-
 /// Runs `ctopp solve` on a file of `examples/` and returns its summary.
 fn solve_example(name: &str, extra: &[&str]) -> Value {
     let dir = tempfile::tempdir().unwrap();
-    let file = repo_examples().join(name);
+    let file = examples().join(name);
     let out = dir.path().join("out");
     let mut args = vec![
         "solve",
@@ -428,18 +415,6 @@ fn panda_waypoints_example_solves_end_to_end() {
     assert!(s["guarantee"]["satisfied"].as_bool().unwrap());
     let t = s["duration"].as_f64().unwrap();
     assert!(t > 1.0 && t < 3.0, "{t}");
-}
-
-/// Writes `problem` (with `urdf` pointing at the repo's example URDFs) and solves it.
-fn solve_text(problem: &str) -> Output {
-    let dir = tempfile::tempdir().unwrap();
-    let urdf = repo_examples().join("urdf");
-    let text = problem.replace("URDF_DIR", urdf.to_str().unwrap());
-    std::fs::write(dir.path().join("p.toml"), text).unwrap();
-    ctopp(
-        &["solve", "p.toml", "--out", "out", "--no-plots"],
-        dir.path(),
-    )
 }
 
 #[test]

@@ -1,22 +1,10 @@
 //! Viscous friction through the CLI: `[robot] viscous`, URDF damping, the `scp` block of
 //! `summary.json`, and `ctopp verify` simulating with friction.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
 use serde_json::Value;
 
-fn ctopp(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ctopp"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("the binary runs")
-}
-
-fn examples() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples")
-}
+mod common;
+use common::*;
 
 /// Runs `args` + `--out out --no-plots` in a fresh folder; the summary, or the failed run.
 fn run(args: &[&str], files: &[(&str, String)]) -> Result<Value, String> {
