@@ -2,7 +2,8 @@
 //!
 //! For each grid size it times, as medians over repeated runs: path evaluation
 //! ([`PathSamples::evaluate`]), constraint build ([`Constraints::build`]), the reachability solve,
-//! and the SOCP with the time-only and the time + energy (γ₁ = 0.1) objectives. It also reports
+//! the time + energy SOCP (γ₁ = 1) by ctopp's interior point and by Clarabel, side by side, and the
+//! time + torque-variation SOCP (γ₂ = 0.01) by the interior point. It also reports
 //! the process's peak resident memory (`VmHWM`, Linux only) and, over all sizes, the growth
 //! exponent `p` of each stage's median in `time ∝ N^p` (least squares in log–log).
 
@@ -10,25 +11,35 @@ use std::io::Write;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context, Result};
-use ctopp::solve::{reach, Socp, Solver, SolverChoice, SolverSettings};
+use ctopp::solve::{reach, Ipm, Socp, Solver, SolverChoice, SolverSettings};
 use ctopp::{Constraints, Objective, PathSamples, Problem};
 
 /// Above this many grid points the SOCP stages are skipped (they take seconds each).
 pub const SOCP_MAX_POINTS: usize = 20_001;
 
+/// Above this many grid points Clarabel is skipped (the interior point still runs).
+pub const CLARABEL_MAX_POINTS: usize = 10_001;
+
 /// The SOCP stages run at most this many times per size.
 pub const SOCP_MAX_REPEATS: usize = 5;
 
-/// Energy weight γ₁ of the time + energy stage.
-pub const ENERGY_WEIGHT: f64 = 0.1;
+/// Energy weight γ₁ of the time + energy stages.
+pub const ENERGY_WEIGHT: f64 = 1.0;
+
+/// Torque-variation weight γ₂ of the time + variation stage.
+pub const VARIATION_WEIGHT: f64 = 0.01;
+
+/// Number of timed stages.
+pub const STAGE_COUNT: usize = 6;
 
 /// Stage names, in table order.
-pub const STAGES: [&str; 5] = [
+pub const STAGES: [&str; STAGE_COUNT] = [
     "path eval",
     "build",
     "reachability",
-    "socp time",
-    "socp time+energy",
+    "ipm time+energy",
+    "clarabel time+energy",
+    "ipm time+variation",
 ];
 
 /// Medians of one grid size; `None` where a stage was skipped.
@@ -37,12 +48,14 @@ pub struct SizeResult {
     /// N + 1.
     pub points: usize,
     /// Median seconds per stage, in the order of [`STAGES`].
-    pub median_s: [Option<f64>; 5],
+    pub median_s: [Option<f64>; STAGE_COUNT],
     /// Peak resident memory of the process so far (KiB), where the OS reports it.
     pub peak_rss_kib: Option<u64>,
-    /// Durations found by reachability and by the SOCP (time only), for a sanity check.
+    /// Duration found by reachability.
     pub duration_reachability: f64,
-    pub duration_socp: Option<f64>,
+    /// Relative difference of the time + energy objectives of the interior point and
+    /// Clarabel (they solve the same program).
+    pub socp_agreement: Option<f64>,
 }
 
 /// What [`run`] measured.
@@ -51,7 +64,7 @@ pub struct BenchReport {
     pub repeats: usize,
     pub sizes: Vec<SizeResult>,
     /// Growth exponent per stage (`None` with fewer than two measured sizes).
-    pub exponents: [Option<f64>; 5],
+    pub exponents: [Option<f64>; STAGE_COUNT],
 }
 
 /// Times the pipeline on the demo problem at each of `sizes` (grid points N + 1, each ≥ 2),
@@ -82,27 +95,33 @@ pub fn run(sizes: &[usize], repeats: usize, out: &mut dyn Write) -> Result<Bench
 }
 
 fn header() -> String {
-    format!(
-        "{:>8} {:>12} {:>12} {:>13} {:>12} {:>17} {:>12}",
-        "N+1", "path eval", "build", "reachability", "socp time", "socp time+energy", "peak RSS"
+    let mut line = format!("{:>8}", "N+1");
+    for stage in STAGES {
+        line += &format!(" {stage:>w$}", w = stage.len().max(10));
+    }
+    line + &format!(
+        " {:>15} {:>10} {:>12}",
+        "clarabel/ipm", "agreement", "peak RSS"
     )
 }
 
 fn table_row(r: &SizeResult) -> String {
     let cell = |v: Option<f64>| v.map_or("—".to_string(), format_seconds);
-    format!(
-        "{:>8} {:>12} {:>12} {:>13} {:>12} {:>17} {:>12}",
-        r.points,
-        cell(r.median_s[0]),
-        cell(r.median_s[1]),
-        cell(r.median_s[2]),
-        cell(r.median_s[3]),
-        cell(r.median_s[4]),
-        r.peak_rss_kib.map_or("—".to_string(), |k| format!(
-            "{:.1} MiB",
-            k as f64 / 1024.0
-        ))
-    )
+    let mut line = format!("{:>8}", r.points);
+    for (stage, v) in STAGES.iter().zip(&r.median_s) {
+        line += &format!(" {:>w$}", cell(*v), w = stage.len().max(10));
+    }
+    let ratio = match (r.median_s[3], r.median_s[4]) {
+        (Some(ipm), Some(clarabel)) if ipm > 0.0 => format!("{:.1}×", clarabel / ipm),
+        _ => "—".to_string(),
+    };
+    let agreement = r
+        .socp_agreement
+        .map_or("—".to_string(), |a| format!("{a:.1e}"));
+    let rss = r.peak_rss_kib.map_or("—".to_string(), |k| {
+        format!("{:.1} MiB", k as f64 / 1024.0)
+    });
+    line + &format!(" {ratio:>15} {agreement:>10} {rss:>12}")
 }
 
 fn pairs(values: &[String]) -> String {
@@ -134,8 +153,9 @@ fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
         Constraints::build(&samples, &limits, &problem.boundary, None)
     })?;
     let (reach_time, (profile, _)) = timed(repeats, || reach::solve(&cons))?;
-    let mut median_s = [Some(path_eval), Some(build), Some(reach_time), None, None];
-    let mut duration_socp = None;
+    let mut median_s = [None; STAGE_COUNT];
+    median_s[..3].copy_from_slice(&[Some(path_eval), Some(build), Some(reach_time)]);
+    let mut socp_agreement = None;
     if points <= SOCP_MAX_POINTS {
         let settings = SolverSettings {
             solver: SolverChoice::Socp,
@@ -145,17 +165,39 @@ fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
             energy: ENERGY_WEIGHT,
             ..Objective::default()
         };
+        let variation = Objective {
+            torque_variation: VARIATION_WEIGHT,
+            ..Objective::default()
+        };
         let discrete = problem.discretize()?;
-        let socp = Socp::new(settings);
-        for (slot, objective) in [(3, Objective::time_only()), (4, energy)] {
-            let with_objective = discrete.with_objective(objective)?;
-            let (t, (p, _)) = timed(repeats.min(SOCP_MAX_REPEATS), || {
-                socp.solve(&with_objective, None)
-            })?;
-            median_s[slot] = Some(t);
-            if slot == 3 {
-                duration_socp = Some(p.duration()?);
+        let (ipm, clarabel) = (Ipm::new(settings.clone()), Socp::new(settings));
+        let with_energy = discrete.with_objective(energy)?;
+        let with_variation = discrete.with_objective(variation)?;
+        let stages: [(usize, &dyn Solver, &ctopp::DiscreteProblem); 3] = [
+            (3, &ipm, &with_energy),
+            (4, &clarabel, &with_energy),
+            (5, &ipm, &with_variation),
+        ];
+        let mut objectives = [None; STAGE_COUNT];
+        for (slot, solver, discrete) in stages {
+            if slot == 4 && points > CLARABEL_MAX_POINTS {
+                continue;
             }
+            let timing = timed(repeats.min(SOCP_MAX_REPEATS), || {
+                solver.solve(discrete, None)
+            });
+            match timing {
+                Ok((t, (_, report))) => {
+                    median_s[slot] = Some(t);
+                    objectives[slot] = report.certificate.map(|c| c.primal_objective);
+                }
+                // the reference may fail where ctopp's solver does not (Clarabel on tiny grids)
+                Err(e) if slot == 4 => eprintln!("bench: Clarabel at {points} points: {e:#}"),
+                Err(e) => return Err(e),
+            }
+        }
+        if let (Some(ours), Some(theirs)) = (objectives[3], objectives[4]) {
+            socp_agreement = Some((ours - theirs).abs() / theirs.abs().max(f64::MIN_POSITIVE));
         }
     }
     Ok(SizeResult {
@@ -163,7 +205,7 @@ fn measure(points: usize, repeats: usize) -> Result<SizeResult> {
         median_s,
         peak_rss_kib: peak_rss_kib(),
         duration_reachability: profile.duration()?,
-        duration_socp,
+        socp_agreement,
     })
 }
 
@@ -283,10 +325,17 @@ mod tests {
             .iter()
             .map(|&points| SizeResult {
                 points,
-                median_s: [Some(((points - 1) as f64).powi(2)), None, None, None, None],
+                median_s: [
+                    Some(((points - 1) as f64).powi(2)),
+                    None,
+                    None,
+                    None,
+                    None,
+                    None,
+                ],
                 peak_rss_kib: None,
                 duration_reachability: 1.0,
-                duration_socp: None,
+                socp_agreement: None,
             })
             .collect();
         let p = growth_exponent(&results, 0).unwrap();
@@ -297,11 +346,13 @@ mod tests {
     #[test]
     fn run_prints_a_row_per_size() {
         let mut out = Vec::new();
-        let report = run(&[11, 21], 1, &mut out).unwrap();
+        let report = run(&[11, 101], 1, &mut out).unwrap();
         let text = String::from_utf8(out).unwrap();
         assert_eq!(report.sizes.len(), 2);
         assert_eq!(text.lines().count(), 4);
-        assert!(report.sizes[1].duration_socp.is_some());
+        // both SOCP solvers ran on the same program and found the same optimum
+        let agreement = report.sizes[1].socp_agreement.unwrap();
+        assert!(agreement < 1e-6, "ipm vs clarabel: {agreement:e}");
         assert!(run(&[], 1, &mut Vec::new()).is_err());
     }
 }

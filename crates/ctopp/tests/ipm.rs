@@ -275,5 +275,82 @@ proptest! {
             c.primal_objective >= lo - tol && c.primal_objective <= hi + tol
         };
         prop_assert!(intervals.iter().any(near), "ipm {:?} vs clarabel {:?}", c, intervals);
+        // where the path form (no torque variation) certifies, it is the same optimum
+        if let Some(path) = ipm::solve_path_form(&program, &IpmSettings::default()) {
+            let pc = path.certificate;
+            let rel = (pc.primal_objective - c.primal_objective).abs() / c.primal_objective.abs();
+            prop_assert!(rel <= 1e-7, "path {:?} vs conic {:?}", pc, c);
+        }
     }
+}
+
+/// The path-form interior point (over the speeds alone) certifies the same optimum as the
+/// conic one, on the conic program's own certificate.
+fn path_form_agrees(problem: &Problem, tol: f64) {
+    let (program, cons) = program_of(problem);
+    let path = ipm::solve_path_form(&program, &verbose()).expect("path form certifies");
+    let conic = ipm::solve_program(&program, &verbose()).unwrap();
+    let theirs = program.certificate(&conic.x, &conic.s, &conic.z);
+    let ours = path.certificate;
+    let rel = (ours.primal_objective - theirs.primal_objective).abs() / theirs.primal_objective;
+    println!(
+        "N+1 = {}: path {} its {ours:?}; conic {} its, rel {rel:.2e}",
+        cons.intervals() + 1,
+        path.iterations,
+        conic.iterations
+    );
+    assert!(ours.relative_gap <= 1e-8, "{ours:?}");
+    assert!(
+        ours.primal_residual <= 1e-8 && ours.dual_residual <= 1e-8,
+        "{ours:?}"
+    );
+    assert!(rel <= tol, "path {ours:?} vs conic {theirs:?}");
+}
+
+#[test]
+fn path_form_agrees_with_the_conic_interior_point() {
+    for points in [11, 101, 1001] {
+        for energy in [0.0, 1.0] {
+            path_form_agrees(&demo(points, energy, 0.0), 1e-7);
+        }
+    }
+}
+
+/// The path form is a fast path: on random feasible problems without torque variation it
+/// certifies nearly always (the rest goes to the conic interior point), and every answer it
+/// certifies is the conic interior point's optimum.
+#[test]
+fn path_form_certifies_random_problems_and_agrees() {
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::deterministic();
+    let (mut solved, mut certified) = (0, 0);
+    for _ in 0..120 {
+        let mut case = cases().new_tree(&mut runner).unwrap().current();
+        case.variation = 0.0;
+        let (program, _) = program_of(&random_problem(&case, 101));
+        let conic = ipm::solve_program(&program, &IpmSettings::default()).unwrap();
+        if conic.status != IpmStatus::Solved {
+            continue;
+        }
+        solved += 1;
+        let Some(path) = ipm::solve_path_form(&program, &IpmSettings::default()) else {
+            continue;
+        };
+        certified += 1;
+        let c = program.certificate(&conic.x, &conic.s, &conic.z);
+        let pc = path.certificate;
+        let rel = (pc.primal_objective - c.primal_objective).abs() / c.primal_objective.abs();
+        assert!(rel <= 1e-7, "{case:?}: path {pc:?} vs conic {c:?}");
+        assert!(
+            pc.relative_gap <= 1e-8 && pc.dual_residual <= 1e-8,
+            "{pc:?}"
+        );
+    }
+    println!("path form certified {certified} of {solved}");
+    assert!(solved >= 100, "only {solved} feasible cases");
+    assert!(
+        certified * 10 >= solved * 9,
+        "path form certified {certified} of {solved}"
+    );
 }

@@ -48,6 +48,45 @@ pub struct ConicProgram {
     b_end: f64,
     /// Whether Clarabel should equilibrate (the torque-variation rows are not pre-scaled).
     equilibrate: bool,
+    /// The program in path form, for the path-space interior point (`None` with torque
+    /// variation or cone rows of the limits).
+    pub(crate) path_form: Option<PathForm>,
+}
+
+/// The program with its cones eliminated: `min f(β)` over the interior `β` subject to the
+/// first `nonneg` rows of the program, where (formulation §2) the cones are tight at the
+/// optimum, `γ_k = √β_k`, `ε_k = (√σ_k γ_k + √σ_{k+1} γ_{k+1})/ē_k`, `ν_k = (1 + γ₁‖τ̃_k‖²)/ε_k`,
+/// so `f(β) = Σ_k 2Δs_k (1 + γ₁‖τ̃_k‖²)/(√(σ_k β_k) + √(σ_{k+1} β_{k+1}))` with `β ≡ 1` at the
+/// fixed ends.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PathForm {
+    /// Intervals N (β has N − 1 entries, `x[k − 1] = β_k`).
+    pub(crate) intervals: usize,
+    /// Rows of the nonnegative block (the program's first rows), in `β` only.
+    pub(crate) nonneg: usize,
+    /// `2Δs_k` per interval.
+    pub(crate) two_ds: Vec<f64>,
+    /// `√σ_k` per grid point (`σ_0 = b_start`, `σ_N = b_end`).
+    pub(crate) root: Vec<f64>,
+    /// `ē_k` per interval.
+    pub(crate) e_ref: Vec<f64>,
+    /// γ₁.
+    pub(crate) energy: f64,
+    /// Joints.
+    pub(crate) dof: usize,
+    /// Scaled midpoint torque `τ̃_ik = p β_k + q β_{k+1} + r` per interval and joint (row-major
+    /// by interval), with the ends' terms in `r`.
+    pub(crate) torque: Vec<[f64; 3]>,
+}
+
+impl PathForm {
+    /// Index of `γ_k` and `ν_k` in the program's `x`.
+    pub(crate) fn gamma(&self, k: usize) -> usize {
+        self.intervals - 1 + k - 1
+    }
+    pub(crate) fn nu(&self, k: usize) -> usize {
+        2 * (self.intervals - 1) + k
+    }
 }
 
 impl ConicProgram {
@@ -75,15 +114,47 @@ impl ConicProgram {
         }
     }
 
-    /// The constraint matrix in compressed-column form.
+    /// The constraint matrix in compressed-column form. The triplets are pushed row by row,
+    /// so a counting sort by column keeps the rows sorted within each column (linear, no
+    /// comparison sort); an entry repeated in a row is summed.
     pub fn matrix(&self) -> CscMatrix<f64> {
-        CscMatrix::new_from_triplets(
-            self.b.len(),
-            self.n_vars,
-            self.rows_i.clone(),
-            self.rows_j.clone(),
-            self.rows_v.clone(),
-        )
+        let n = self.n_vars;
+        let mut colptr = vec![0usize; n + 1];
+        for &j in &self.rows_j {
+            colptr[j + 1] += 1;
+        }
+        for j in 0..n {
+            colptr[j + 1] += colptr[j];
+        }
+        let mut next = colptr.clone();
+        let mut rowval = vec![0usize; self.rows_i.len()];
+        let mut nzval = vec![0.0; self.rows_i.len()];
+        for ((&i, &j), &v) in self.rows_i.iter().zip(&self.rows_j).zip(&self.rows_v) {
+            rowval[next[j]] = i;
+            nzval[next[j]] = v;
+            next[j] += 1;
+        }
+        // merge repeats (adjacent, rows being sorted) in place
+        let mut write = 0;
+        let mut start = 0;
+        for j in 0..n {
+            let end = colptr[j + 1];
+            colptr[j] = write;
+            for p in start..end {
+                if write > colptr[j] && rowval[write - 1] == rowval[p] {
+                    nzval[write - 1] += nzval[p];
+                } else {
+                    rowval[write] = rowval[p];
+                    nzval[write] = nzval[p];
+                    write += 1;
+                }
+            }
+            start = end;
+        }
+        colptr[n] = write;
+        rowval.truncate(write);
+        nzval.truncate(write);
+        CscMatrix::new(self.b.len(), n, colptr, rowval, nzval)
     }
 
     /// `b_k = ṡ²` (squared path speed) at every grid point, from a solution `x`.
@@ -380,6 +451,33 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
         let dim = p.b.len() - start;
         p.push_cone(SupportedConeT::SecondOrderConeT(dim), start);
     }
+    if !lay.variation && (0..n).all(|k| cons.interval_cones(k).is_empty()) {
+        let mut torques = Vec::with_capacity(n * dof);
+        for k in 0..n {
+            for i in 0..dof {
+                let e = torque(k, i);
+                let mut t = [0.0, 0.0, e.constant];
+                for &(j, v) in e.terms() {
+                    // β_k is x[k − 1], β_{k+1} is x[k]
+                    t[if j + 1 == k { 0 } else { 1 }] += v;
+                }
+                torques.push(t);
+            }
+        }
+        p.path_form = Some(PathForm {
+            intervals: n,
+            nonneg: match p.cones.first() {
+                Some(SupportedConeT::NonnegativeConeT(d)) => *d,
+                _ => 0,
+            },
+            two_ds: cons.ds().iter().map(|d| 2.0 * d).collect(),
+            root,
+            e_ref,
+            energy: if energy { objective.energy } else { 0.0 },
+            dof,
+            torque: torques,
+        });
+    }
     p.speed_scale = sigma;
     p
 }
@@ -503,5 +601,34 @@ fn termination(status: SolverStatus) -> Termination {
         SolverStatus::NumericalError => Termination::NumericalError,
         SolverStatus::InsufficientProgress => Termination::InsufficientProgress,
         _ => Termination::Unsolved,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn matrix_equals_clarabels_triplet_assembly_with_repeats_and_empty_columns() {
+        let mut p = ConicProgram {
+            n_vars: 5,
+            ..Default::default()
+        };
+        p.push(&[(3, 1.0), (0, 2.0), (3, 0.5)], 1.0);
+        p.push(&[], 2.0);
+        p.push(&[(1, -1.0), (3, 4.0), (0, 0.0)], 0.0);
+        p.push(&[(3, 1.5), (1, 2.5)], 0.0);
+        let a = p.matrix();
+        let reference = CscMatrix::new_from_triplets(
+            p.b.len(),
+            p.n_vars,
+            p.rows_i.clone(),
+            p.rows_j.clone(),
+            p.rows_v.clone(),
+        );
+        assert_eq!(a.colptr, reference.colptr);
+        assert_eq!(a.rowval, reference.rowval);
+        assert_eq!(a.nzval, reference.nzval);
+        assert_eq!(a.colptr, vec![0, 1, 3, 3, 6, 6]);
     }
 }

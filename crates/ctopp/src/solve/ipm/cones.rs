@@ -106,6 +106,7 @@ impl Cones {
     }
 
     /// `out = W⁻² v` on the second-order block at `start` (`v`, `out` of its length).
+    #[inline(always)]
     pub(crate) fn soc_h(&self, start: usize, v: &[f64], out: &mut [f64]) {
         // η⁻² (2 u (uᵀv) − J v), u = J w̄
         let w = &self.w[start..start + v.len()];
@@ -118,6 +119,7 @@ impl Cones {
     }
 
     /// `out = W² v` on the second-order block at `start`.
+    #[inline(always)]
     pub(crate) fn soc_w2(&self, start: usize, v: &[f64], out: &mut [f64]) {
         // η² (2 w̄ (w̄ᵀv) − J v)
         let w = &self.w[start..start + v.len()];
@@ -492,17 +494,20 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     sum
 }
 
+#[inline]
 fn norm(a: &[f64]) -> f64 {
     dot(a, a).sqrt()
 }
 
 /// `v₀² − ‖v₁‖²`, computed as `(v₀ − ‖v₁‖)(v₀ + ‖v₁‖)` against cancellation.
+#[inline]
 fn soc_det(v: &[f64]) -> f64 {
     let n = norm(&v[1..]);
     (v[0] - n) * (v[0] + n)
 }
 
 /// NT scaling point `w̄` and `η` of an interior pair of one second-order cone.
+#[inline]
 fn soc_scaling(s: &[f64], z: &[f64], w: &mut [f64], eta: &mut f64) -> bool {
     let (ds, dz) = (soc_det(s), soc_det(z));
     if !(ds > 0.0 && dz > 0.0 && s[0] > 0.0 && z[0] > 0.0) {
@@ -521,6 +526,7 @@ fn soc_scaling(s: &[f64], z: &[f64], w: &mut [f64], eta: &mut f64) -> bool {
 }
 
 /// `out = W v` with `W = η [a qᵀ; q I + q qᵀ/(1 + a)]`, `w̄ = (a, q)`.
+#[inline]
 fn soc_apply_w(w: &[f64], eta: f64, v: &[f64], out: &mut [f64]) {
     let a = w[0];
     let qv = dot(&w[1..], &v[1..]);
@@ -558,6 +564,7 @@ fn soc_winv_in_place(w: &[f64], eta: f64, x: &mut [f64]) {
 }
 
 /// Largest `α ≥ 0` (∞ when unbounded) with `v + α d` in the second-order cone, `v` interior.
+#[inline]
 fn soc_max_step(v: &[f64], d: &[f64]) -> f64 {
     // (v₀ + α d₀)² − ‖v₁ + α d₁‖² = a α² + 2 b α + c
     let a = d[0] * d[0] - dot(&d[1..], &d[1..]);

@@ -422,22 +422,24 @@ struct Work {
 }
 
 /// `Σ_j A_rj x_j` for row `r`.
-#[inline]
+#[inline(always)]
 fn row_dot(rows: &Csr, r: usize, x: &[f64]) -> f64 {
+    let range = rows.rowptr[r]..rows.rowptr[r + 1];
+    let (cols, vals) = (&rows.colval[range.clone()], &rows.nzval[range]);
     let mut sum = 0.0;
-    for p in rows.rowptr[r]..rows.rowptr[r + 1] {
-        sum += rows.nzval[p] * x[rows.colval[p]];
+    for (&j, &v) in cols.iter().zip(vals) {
+        sum += v * x[j];
     }
     sum
 }
 
 /// `out += t A_r·` for row `r`.
-#[inline]
+#[inline(always)]
 fn row_scatter(rows: &Csr, r: usize, t: f64, out: &mut [f64]) {
-    if t != 0.0 {
-        for p in rows.rowptr[r]..rows.rowptr[r + 1] {
-            out[rows.colval[p]] += rows.nzval[p] * t;
-        }
+    let range = rows.rowptr[r]..rows.rowptr[r + 1];
+    let (cols, vals) = (&rows.colval[range.clone()], &rows.nzval[range]);
+    for (&j, &v) in cols.iter().zip(vals) {
+        out[j] += v * t;
     }
 }
 

@@ -12,10 +12,12 @@
 
 mod cones;
 mod kkt;
+mod path;
 
 use std::time::Instant;
 
 pub use kkt::FactorStats;
+pub use path::PathSolution;
 
 use self::cones::{dot, Cones};
 use self::kkt::{inf_norm, mul_a, mul_at, Normal};
@@ -37,6 +39,11 @@ const REDUCED_FEASIBILITY: f64 = 1e-4;
 const GAP_FLOOR: f64 = 1e-6;
 /// A step shorter than this means no progress.
 const MIN_STEP: f64 = 1e-10;
+/// The Newton solves are iteratively refined once the relative gap is below this, or after a
+/// step shorter than [`SHORT_STEP`]: early iterations need no more accuracy than the
+/// factorization gives, and refinement costs two passes over `A` per step.
+const REFINE_BELOW_GAP: f64 = 1e-5;
+const SHORT_STEP: f64 = 0.3;
 
 /// Settings of the interior point.
 #[derive(Debug, Clone, PartialEq)]
@@ -185,6 +192,7 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
     let mut iterations = 0;
     // the best iterate within the reduced tolerances, for a stop without full accuracy
     let mut best: Option<(Quality, Iterate)> = None;
+    let mut last_step = 1.0;
     for iter in 0..=settings.max_iterations {
         iterations = iter;
         let r = residuals(&kkt, &it, q, b);
@@ -221,17 +229,19 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
             status = IpmStatus::NumericalError;
             break;
         }
+        let refine = quality.gap < REFINE_BELOW_GAP || last_step < SHORT_STEP;
         let alpha = step(
             &mut kkt,
             &cones,
             &it,
             &r,
-            q,
-            b,
+            (q, b),
+            refine,
             &mut d,
             &mut constant,
             &mut work,
         );
+        last_step = alpha;
         if alpha.is_nan() || alpha < MIN_STEP {
             status = IpmStatus::NumericalError;
             break;
@@ -397,17 +407,24 @@ fn step(
     cones: &Cones,
     it: &Iterate,
     r: &Residuals,
-    q: &[f64],
-    b: &[f64],
+    (q, b): (&[f64], &[f64]),
+    refine: bool,
     d: &mut Direction,
     constant: &mut Direction,
     w: &mut Work,
 ) -> f64 {
     let mu = (dot(&it.s, &it.z) + it.tau * it.kappa) / (cones.degree as f64 + 1.0);
     // the embedding's constant column: K [x₂; z₂] = [−q; b]
-    // Refinement is checked on this solve; the two directions are refined only when this one
-    // needed it (late iterations, when W is ill-conditioned).
-    let accurate = kkt.solve(cones, &w.minus_q, b, &mut constant.x, &mut constant.z, true);
+    // With `refine`, refinement is checked on this solve; the two directions are refined only
+    // when this one needed it (late iterations, when W is ill-conditioned).
+    let accurate = kkt.solve(
+        cones,
+        &w.minus_q,
+        b,
+        &mut constant.x,
+        &mut constant.z,
+        refine,
+    );
     let denominator = dot(q, &constant.x) + dot(b, &constant.z) - it.kappa / it.tau;
     let mut ds = std::mem::take(&mut w.ds);
 
@@ -517,14 +534,45 @@ impl Iterate {
     }
 }
 
-/// Solves a built program with the interior point and reports as [`socp::solve_program`]
-/// does: the profile, ctopp's certificate, infeasibility as [`Error::InfeasibleUnlocated`].
+/// Solves a program that has a path form (time and energy objectives, nonnegative rows; see
+/// the `path` module) over the speeds alone, with a tridiagonal Newton matrix; `None` when it
+/// has no path form or the method does not end with a certified optimum (the conic
+/// [`solve_program`] is then the way).
+pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option<PathSolution> {
+    program.path_form.as_ref()?;
+    let rows = kkt::Csr::from_csc(&program.matrix());
+    path::solve(
+        program,
+        &rows,
+        settings.tolerance,
+        settings.max_iterations,
+        settings.verbose,
+    )
+}
+
+/// Solves a built program with the interior point — over the speeds alone when it has a path
+/// form, otherwise (or when that does not certify) the conic one — and reports as
+/// [`socp::solve_program`] does: the profile, ctopp's certificate, infeasibility as
+/// [`Error::InfeasibleUnlocated`].
 pub fn solve_profile(
     program: &ConicProgram,
     cons: &Constraints,
     settings: &SolverSettings,
 ) -> Result<(Profile, SolverReport)> {
     let started = Instant::now();
+    if let Some(sol) = solve_path_form(program, &IpmSettings::from(settings)) {
+        let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
+        return Ok((
+            profile,
+            SolverReport {
+                solver: "socp",
+                status: SolveStatus::Optimal,
+                iterations: sol.iterations,
+                certificate: Some(sol.certificate),
+                solve_time: started.elapsed(),
+            },
+        ));
+    }
     let sol = solve_program(program, &IpmSettings::from(settings))?;
     let solve_time = started.elapsed();
     let status = match sol.status {
