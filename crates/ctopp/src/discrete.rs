@@ -1,14 +1,24 @@
 //! The discretized problem: the problem, its path samples on the grid, its list of limits and
 //! the rows they give — everything a [`Solver`](crate::solve::Solver) reads.
 
+use std::fmt;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{Constraints, LimitSet};
+use crate::constraints::{Constraints, LimitSet, Row};
 use crate::error::Result;
 use crate::problem::{Objective, Problem};
 use crate::profile::Profile;
 use crate::samples::PathSamples;
+
+/// Rows a problem carries beyond those of its limits (the refinement's exact end-point rows),
+/// rebuilt about each reference when the problem is re-linearized
+/// ([`DiscreteProblem::relinearized`]), since those of kinds with `√b` terms depend on it.
+pub trait ExtraRows: fmt::Debug + Send + Sync {
+    /// The rows as `(interval, row)` pairs (each row's `source` set), linearized about
+    /// `reference` (`b` at the grid points) or, without one, as on the first build.
+    fn rows(&self, reference: Option<&[f64]>) -> Vec<(usize, Row)>;
+}
 
 /// A problem sampled on its grid, with the rows of its limits.
 ///
@@ -23,6 +33,8 @@ pub struct DiscreteProblem {
     build_time: Duration,
     /// Whether the rows were built about a reference profile (limits with `√b` terms).
     linearized: bool,
+    /// Rows beyond the limits' own, rebuilt on re-linearization.
+    extra: Option<Arc<dyn ExtraRows>>,
 }
 
 impl DiscreteProblem {
@@ -47,6 +59,7 @@ impl DiscreteProblem {
             constraints,
             build_time: started.elapsed(),
             linearized: false,
+            extra: None,
         })
     }
 
@@ -67,6 +80,7 @@ impl DiscreteProblem {
             constraints,
             build_time: started.elapsed(),
             linearized: false,
+            extra: None,
         })
     }
 
@@ -79,18 +93,33 @@ impl DiscreteProblem {
             constraints,
             build_time: self.build_time,
             linearized: self.linearized,
+            extra: self.extra.clone(),
+        }
+    }
+
+    /// These rows (as first built, not linearized) with `extra`'s rows added, which
+    /// [`DiscreteProblem::relinearized`] rebuilds about each reference.
+    pub fn with_extra_rows(&self, extra: Arc<dyn ExtraRows>) -> Self {
+        let constraints = self.constraints.with_rows(&extra.rows(None));
+        DiscreteProblem {
+            extra: Some(extra),
+            ..self.with_constraints(constraints)
         }
     }
 
     /// The rows rebuilt about `reference` (for kinds linearized about a profile, see
-    /// [`Constraint::rows`](crate::constraints::Constraint::rows)); samples are shared.
+    /// [`Constraint::rows`](crate::constraints::Constraint::rows)), with the extra rows
+    /// ([`DiscreteProblem::with_extra_rows`]) rebuilt too; samples are shared.
     pub fn relinearized(&self, reference: &Profile) -> Result<Self> {
-        let constraints = Constraints::build(
+        let mut constraints = Constraints::build(
             &self.samples,
             &self.limits,
             &self.problem.boundary,
             Some(reference.b()),
         )?;
+        if let Some(extra) = &self.extra {
+            constraints = constraints.with_rows(&extra.rows(Some(reference.b())));
+        }
         Ok(DiscreteProblem {
             linearized: true,
             ..self.with_constraints(constraints)

@@ -25,12 +25,12 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{Backoff, LimitSet, Row, State, Tightening};
+use crate::constraints::{Backoff, LimitSet, State, Tightening};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::problem::{Grid, Problem};
 use crate::profile::Profile;
-use crate::refine::{self, at_rest, End, EndPointRows, GridCoefficients, Marks, Motion};
+use crate::refine::{self, at_rest, End, GridCoefficients, Marks, Motion};
 use crate::samples::PathSamples;
 use crate::solution::Solution;
 use crate::solve::{Reachability, Solver};
@@ -533,41 +533,29 @@ impl<'a> Run<'a> {
         let discrete = if self.exact.is_empty() {
             plain
         } else {
-            let rows = self.exact_rows();
-            Arc::new(plain.with_constraints(plain.constraints().with_rows(&rows)))
+            Arc::new(plain.with_extra_rows(Arc::new(self.exact_rows(&plain))))
         };
         self.current = Some(discrete.clone());
         Ok(discrete)
     }
 
-    /// The end-point rows of `exact` on the current grid.
-    fn exact_rows(&self) -> Vec<(usize, Row)> {
-        let s = &self.samples.s;
-        let mut out = Vec::with_capacity(self.exact.len());
-        let mut scratch = EndPointRows::new(self.set(), self.samples.dof);
-        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
-        for (&(bits, end), wanted) in &self.exact.by_point {
-            let at = f64::from_bits(bits);
-            let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
-                continue;
-            };
-            let k = match end {
-                End::Start if p + 1 < s.len() => p,
-                End::Finish if p > 0 => p - 1,
-                _ => continue,
-            };
-            let (samples, coefficients) = (&self.samples, &self.coefficients);
-            scratch.build(
-                samples,
-                coefficients,
-                self.set(),
-                (k, end),
-                allowance,
-                wanted,
-                &mut out,
-            );
+    /// The end-point rows of `exact` on the current grid (of `plain`'s boundary speeds),
+    /// rebuilt about each reference for kinds with `√b` terms.
+    fn exact_rows(&self, plain: &DiscreteProblem) -> refine::ExactRowSource {
+        let cons = plain.constraints();
+        refine::ExactRowSource {
+            samples: self.samples.clone(),
+            coefficients: Arc::new(self.coefficients.clone()),
+            set: self.set().clone(),
+            points: self
+                .exact
+                .by_point
+                .iter()
+                .map(|(key, wanted)| (*key, wanted.clone()))
+                .collect(),
+            allowance: ROW_ALLOWANCE * self.guarantee.tolerance,
+            pinned: (cons.b_start(), cons.b_end()),
         }
-        out
     }
 
     /// The exact model on both sides of every grid point.

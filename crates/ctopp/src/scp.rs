@@ -34,6 +34,7 @@ use crate::constraints::{Row, State};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::profile::Profile;
+use crate::samples::PathSamples;
 use crate::solve::{Solver, SolverReport};
 
 /// One side of a limit with `√b` terms on one interval: `α a + β b̂ + e √b̂ + h / √b̂ ≤ r`
@@ -58,6 +59,47 @@ pub struct SqrtSide {
     pub power_speed: Option<f64>,
 }
 
+/// How the `√` argument of a [`SqrtSide`] enters its linear rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SqrtArgument {
+    /// No reference yet (the first build): the side without its `√b` terms.
+    Dropped,
+    /// Linearized about the reference's value (tangents and chords, exact there).
+    About(f64),
+    /// The argument is fixed (a grid point whose speed the boundary pins): its `√` terms are
+    /// constants and the side is exact.
+    Fixed(f64),
+}
+
+/// The model at one point of the path, from which the kinds with `√b` terms build their
+/// [`SqrtSide`]s: `τ = m a + c b + g + d √b` and `q̇ = q' √b` there.
+#[derive(Debug, Clone, Copy)]
+pub struct PointModel<'a> {
+    /// Path coefficient `m = M q'`.
+    pub m: &'a [f64],
+    /// Path coefficient `c`.
+    pub c: &'a [f64],
+    /// Path coefficient `g` (gravity, Coulomb friction).
+    pub g: &'a [f64],
+    /// Viscous coefficient `d = D q'`, if the robot has viscous friction.
+    pub d: Option<&'a [f64]>,
+    /// `q'`.
+    pub dq: &'a [f64],
+}
+
+impl<'a> PointModel<'a> {
+    /// The model at interval k's midpoint of `samples`.
+    pub fn midpoint(samples: &'a PathSamples, k: usize) -> Self {
+        PointModel {
+            m: samples.m.at(k),
+            c: samples.c.at(k),
+            g: samples.g.at(k),
+            d: samples.d.as_ref().map(|d| d.at(k)),
+            dq: samples.mid_dq.at(k),
+        }
+    }
+}
+
 /// Multiples of `b̂₀` where the convex side's interpolant of `√` has its nodes (with 0): dense
 /// next to `b̂₀`, so that its kink there is small, sparse further out.
 const NODES: [f64; 12] = [
@@ -72,6 +114,21 @@ pub fn reference_mid(reference: &[f64], k: usize) -> f64 {
     (0.5 * (reference[k] + reference[k + 1])).max(MIN_REFERENCE)
 }
 
+/// `b₀` at grid point p of a reference `b` at the grid points.
+pub fn reference_at(reference: &[f64], p: usize) -> f64 {
+    reference[p].max(MIN_REFERENCE)
+}
+
+/// `[lo, hi]` widened by the relative `allowance` as the refinement's end-point rows are
+/// ([`crate::refine::widened`]); unchanged (exactly) for 0.
+pub fn widened(lo: f64, hi: f64, allowance: f64) -> (f64, f64) {
+    if allowance == 0.0 {
+        (lo, hi)
+    } else {
+        crate::refine::widened(lo, hi, allowance)
+    }
+}
+
 impl SqrtSide {
     /// `α a + β b̂ + e √b̂ + h/√b̂ − r` at `(a, b̂)`: ≤ 0 where the side holds.
     pub fn excess(&self, a: f64, b_mid: f64) -> f64 {
@@ -84,14 +141,28 @@ impl SqrtSide {
         self.alpha * a + self.beta * b_mid + self.e * root + inverse - self.r
     }
 
-    /// The linear rows `α a + β' b̂ ≤ r'` that imply the side, exact at `b_ref` (module docs);
-    /// without a reference, the side with its `√b` terms dropped (none for a power side).
-    fn linearized(&self, b_ref: Option<f64>, out: &mut Vec<(f64, f64)>) {
-        let Some(b0) = b_ref else {
-            if self.h == 0.0 {
-                out.push((self.beta, self.r));
+    /// The linear rows `α a + β' x ≤ r'` that imply the side in its `√` argument `x`, exact at
+    /// the reference (module docs); without one, the side with its `√b` terms dropped (none
+    /// for a power side); for a fixed argument, the side with its `√` terms as constants.
+    fn linearized(&self, argument: SqrtArgument, out: &mut Vec<(f64, f64)>) {
+        let b0 = match argument {
+            SqrtArgument::Dropped => {
+                if self.h == 0.0 {
+                    out.push((self.beta, self.r));
+                }
+                return;
             }
-            return;
+            SqrtArgument::Fixed(x) => {
+                let root = x.max(0.0).sqrt();
+                match (self.h < 0.0, root > 0.0) {
+                    // h/√x → −∞: a power side at rest holds whatever a is
+                    (true, false) => {}
+                    (true, true) => out.push((self.beta, self.r - self.e * root - self.h / root)),
+                    (false, _) => out.push((self.beta, self.r - self.e * root)),
+                }
+                return;
+            }
+            SqrtArgument::About(b0) => b0,
         };
         let (mut beta, mut r) = (self.beta, self.r);
         let root = b0.sqrt();
@@ -129,15 +200,39 @@ impl SqrtSide {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) {
-        let b_ref = reference.map(|b| reference_mid(b, k));
-        let weight = match (self.power_speed, b_ref) {
-            (Some(speed), Some(b0)) => speed * b0.sqrt(),
+        let argument = match reference {
+            Some(b) => SqrtArgument::About(reference_mid(b, k)),
+            None => SqrtArgument::Dropped,
+        };
+        self.push_rows_in(kind, component, argument, 0.0, out);
+    }
+
+    /// [`SqrtSide::push_rows`] for a side whose `√` argument is `x = b̂ + shift · a` rather
+    /// than `b̂` (at an end point of an interval, `b_p = b̂ ∓ Δs a`), linearized as `argument`
+    /// says: the rows are linear in `x`, hence in `(a, b̂)`.
+    pub fn push_rows_in(
+        &self,
+        kind: LimitKind,
+        component: usize,
+        argument: SqrtArgument,
+        shift: f64,
+        out: &mut Vec<Row>,
+    ) {
+        let weight = match (self.power_speed, argument) {
+            (Some(speed), SqrtArgument::About(x0) | SqrtArgument::Fixed(x0)) => {
+                speed * x0.max(0.0).sqrt()
+            }
             _ => 1.0,
         };
         let mut linear = Vec::with_capacity(NODES.len() + 1);
-        self.linearized(b_ref, &mut linear);
+        self.linearized(argument, &mut linear);
         for (beta, r) in linear {
-            let (alpha, beta, r) = (weight * self.alpha, weight * beta, weight * r);
+            let alpha = if shift == 0.0 {
+                self.alpha
+            } else {
+                self.alpha + shift * beta
+            };
+            let (alpha, beta, r) = (weight * alpha, weight * beta, weight * r);
             out.push(if self.sign > 0.0 {
                 Row::new(kind, component, [alpha, beta], [f64::NEG_INFINITY, r])
                     .with_offset(self.bound - r)
@@ -218,27 +313,42 @@ pub fn solve_scp(
     solver: &dyn Solver,
     settings: &ScpSettings,
 ) -> Result<ScpOutcome> {
+    solve_scp_from(discrete, solver, settings, None)
+}
+
+/// [`solve_scp`] linearized first about `start` (a profile on the same grid, e.g. the previous
+/// refinement round's, interpolated): its first subproblem is then near the fixed point. If
+/// that subproblem is infeasible, or `start` is on another grid, the SCP starts as
+/// [`solve_scp`] does.
+pub fn solve_scp_from(
+    discrete: &DiscreteProblem,
+    solver: &dyn Solver,
+    settings: &ScpSettings,
+    start: Option<&Profile>,
+) -> Result<ScpOutcome> {
     let started = Instant::now();
     let solve = |dp: &DiscreteProblem, reference: Option<&Profile>| {
         let (mut p, r) = solver.solve(dp, reference)?;
         p.pin_ends(dp.constraints().b_start(), dp.constraints().b_end());
         Ok::<_, Error>((p, r))
     };
-    let (mut start, _) = solve(discrete, None)?;
-    let mut shrinks = 0;
-    let (mut problem, mut profile, mut report) = loop {
-        let lin = discrete.relinearized(&start)?;
-        match solve(&lin, Some(&start)) {
-            Ok((p, r)) => break (lin, p, r),
-            Err(e @ (Error::Infeasible(_) | Error::InfeasibleUnlocated { .. })) if shrinks < 8 => {
-                let _ = e;
-                shrinks += 1;
-                let b = start.b().iter().map(|b| 0.25 * b).collect();
-                start = Profile::from_b(start.s().to_vec(), b)?;
+    let warm = match start.filter(|p| p.s() == discrete.constraints().s()) {
+        Some(start) => {
+            let lin = discrete.relinearized(start)?;
+            match solve(&lin, Some(start)) {
+                Ok((p, r)) => Some((lin, p, r)),
+                Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => None,
+                Err(e) => return Err(e),
             }
-            Err(e) => return Err(e),
         }
+        None => None,
     };
+    let mut shrinks = 0;
+    let (mut problem, mut profile, mut report) = match warm {
+        Some(first) => first,
+        None => cold_start(discrete, &solve, &mut shrinks)?,
+    };
+
     let mut duration = profile.duration()?;
     let mut out = ScpReport {
         iterations: 1,
@@ -294,6 +404,28 @@ pub fn solve_scp(
         scp: out,
         iterates,
     })
+}
+
+/// The first iterate without a start: the optimum without the `√b` terms, shrunk towards rest
+/// (counted in `shrinks`) while the subproblem linearized about it is infeasible.
+fn cold_start(
+    discrete: &DiscreteProblem,
+    solve: &dyn Fn(&DiscreteProblem, Option<&Profile>) -> Result<(Profile, SolverReport)>,
+    shrinks: &mut usize,
+) -> Result<(DiscreteProblem, Profile, SolverReport)> {
+    let (mut start, _) = solve(discrete, None)?;
+    loop {
+        let lin = discrete.relinearized(&start)?;
+        match solve(&lin, Some(&start)) {
+            Ok((p, r)) => return Ok((lin, p, r)),
+            Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) if *shrinks < 8 => {
+                *shrinks += 1;
+                let b = start.b().iter().map(|b| 0.25 * b).collect();
+                start = Profile::from_b(start.s().to_vec(), b)?;
+            }
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 /// Largest `value/limit − 1` of the limits with `√b` terms of `discrete` (those imposed at the

@@ -36,7 +36,7 @@ impl Solution {
         reference: Option<&Profile>,
     ) -> Result<Self> {
         if problem.limits().needs_reference() && !problem.is_linearized() {
-            return Self::solve_sequential(&problem, solver);
+            return Self::solve_sequential(&problem, solver, reference);
         }
         let (profile, report) = solver.solve(&problem, reference)?;
         Self::of_profile(problem, profile, report)
@@ -44,15 +44,21 @@ impl Solution {
 
     /// Limits with `√b` terms: the sequential convex programming of [`crate::scp`]; the
     /// solution owns its last subproblem (linear, conservative rows, which the guaranteed
-    /// mode tightens) and carries its report.
-    fn solve_sequential(problem: &DiscreteProblem, solver: &dyn Solver) -> Result<Self> {
+    /// mode tightens) and carries its report. A `reference` on the same grid is the SCP's
+    /// first linearization point (the refinement passes its last round's profile).
+    fn solve_sequential(
+        problem: &DiscreteProblem,
+        solver: &dyn Solver,
+        reference: Option<&Profile>,
+    ) -> Result<Self> {
         if problem.samples().d.is_some() && !problem.problem().objective.is_time_only() {
             return Err(crate::Error::invalid(
                 "objective",
                 "energy and torque-variation weights are not supported with viscous friction (their torque would lack the friction term); minimise time only",
             ));
         }
-        let out = scp::solve_scp(problem, solver, &scp::ScpSettings::default())?;
+        let settings = scp::ScpSettings::default();
+        let out = scp::solve_scp_from(problem, solver, &settings, reference)?;
         let solution = Self::of_profile(Arc::new(out.problem), out.profile, out.report)?;
         Ok(solution.with_scp(Some(out.scp)))
     }

@@ -39,6 +39,7 @@ use crate::error::{Error, InfeasibleAt, LimitKind, Result};
 use crate::problem::{Boundary, Limits, ToolLimits};
 use crate::robot::Robot;
 use crate::samples::PathSamples;
+use crate::scp::{PointModel, SqrtSide};
 
 /// Coefficients below this size (relative to the row's scale) are treated as zero.
 const ZERO_COEFF: f64 = 1e-12;
@@ -209,6 +210,18 @@ pub trait Constraint: fmt::Debug + Send + Sync {
     /// Whether the rows depend on the `reference` given to [`Constraint::rows`].
     fn needs_reference(&self) -> bool {
         false
+    }
+
+    /// For kinds with `√b` terms ([`Constraint::needs_reference`]): the sides of every
+    /// component at a point of the path with model `model`, as `(component, side)`, the bounds
+    /// widened by the relative `allowance`. The midpoint rows and the refinement's end-point
+    /// rows are both linearizations of these.
+    fn sqrt_sides(
+        &self,
+        _model: &PointModel<'_>,
+        _allowance: f64,
+        _out: &mut Vec<(usize, SqrtSide)>,
+    ) {
     }
 
     /// The limited value of every component at `state` (`out.len()` = [`Constraint::components`]).

@@ -13,7 +13,7 @@ use super::{Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::Limits;
 use crate::samples::PathSamples;
-use crate::scp::SqrtSide;
+use crate::scp::{widened, PointModel, SqrtSide};
 
 /// The power limit of every joint.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,16 +98,28 @@ impl Constraint for Power {
         if reference.is_none() {
             return Ok(());
         }
-        let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
-        let d = samples.d.as_ref().map(|d| d.at(k));
         let dq = samples.mid_dq.at(k);
         let cap = self.b_cap(samples, k);
+        let mut sides = Vec::with_capacity(2 * self.max.len());
+        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
+        for (i, side) in sides {
+            if dq[i].abs() * cap.sqrt() * self.torque[i] > self.max[i] {
+                side.push_rows(LimitKind::Power, i, k, reference, out);
+            }
+        }
+        Ok(())
+    }
+
+    /// Both sides of every joint that moves at the point (a joint at rest has no power).
+    fn sqrt_sides(&self, model: &PointModel<'_>, allowance: f64, out: &mut Vec<(usize, SqrtSide)>) {
+        let (m, c, g, dq) = (model.m, model.c, model.g, model.dq);
         for i in 0..self.max.len() {
             let speed = dq[i].abs();
-            if speed * cap.sqrt() * self.torque[i] <= self.max[i] {
+            if speed == 0.0 {
                 continue;
             }
-            let d = d.map_or(0.0, |d| d[i]);
+            let d = model.d.map_or(0.0, |d| d[i]);
+            let (_, max) = widened(-self.max[i], self.max[i], allowance);
             // τ q̇ = sign(q') τ |q'| √b̂: the side `sign · τ q̇ ≤ P` bounds sign·sign(q')·τ
             let side = |sign: f64| {
                 let t = sign * dq[i].signum();
@@ -115,18 +127,17 @@ impl Constraint for Power {
                     alpha: t * m[i],
                     beta: t * c[i],
                     e: t * d,
-                    h: -self.max[i] / speed,
+                    h: -max / speed,
                     r: -t * g[i],
                     sign,
-                    bound: sign * self.max[i],
+                    bound: sign * max,
                     power_speed: Some(speed),
                 }
             };
             for sign in [1.0, -1.0] {
-                side(sign).push_rows(LimitKind::Power, i, k, reference, out);
+                out.push((i, side(sign)));
             }
         }
-        Ok(())
     }
 
     fn values(&self, state: &State<'_>, out: &mut [f64]) {

@@ -11,7 +11,7 @@ use super::{Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::TorqueSpeedLine;
 use crate::samples::PathSamples;
-use crate::scp::SqrtSide;
+use crate::scp::{widened, PointModel, SqrtSide};
 
 /// The torque–speed line of every joint.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,27 +68,34 @@ impl Constraint for TorqueSpeed {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) -> Result<()> {
-        let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
-        let d = samples.d.as_ref().map(|d| d.at(k));
-        let dq = samples.mid_dq.at(k);
+        let mut sides = Vec::with_capacity(2 * self.stall.len());
+        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
+        for (i, side) in sides {
+            side.push_rows(LimitKind::TorqueSpeed, i, k, reference, out);
+        }
+        Ok(())
+    }
+
+    fn sqrt_sides(&self, model: &PointModel<'_>, allowance: f64, out: &mut Vec<(usize, SqrtSide)>) {
+        let (m, c, g) = (model.m, model.c, model.g);
         for i in 0..self.stall.len() {
-            let d = d.map_or(0.0, |d| d[i]);
-            let speed_term = self.slope(i) * dq[i].abs();
+            let d = model.d.map_or(0.0, |d| d[i]);
+            let speed_term = self.slope(i) * model.dq[i].abs();
+            let (_, stall) = widened(-self.stall[i], self.stall[i], allowance);
             let side = |sign: f64| SqrtSide {
                 alpha: sign * m[i],
                 beta: sign * c[i],
                 e: sign * d + speed_term,
                 h: 0.0,
-                r: self.stall[i] - sign * g[i],
+                r: stall - sign * g[i],
                 sign,
-                bound: sign * self.stall[i],
+                bound: sign * stall,
                 power_speed: None,
             };
             for sign in [1.0, -1.0] {
-                side(sign).push_rows(LimitKind::TorqueSpeed, i, k, reference, out);
+                out.push((i, side(sign)));
             }
         }
-        Ok(())
     }
 
     fn values(&self, state: &State<'_>, out: &mut [f64]) {

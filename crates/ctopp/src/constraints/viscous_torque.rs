@@ -10,7 +10,7 @@ use super::{Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::Limits;
 use crate::samples::PathSamples;
-use crate::scp::SqrtSide;
+use crate::scp::{widened, PointModel, SqrtSide};
 
 /// `τ_min,i ≤ τ_i ≤ τ_max,i` for every joint of a robot with viscous friction.
 #[derive(Debug, Clone, PartialEq)]
@@ -53,10 +53,18 @@ impl Constraint for ViscousTorque {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) -> Result<()> {
-        let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
-        let d = samples.d.as_ref().map(|d| d.at(k));
+        let mut sides = Vec::with_capacity(2 * self.max.len());
+        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
+        for (i, side) in sides {
+            side.push_rows(LimitKind::Torque, i, k, reference, out);
+        }
+        Ok(())
+    }
+
+    fn sqrt_sides(&self, model: &PointModel<'_>, allowance: f64, out: &mut Vec<(usize, SqrtSide)>) {
+        let (m, c, g) = (model.m, model.c, model.g);
         for i in 0..self.max.len() {
-            let d = d.map_or(0.0, |d| d[i]);
+            let d = model.d.map_or(0.0, |d| d[i]);
             let side = |sign: f64, bound: f64| SqrtSide {
                 alpha: sign * m[i],
                 beta: sign * c[i],
@@ -67,10 +75,10 @@ impl Constraint for ViscousTorque {
                 bound,
                 power_speed: None,
             };
-            side(1.0, self.max[i]).push_rows(LimitKind::Torque, i, k, reference, out);
-            side(-1.0, self.min[i]).push_rows(LimitKind::Torque, i, k, reference, out);
+            let (lo, hi) = widened(self.min[i], self.max[i], allowance);
+            out.push((i, side(1.0, hi)));
+            out.push((i, side(-1.0, lo)));
         }
-        Ok(())
     }
 
     fn values(&self, state: &State<'_>, out: &mut [f64]) {

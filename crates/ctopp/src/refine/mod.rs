@@ -21,11 +21,14 @@
 //! Refined grids keep every old point, so [`resample`] evaluates the path and the model only at
 //! the new points.
 
+use std::sync::Arc;
+
 use crate::constraints::{LimitSet, Row, State, Tightening};
 use crate::error::Result;
 use crate::path::JointPath;
 use crate::robot::{PathCoefficients, Robot};
 use crate::samples::PathSamples;
+use crate::scp::{PointModel, SqrtArgument, SqrtSide};
 use crate::series::JointSeries;
 
 /// Most pieces one interval is cut into in one round.
@@ -438,10 +441,29 @@ pub enum End {
 /// [`range_ratio`](crate::constraints::range_ratio) measures them). Rows that do not depend
 /// on `(a, b̂)` are left out (the midpoint rows and the speed caps cover those). Holds its
 /// scratch buffers, so that building many rows does not allocate.
+///
+/// Kinds with `√b` terms ([`Constraint::needs_reference`](crate::constraints::Constraint::needs_reference))
+/// are not affine in `(a, b)`: their rows are the sides of
+/// [`Constraint::sqrt_sides`](crate::constraints::Constraint::sqrt_sides) at the point, linearized
+/// in `b_p` about the reference set by [`EndPointRows::linearize_about`] (conservative tangents
+/// and chords, exact at the reference, as the midpoint rows are; see [`crate::scp`]).
 #[derive(Debug, Clone)]
 pub struct EndPointRows {
     motion: Motion,
     values: [Vec<Vec<f64>>; 3],
+    sqrt: SqrtScratch,
+}
+
+/// What the end-point rows of kinds with `√b` terms are linearized about, and their scratch.
+#[derive(Debug, Clone, Default)]
+struct SqrtScratch {
+    /// `b` at the grid points of the reference (none: the `√b` terms dropped, as first built).
+    reference: Option<Vec<f64>>,
+    /// `b` at the first and last grid point, pinned by the boundary speeds.
+    pinned: (f64, f64),
+    d: Vec<f64>,
+    sides: Vec<(usize, SqrtSide)>,
+    rows: Vec<Row>,
 }
 
 impl EndPointRows {
@@ -451,7 +473,19 @@ impl EndPointRows {
         EndPointRows {
             motion: Motion::new(dof),
             values: [buffer(), buffer(), buffer()],
+            sqrt: SqrtScratch {
+                d: vec![0.0; dof],
+                ..SqrtScratch::default()
+            },
         }
+    }
+
+    /// Linearizes the rows of kinds with `√b` terms about `reference` (`b` at the grid
+    /// points; `None`: drop those terms), with `b` pinned to `pinned` at the path's two ends
+    /// (there the `√` terms are constants and the rows exact).
+    pub fn linearize_about(&mut self, reference: Option<&[f64]>, pinned: (f64, f64)) {
+        self.sqrt.reference = reference.map(<[f64]>::to_vec);
+        self.sqrt.pinned = pinned;
     }
 
     /// Appends interval k's rows at `end` for the `(source, component)` pairs in `wanted` to
@@ -491,6 +525,12 @@ impl EndPointRows {
             if c.tightening() != Tightening::Rows {
                 continue;
             }
+            if c.needs_reference() {
+                let at = (p, sign * ds, allowance);
+                self.sqrt
+                    .push_rows(samples, coefficients, (source, c, i), at, (k, out));
+                continue;
+            }
             let alpha = along_a[source][i] - base[source][i];
             let beta = along_b[source][i] - base[source][i];
             let offset = base[source][i] - beta;
@@ -505,6 +545,101 @@ impl EndPointRows {
             row.source = source;
             out.push((k, row));
         }
+    }
+}
+
+impl SqrtScratch {
+    /// Interval k's rows at grid point p for component i of `c` (source `source`), a kind
+    /// with `√b` terms: its sides at p linearized in `b_p = b̂_k + shift · a_k`.
+    fn push_rows(
+        &mut self,
+        samples: &PathSamples,
+        coefficients: &GridCoefficients,
+        (source, c, i): (usize, &dyn crate::constraints::Constraint, usize),
+        (p, shift, allowance): (usize, f64, f64),
+        (k, out): (usize, &mut Vec<(usize, Row)>),
+    ) {
+        let dq = samples.dq.at(p);
+        let d = coefficients.viscous.as_ref().map(|viscous| {
+            for ((d, v), dq) in self.d.iter_mut().zip(viscous).zip(dq) {
+                *d = v * dq;
+            }
+            self.d.as_slice()
+        });
+        let model = PointModel {
+            m: coefficients.m.at(p),
+            c: coefficients.c.at(p),
+            g: coefficients.g.at(p),
+            d,
+            dq,
+        };
+        self.sides.clear();
+        c.sqrt_sides(&model, allowance, &mut self.sides);
+        let last = samples.s.len() - 1;
+        let argument = match (p, &self.reference) {
+            (0, _) => SqrtArgument::Fixed(self.pinned.0),
+            (p, _) if p == last => SqrtArgument::Fixed(self.pinned.1),
+            (p, Some(b)) => SqrtArgument::About(crate::scp::reference_at(b, p)),
+            (_, None) => SqrtArgument::Dropped,
+        };
+        self.rows.clear();
+        for (_, side) in self.sides.iter().filter(|(j, _)| *j == i) {
+            side.push_rows_in(c.kind(), i, argument, shift, &mut self.rows);
+        }
+        for row in &self.rows {
+            let mut row = *row;
+            row.source = source;
+            out.push((k, row));
+        }
+    }
+}
+
+/// The refinement's exact end-point rows of one grid, as a problem's
+/// [`ExtraRows`](crate::discrete::ExtraRows): rebuilt about each reference the sequential convex
+/// programming linearizes at (rows of kinds with `√b` terms depend on it; the others do not).
+#[derive(Debug, Clone)]
+pub struct ExactRowSource {
+    /// The grid's samples.
+    pub samples: Arc<PathSamples>,
+    /// The model at its grid points.
+    pub coefficients: Arc<GridCoefficients>,
+    /// The limits.
+    pub set: LimitSet,
+    /// Per grid point (its `s` as bits) and side, the `(source, component)` pairs wanted.
+    pub points: Vec<((u64, End), Vec<(usize, usize)>)>,
+    /// Relative widening of the bounds ([`widened`]).
+    pub allowance: f64,
+    /// `b` at the first and last grid point (the boundary speeds squared).
+    pub pinned: (f64, f64),
+}
+
+impl crate::discrete::ExtraRows for ExactRowSource {
+    fn rows(&self, reference: Option<&[f64]>) -> Vec<(usize, Row)> {
+        let s = &self.samples.s;
+        let mut out = Vec::new();
+        let mut scratch = EndPointRows::new(&self.set, self.samples.dof);
+        scratch.linearize_about(reference, self.pinned);
+        for ((bits, end), wanted) in &self.points {
+            let at = f64::from_bits(*bits);
+            let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
+                continue;
+            };
+            let k = match end {
+                End::Start if p + 1 < s.len() => p,
+                End::Finish if p > 0 => p - 1,
+                _ => continue,
+            };
+            scratch.build(
+                &self.samples,
+                &self.coefficients,
+                &self.set,
+                (k, *end),
+                self.allowance,
+                wanted,
+                &mut out,
+            );
+        }
+        out
     }
 }
 
