@@ -406,11 +406,15 @@ pub fn solve_scp_from(
     })
 }
 
+/// One subproblem's solve: its profile (ends pinned) and the solver's report.
+type SubproblemSolve<'a> =
+    dyn Fn(&DiscreteProblem, Option<&Profile>) -> Result<(Profile, SolverReport)> + 'a;
+
 /// The first iterate without a start: the optimum without the `√b` terms, shrunk towards rest
 /// (counted in `shrinks`) while the subproblem linearized about it is infeasible.
 fn cold_start(
     discrete: &DiscreteProblem,
-    solve: &dyn Fn(&DiscreteProblem, Option<&Profile>) -> Result<(Profile, SolverReport)>,
+    solve: &SubproblemSolve<'_>,
     shrinks: &mut usize,
 ) -> Result<(DiscreteProblem, Profile, SolverReport)> {
     let (mut start, _) = solve(discrete, None)?;

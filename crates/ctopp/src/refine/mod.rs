@@ -594,6 +594,10 @@ impl SqrtScratch {
     }
 }
 
+/// One grid point's side (the point's `s` as bits) and the `(source, component)` pairs of its
+/// exact rows.
+pub type PointRows = ((u64, End), Vec<(usize, usize)>);
+
 /// The refinement's exact end-point rows of one grid, as a problem's
 /// [`ExtraRows`](crate::discrete::ExtraRows): rebuilt about each reference the sequential convex
 /// programming linearizes at (rows of kinds with `√b` terms depend on it; the others do not).
@@ -606,7 +610,7 @@ pub struct ExactRowSource {
     /// The limits.
     pub set: LimitSet,
     /// Per grid point (its `s` as bits) and side, the `(source, component)` pairs wanted.
-    pub points: Vec<((u64, End), Vec<(usize, usize)>)>,
+    pub points: Vec<PointRows>,
     /// Relative widening of the bounds ([`widened`]).
     pub allowance: f64,
     /// `b` at the first and last grid point (the boundary speeds squared).
