@@ -651,7 +651,8 @@ impl<'a> Run<'a> {
 
     /// The saw-tooth of a piecewise-constant `s̈` costs time where the end-point rows bind: an
     /// interval whose end values stand `e` (relative) off its midpoint value must slow down by
-    /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)`. Splitting it in p
+    /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)` (`Δt (e − allowance)`
+    /// with limits that have `√b` terms, whose values fall only like `ṡ`). Splitting it in p
     /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
     /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
     /// excess does not fall with Δs (zero-inertia points) are left to their rows.
@@ -660,8 +661,15 @@ impl<'a> Run<'a> {
             return;
         };
         let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
+        // a value ∝ ṡ² comes back by e when ṡ drops by e/2; one with a ∝ ṡ part (viscous
+        // friction, torque–speed, power) needs up to the whole e
+        let slow = if self.set().needs_reference() {
+            1.0
+        } else {
+            0.5
+        };
         let loss =
-            |k: usize, p: u32| 0.5 * dt[k] * (found.end_excess[k] / p as f64 - allowance).max(0.0);
+            |k: usize, p: u32| slow * dt[k] * (found.end_excess[k] / p as f64 - allowance).max(0.0);
         let mut pieces = vec![1u32; dt.len()];
         let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..dt.len())
             .filter(|&k| loss(k, 1) > 0.0)

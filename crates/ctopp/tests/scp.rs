@@ -279,3 +279,114 @@ fn vendor_style_panda_with_damping_solves_within_its_limits() {
     let guarantee = solution.guarantee().unwrap();
     assert!(guarantee.satisfied, "{guarantee:?}");
 }
+
+/// Largest `value/limit` over `trajectory`'s samples of every limit of `problem`, from the
+/// exact model rebuilt here: the path at each sample's `s`, the rigid-body torque of the
+/// undamped UR5 (`ur5.urdf`, same links) plus `D q̇` added by hand.
+fn sampled_ratio(problem: &Problem, trajectory: &ctopp::Trajectory) -> f64 {
+    let rigid = ur5("ur5.urdf");
+    let n = rigid.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let limits = &problem.limits;
+    let velocity = limits.velocity.as_ref().unwrap();
+    let mut worst = 0.0f64;
+    for j in 0..trajectory.len() {
+        let (sd, sdd) = (trajectory.sd[j], trajectory.sdd[j]);
+        problem
+            .path
+            .eval(trajectory.s[j], &mut q, &mut dq, &mut ddq)
+            .unwrap();
+        for i in 0..n {
+            qd[i] = dq[i] * sd;
+            qdd[i] = dq[i] * sdd + ddq[i] * sd * sd;
+        }
+        rigid.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        for i in 0..n {
+            let tau = tau[i] + UR5_DAMPING[i] * qd[i];
+            worst = worst
+                .max(tau.abs() / limits.torque_max[i])
+                .max(qd[i].abs() / velocity[i]);
+            if let Some(line) = &limits.torque_speed {
+                let slope = line.stall[i] / line.no_load_speed[i];
+                worst = worst.max((tau.abs() + slope * qd[i].abs()) / line.stall[i]);
+            }
+            if let Some(power) = &limits.power {
+                worst = worst.max((tau * qd[i]).abs() / power[i]);
+            }
+        }
+    }
+    worst
+}
+
+const UR5_DAMPING: [f64; 6] = [40.0, 40.0, 40.0, 8.0, 8.0, 8.0];
+
+/// The peer case's torque–speed line and power limits.
+fn actuator_limits() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let peer = peer_case("ur5_damping_torque_speed_power");
+    (
+        floats(&peer["torque_speed"]["stall"]),
+        floats(&peer["torque_speed"]["no_load_speed"]),
+        floats(&peer["power"]),
+    )
+}
+
+/// The default (refine-first) mode on `problem` at 1001 points against the plain SCP on a
+/// grid 8× finer (the converged optimum to about 1e-5): limits held on the samples at 1 kHz
+/// and 4 kHz from the exact model, no row tightened, duration within 0.05 %.
+fn check_default_mode(name: &str, problem: Problem) {
+    let fine = Problem {
+        grid: Grid::uniform(8001).unwrap(),
+        ..problem.clone()
+    };
+    let plain = SolveOptions::plain(settings(SolverChoice::Reachability));
+    let converged = ctopp::solve(&fine, &plain).unwrap().terms().duration;
+    for rate in [1000.0, 4000.0] {
+        let options = SolveOptions {
+            guarantee: Some(ctopp::LimitGuarantee {
+                rate_hz: rate,
+                ..ctopp::LimitGuarantee::default()
+            }),
+            ..SolveOptions::default()
+        };
+        let solution = ctopp::solve(&problem, &options).unwrap();
+        let report = solution.guarantee().unwrap();
+        let scp = solution.scp().unwrap();
+        let t = solution.terms().duration;
+        let ratio = sampled_ratio(&problem, &solution.trajectory(rate).unwrap());
+        let excess = (t - converged) / converged;
+        println!(
+            "{name} at {rate} Hz: {t:.6} s vs {converged:.6} s on 8001 points ({:+.3} %), {} rounds, {} points, worst sampled ratio {ratio:.5}, scp {:?}",
+            100.0 * excess,
+            report.rounds,
+            report.grid_points,
+            scp.durations
+        );
+        assert!(report.satisfied && !report.tightened, "{report:?}");
+        assert!(ratio <= 1.001, "{name}: sampled ratio {ratio}");
+        assert!(excess.abs() <= 5e-4, "{name}: {t} vs {converged}");
+        assert!(scp.converged, "{scp:?}");
+        assert!(scp.durations.windows(2).all(|w| w[1] <= w[0]), "{scp:?}");
+    }
+}
+
+#[test]
+fn default_mode_with_damping_holds_the_limits_near_the_converged_optimum() {
+    check_default_mode("ur5 damping", ur5_problem(ur5("ur5_damping.urdf"), 1001));
+}
+
+#[test]
+fn default_mode_with_a_torque_speed_line_holds_it_near_the_converged_optimum() {
+    let (stall, no_load, _) = actuator_limits();
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
+    problem.limits = problem.limits.with_torque_speed(&stall, &no_load);
+    check_default_mode("ur5 torque-speed", problem);
+}
+
+#[test]
+fn default_mode_with_a_power_limit_holds_it_near_the_converged_optimum() {
+    let (_, _, power) = actuator_limits();
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
+    problem.limits = problem.limits.with_power(&power);
+    check_default_mode("ur5 power", problem);
+}
