@@ -390,3 +390,138 @@ fn default_mode_with_a_power_limit_holds_it_near_the_converged_optimum() {
     problem.limits = problem.limits.with_power(&power);
     check_default_mode("ur5 power", problem);
 }
+
+#[test]
+fn end_point_rows_with_sqrt_terms_are_exact_at_the_reference_and_conservative() {
+    use ctopp::discrete::ExtraRows;
+    use ctopp::refine::{End, ExactRowSource, GridCoefficients, Motion};
+    use rand::{RngExt, SeedableRng};
+    let (stall, no_load, power) = actuator_limits();
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 41);
+    problem.limits = problem
+        .limits
+        .with_torque_speed(&stall, &no_load)
+        .with_power(&power);
+    // the reference: the converged SCP on this grid, so that limits bind near it
+    let out = run_scp(&problem, SolverChoice::Reachability);
+    let ref_profile = out.profile;
+    let reference = ref_profile.b().to_vec();
+    let discrete = problem.discretize().unwrap();
+    let samples = Arc::new(discrete.samples().clone());
+    let coefficients = GridCoefficients::evaluate(problem.robot.as_ref(), &samples, None);
+    let set = discrete.limits().clone();
+    let sqrt_sources: Vec<usize> = (0..set.len())
+        .filter(|&j| set.get(j).needs_reference())
+        .collect();
+    assert_eq!(sqrt_sources.len(), 3, "viscous torque, torque–speed, power");
+    let n = samples.s.len();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let mut motion = Motion::new(6);
+    let (mut exact_checks, mut boundary_checks) = (0, 0);
+    let mut closest = 0.0f64;
+    for p in [0, 1, 9, 17, 30, n - 2, n - 1] {
+        for end in [End::Start, End::Finish] {
+            let k = match end {
+                End::Start if p + 1 < n => p,
+                End::Finish if p > 0 => p - 1,
+                _ => continue,
+            };
+            let shift = if end == End::Start { -1.0 } else { 1.0 } * samples.ds()[k];
+            for &source in &sqrt_sources {
+                let c = set.get(source);
+                for i in 0..6 {
+                    let rows = ExactRowSource {
+                        samples: samples.clone(),
+                        coefficients: Arc::new(coefficients.clone()),
+                        set: set.clone(),
+                        points: vec![((samples.s[p].to_bits(), end), vec![(source, i)])],
+                        allowance: 0.0,
+                        pinned: (0.0, 0.0),
+                    }
+                    .rows(Some(&reference));
+                    let mut exact = |a: f64, b_p: f64| {
+                        coefficients.motion(&samples, p, a, b_p, &mut motion);
+                        let mut values = vec![0.0; c.components()];
+                        c.values(&motion.state(&samples, p, a, b_p), &mut values);
+                        // each side's own value: a torque–speed side is `τ ± (S/ω)|q̇|`
+                        let speed = stall[i] / no_load[i] * motion.qd[i].abs();
+                        let sides = match c.kind() {
+                            ctopp::LimitKind::TorqueSpeed => {
+                                [motion.tau[i] - speed, motion.tau[i] + speed]
+                            }
+                            _ => [values[i]; 2],
+                        };
+                        (c.ratio(values[i], i), sides)
+                    };
+                    // at the reference the rows' values (with their offsets) meet the exact ones
+                    // (the tangent, or the two chords meeting there)
+                    let (a0, b0) = (ref_profile.a()[k], ref_profile.b_mid(k));
+                    let (_, sides) = exact(a0, reference[p]);
+                    for (lo_side, v0) in [(true, sides[0]), (false, sides[1])] {
+                        let values = rows
+                            .iter()
+                            .filter(|(_, r)| r.lo.is_finite() == lo_side)
+                            .map(|(_, r)| r.value(a0, b0) + r.offset);
+                        let tight = if lo_side {
+                            values.fold(f64::INFINITY, f64::min)
+                        } else {
+                            values.fold(f64::NEG_INFINITY, f64::max)
+                        };
+                        if tight.is_finite() {
+                            assert!(
+                                (tight - v0).abs() <= 1e-9 * (1.0 + v0.abs()),
+                                "{:?} joint {i} at point {p} {end:?}: rows give {tight}, exact {v0}",
+                                c.kind()
+                            );
+                            exact_checks += 1;
+                        }
+                    }
+                    // on the rows' boundary, along rays near the reference's (a, b_p) and
+                    // random ones, the exact value is within its limit
+                    let holds = |a: f64, b_p: f64| {
+                        let b_hat = b_p - shift * a;
+                        rows.iter()
+                            .all(|(_, r)| r.lo <= r.value(a, b_hat) && r.value(a, b_hat) <= r.hi)
+                    };
+                    for trial in 0..60 {
+                        let (da, db) = if trial < 30 {
+                            let f = |rng: &mut rand::rngs::StdRng| rng.random_range(0.8..1.2);
+                            (a0 * f(&mut rng), reference[p] * f(&mut rng))
+                        } else {
+                            (rng.random_range(-3.0..3.0), rng.random_range(0.0..2.0))
+                        };
+                        let db = if p == 0 || p == n - 1 { 0.0 } else { db };
+                        if !holds(0.0, 0.0) || holds(1e3 * da, 1e3 * db) {
+                            continue;
+                        }
+                        let (mut lo, mut hi) = (0.0, 1e3);
+                        for _ in 0..80 {
+                            let t = 0.5 * (lo + hi);
+                            if holds(t * da, t * db) {
+                                lo = t;
+                            } else {
+                                hi = t;
+                            }
+                        }
+                        let (ratio, _) = exact(lo * da, lo * db);
+                        assert!(
+                            ratio <= 1.0 + 1e-9,
+                            "{:?} joint {i} at point {p} {end:?}: rows hold at a = {}, b = {}, ratio {ratio}",
+                            c.kind(),
+                            lo * da,
+                            lo * db
+                        );
+                        boundary_checks += 1;
+                        closest = closest.max(ratio);
+                    }
+                }
+            }
+        }
+    }
+    println!(
+        "{exact_checks} exact sides, {boundary_checks} boundary points, largest ratio {closest}"
+    );
+    assert!(exact_checks > 100 && boundary_checks > 1000);
+    // the rows are tight near the reference: a boundary point there reaches the limit
+    assert!(closest > 0.999, "{closest}");
+}
