@@ -2,7 +2,8 @@
 
 Writes crates/ctopp/tests/fixtures/scp_peer.json.  Developer tool; CI never runs it.
 
-    /work/peers-venv/bin/python tools/peers/scp_peer.py
+    /work/peers-venv/bin/python tools/peers/scp_peer.py          # every case
+    /work/peers-venv/bin/python tools/peers/scp_peer.py energy   # only the energy case, merged
 
 Method (Debrouwere et al., IEEE TRO 2013), written from the maths, not from ctopp's code: on the
 formulation §2 grid (b at grid points, a and the torque at midpoints with bm = (b_k + b_k+1)/2),
@@ -125,8 +126,13 @@ def limit_sides(P, torque_speed=None, power=None):
     return sides
 
 
-def solve(P, sides, bm0, exact_sqrt=True):
-    """One convex subproblem linearized at bm0 (None: drop every sqrt(b) term)."""
+def solve(P, sides, bm0, exact_sqrt=True, energy=0.0):
+    """One convex subproblem linearized at bm0 (None: drop every sqrt(b) term).
+
+    With an energy weight the cost is sum_k dt_k (1 + energy * sum_i (tau_ik / tau_bar_i)^2),
+    dt_k = 2 ds_k / (sqrt b_k + sqrt b_k+1), as 2 ds_k quad_over_lin([1, sqrt(energy) tau~_k],
+    cc_k + cc_k+1), tau~ = tau / tau_bar with the friction term d sqrt(bm) replaced by its
+    tangent at bm0 (dropped without bm0)."""
     s = P["s"]
     N = len(s) - 1
     ds = np.diff(s)
@@ -167,7 +173,21 @@ def solve(P, sides, bm0, exact_sqrt=True):
             expr = expr - cp.multiply(Hn / (2 * r0 ** 3), col(bm))  # tangent of 1/sqrt
             rhs = rhs - 1.5 * Hn / r0
         cons.append(expr <= rhs)
-    prob = cp.Problem(cp.Minimize(cp.sum(2 * cp.multiply(ds, w))), cons)
+    if energy > 0.0:
+        tau_bar = np.tile(P["torque"], (N, 1))
+        cm, gm = P["c"], P["g"]
+        if bm0 is not None:
+            r0 = np.sqrt(bm0)[:, None]
+            cm, gm = cm + P["d"] / (2 * r0), gm + P["d"] * r0 / 2
+        tau = (cp.multiply(P["m"] / tau_bar, col(a)) + cp.multiply(cm / tau_bar, col(bm))
+               + gm / tau_bar)
+        ones = np.ones((N, 1))
+        stacked = cp.hstack([ones, np.sqrt(energy) * tau])
+        cost = sum(2 * ds[k] * cp.quad_over_lin(stacked[k, :], cc[k] + cc[k + 1])
+                   for k in range(N))
+        prob = cp.Problem(cp.Minimize(cost), cons)
+    else:
+        prob = cp.Problem(cp.Minimize(cp.sum(2 * cp.multiply(ds, w))), cons)
     # tight tolerances first; Clarabel's defaults (1e-8) where those fail numerically
     for opts in (dict(tol_gap_abs=1e-10, tol_gap_rel=1e-10, tol_feas=1e-10, max_iter=400), {}):
         try:
@@ -203,6 +223,77 @@ def max_violation(P, sides, b):
         scale = np.where(H < 0, scale, np.tile(P["torque"], (len(bm), 1)))
         worst = max(worst, float(np.max(ex / scale)))
     return worst
+
+
+def objective(P, b, energy):
+    """Duration + energy * sum_k dt_k sum_i (tau_ik / tau_bar_i)^2, tau with d sqrt(bm)."""
+    s = P["s"]
+    ds = np.diff(s)
+    dt = 2 * ds / (np.sqrt(b[1:]) + np.sqrt(b[:-1]))
+    a = (b[1:] - b[:-1]) / (2 * ds)
+    bm = 0.5 * (b[1:] + b[:-1])
+    tau = P["m"] * a[:, None] + P["c"] * bm[:, None] + P["g"] + P["d"] * np.sqrt(bm)[:, None]
+    return float(np.sum(dt) + energy * np.sum(dt[:, None] * (tau / P["torque"]) ** 2))
+
+
+def scp_energy(P, sides, energy):
+    """The SCP with an energy weight: accepted while the true objective decreases."""
+    ref, status = solve(P, sides, None, energy=energy)
+    if ref is None:
+        raise RuntimeError(f"frictionless reference: {status}")
+    s = P["s"]
+    b = ref
+    values, durations = [], []
+    change = float("inf")
+    while len(values) < MAX_IT:
+        bm0 = np.maximum(0.5 * (b[1:] + b[:-1]), 1e-12 * np.max(b))
+        nb, status = solve(P, sides, bm0, energy=energy)
+        if nb is None:
+            break
+        J = objective(P, nb, energy)
+        if values:
+            change = (values[-1] - J) / J
+            if change < 0:
+                break
+        b = nb
+        values.append(J)
+        durations.append(duration(s, b))
+        print(f"  it {len(values)}: J = {J:.10f}  T = {durations[-1]:.10f}  change {change:.2e}")
+        if abs(change) <= TOL:
+            break
+    return {
+        "best_objective": values[-1],
+        "duration": durations[-1],
+        "objectives": values,
+        "durations": durations,
+        "final_change": change,
+        "iterations": len(values),
+        "max_violation": max_violation(P, sides, b),
+        "b": b.tolist(),
+    }
+
+
+def energy_case():
+    """The UR5 damping case on 201 points with energy weight 1 (merged into the fixture)."""
+    n, gamma = 201, 1.0
+    P = ur5_data(n)
+    res = scp_energy(P, limit_sides(P), gamma)
+    res.update({"name": "ur5_damping_energy", "grid_points": n, "energy": gamma,
+                "viscous": P["damping"].tolist(),
+                "description": "ur5_damping on 201 points, objective T + 1.0 * sum dt "
+                               "(tau/effort)^2 with tau including D qd; SCP with the "
+                               "objective's friction term by its tangent at the previous "
+                               "iterate, accepted while the true objective decreases"})
+    with open(FIXTURE) as f:
+        out = json.load(f)
+    out["cases"] = [c for c in out["cases"] if c["name"] != res["name"]] + [res]
+    out["energy_note"] = (
+        f"ur5_damping_energy added by `scp_peer.py energy` on {datetime.date.today().isoformat()}"
+        " (the other cases untouched)")
+    with open(FIXTURE, "w", encoding="utf-8") as f:
+        json.dump(out, f, indent=1, ensure_ascii=False)
+        f.write("\n")
+    print("merged", res["name"], "into", FIXTURE)
 
 
 def scp(P, sides):
@@ -312,4 +403,7 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["energy"]:
+        energy_case()
+    else:
+        main()

@@ -22,7 +22,10 @@
 //!   becomes one linear row per segment. Exact at `b̂₀`, valid for every `b̂ ≥ 0`.
 //!
 //! So every subproblem's rows are linear in `(a, b̂)` and any [`Solver`] takes them:
-//! reachability for time-only problems, the SOCP otherwise. Every iterate satisfies the true
+//! reachability for time-only problems, the SOCP otherwise. With energy or torque-variation
+//! weights the objective's torque has the friction term too: the SOCP takes it by its
+//! tangent at the reference ([`crate::solve::socp::build`]), and the SCP accepts an iterate
+//! only while the true objective decreases. Every iterate satisfies the true
 //! limits, and the previous iterate is feasible for the next subproblem, so the duration never
 //! increases (up to the subproblem solver's own optimality gap). Without a reference (the first
 //! build) the kinds give their rows without the `√b` terms: that problem's optimum is the first
@@ -267,10 +270,14 @@ impl Default for ScpSettings {
 pub struct ScpReport {
     /// Subproblems solved and accepted (the iterates).
     pub iterations: usize,
-    /// Duration of each accepted iterate (non-increasing).
+    /// Duration of each accepted iterate (non-increasing for a time-only objective).
     pub durations: Vec<f64>,
-    /// Relative change of the last iteration, `(T_{j−1} − T_j)/T_j` (negative when the last
-    /// subproblem came back slower, by its solver's tolerance or gap, and was not accepted).
+    /// Objective (`T + γ₁·energy + γ₂·variation`, friction torque included) of each accepted
+    /// iterate (non-increasing; the durations for a time-only objective).
+    pub objectives: Vec<f64>,
+    /// Relative change of the objective in the last iteration, `(J_{j−1} − J_j)/J_j` (negative
+    /// when the last subproblem came back worse, by its solver's tolerance or gap, and was not
+    /// accepted).
     pub final_change: f64,
     /// Whether the relative change fell to the tolerance.
     pub converged: bool,
@@ -349,10 +356,20 @@ pub fn solve_scp_from(
         None => cold_start(discrete, &solve, &mut shrinks)?,
     };
 
-    let mut duration = profile.duration()?;
+    let objective = &discrete.problem().objective;
+    let merit = |p: &Profile| -> Result<f64> {
+        if objective.is_time_only() {
+            p.duration()
+        } else {
+            let limits = &discrete.problem().limits;
+            Ok(crate::objective::evaluate(p, discrete.samples(), objective, limits)?.total)
+        }
+    };
+    let mut value = merit(&profile)?;
     let mut out = ScpReport {
         iterations: 1,
-        durations: vec![duration],
+        durations: vec![profile.duration()?],
+        objectives: vec![value],
         final_change: f64::INFINITY,
         converged: false,
         stop: "iteration cap".into(),
@@ -372,24 +389,26 @@ pub fn solve_scp_from(
                 break;
             }
         };
-        let next_duration = next.duration()?;
-        let change = (duration - next_duration) / next_duration;
+        let next_value = merit(&next)?;
+        let change = (value - next_value) / next_value;
         out.final_change = change;
         if change < 0.0 {
-            // the subproblem solver's tolerance or gap: keep the better iterate
+            // the subproblem solver's tolerance or gap (or, with energy or torque-variation
+            // weights, the objective's linearized friction torque): keep the better iterate
             out.converged = -change <= settings.tolerance;
-            out.stop = if out.converged {
-                "converged".into()
-            } else {
-                format!("no decrease (next {next_duration:.12} s)")
+            out.stop = match (out.converged, objective.is_time_only()) {
+                (true, _) => "converged".into(),
+                (false, true) => format!("no decrease (next {next_value:.12} s)"),
+                (false, false) => format!("no decrease (next objective {next_value:.12})"),
             };
             break;
         }
         out.iterations += 1;
-        out.durations.push(next_duration);
+        out.durations.push(next.duration()?);
+        out.objectives.push(next_value);
         out.max_violation = out.max_violation.max(max_violation(discrete, &next));
         iterates.push(next.clone());
-        (problem, profile, report, duration) = (lin, next, next_report, next_duration);
+        (problem, profile, report, value) = (lin, next, next_report, next_value);
         if change <= settings.tolerance {
             out.converged = true;
             out.stop = "converged".into();

@@ -51,12 +51,6 @@ impl Solution {
         solver: &dyn Solver,
         reference: Option<&Profile>,
     ) -> Result<Self> {
-        if problem.samples().d.is_some() && !problem.problem().objective.is_time_only() {
-            return Err(crate::Error::invalid(
-                "objective",
-                "energy and torque-variation weights are not supported with viscous friction (their torque would lack the friction term); minimise time only",
-            ));
-        }
         let settings = scp::ScpSettings::default();
         let out = scp::solve_scp_from(problem, solver, &settings, reference)?;
         let solution = Self::of_profile(Arc::new(out.problem), out.profile, out.report)?;

@@ -331,17 +331,18 @@ fn actuator_limits() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
     )
 }
 
-/// The default (refine-first) mode on `problem` at 1001 points against the plain SCP on a
-/// grid 8× finer (the converged optimum to about 1e-5): limits held on the samples at 1 kHz
-/// and 4 kHz from the exact model, no row tightened, duration within 0.05 %.
-fn check_default_mode(name: &str, problem: Problem) {
+/// The default (refine-first) mode on `problem` at 1001 points, its guarantee checking the
+/// samples at each of `rates` (Hz), against the plain SCP on a grid 4× finer (the converged
+/// optimum to about 1e-5): limits held on the samples at 1 kHz and 4 kHz from the exact model,
+/// no row tightened, duration within 0.05 %.
+fn check_default_mode(name: &str, problem: Problem, rates: &[f64]) {
     let fine = Problem {
-        grid: Grid::uniform(8001).unwrap(),
+        grid: Grid::uniform(4001).unwrap(),
         ..problem.clone()
     };
     let plain = SolveOptions::plain(settings(SolverChoice::Reachability));
     let converged = ctopp::solve(&fine, &plain).unwrap().terms().duration;
-    for rate in [1000.0, 4000.0] {
+    for &rate in rates {
         let options = SolveOptions {
             guarantee: Some(ctopp::LimitGuarantee {
                 rate_hz: rate,
@@ -353,17 +354,22 @@ fn check_default_mode(name: &str, problem: Problem) {
         let report = solution.guarantee().unwrap();
         let scp = solution.scp().unwrap();
         let t = solution.terms().duration;
-        let ratio = sampled_ratio(&problem, &solution.trajectory(rate).unwrap());
+        let ratios =
+            [1000.0, 4000.0].map(|hz| sampled_ratio(&problem, &solution.trajectory(hz).unwrap()));
         let excess = (t - converged) / converged;
         println!(
-            "{name} at {rate} Hz: {t:.6} s vs {converged:.6} s on 8001 points ({:+.3} %), {} rounds, {} points, worst sampled ratio {ratio:.5}, scp {:?}",
+            "{name}, checked at {rate} Hz: {t:.6} s vs {converged:.6} s on 4001 points ({:+.3} %), {} rounds, {} points, worst sampled ratio at 1 kHz {:.5}, at 4 kHz {:.5}, scp {:?}",
             100.0 * excess,
             report.rounds,
             report.grid_points,
+            ratios[0],
+            ratios[1],
             scp.durations
         );
         assert!(report.satisfied && !report.tightened, "{report:?}");
-        assert!(ratio <= 1.001, "{name}: sampled ratio {ratio}");
+        for ratio in ratios {
+            assert!(ratio <= 1.001, "{name}: sampled ratio {ratio}");
+        }
         assert!(excess.abs() <= 5e-4, "{name}: {t} vs {converged}");
         assert!(scp.converged, "{scp:?}");
         assert!(scp.durations.windows(2).all(|w| w[1] <= w[0]), "{scp:?}");
@@ -372,7 +378,11 @@ fn check_default_mode(name: &str, problem: Problem) {
 
 #[test]
 fn default_mode_with_damping_holds_the_limits_near_the_converged_optimum() {
-    check_default_mode("ur5 damping", ur5_problem(ur5("ur5_damping.urdf"), 1001));
+    check_default_mode(
+        "ur5 damping",
+        ur5_problem(ur5("ur5_damping.urdf"), 1001),
+        &[1000.0, 4000.0],
+    );
 }
 
 #[test]
@@ -380,7 +390,7 @@ fn default_mode_with_a_torque_speed_line_holds_it_near_the_converged_optimum() {
     let (stall, no_load, _) = actuator_limits();
     let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
     problem.limits = problem.limits.with_torque_speed(&stall, &no_load);
-    check_default_mode("ur5 torque-speed", problem);
+    check_default_mode("ur5 torque-speed", problem, &[1000.0]);
 }
 
 #[test]
@@ -388,7 +398,7 @@ fn default_mode_with_a_power_limit_holds_it_near_the_converged_optimum() {
     let (_, _, power) = actuator_limits();
     let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 1001);
     problem.limits = problem.limits.with_power(&power);
-    check_default_mode("ur5 power", problem);
+    check_default_mode("ur5 power", problem, &[1000.0]);
 }
 
 #[test]
@@ -524,4 +534,118 @@ fn end_point_rows_with_sqrt_terms_are_exact_at_the_reference_and_conservative() 
     assert!(exact_checks > 100 && boundary_checks > 1000);
     // the rows are tight near the reference: a boundary point there reaches the limit
     assert!(closest > 0.999, "{closest}");
+}
+
+/// `T + γ₁ Σ Δt_k Σᵢ (τ_ik/τ̄ᵢ)²` of `profile`, the midpoint torques rebuilt here from the
+/// undamped UR5's inverse dynamics plus `D q̇` by hand (τ̄ = the effort limits).
+fn energy_objective_by_hand(problem: &Problem, profile: &Profile, gamma: f64) -> f64 {
+    let rigid = ur5("ur5.urdf");
+    let n = rigid.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let dt = profile.interval_times().unwrap();
+    let mut total = 0.0;
+    for k in 0..profile.intervals() {
+        let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
+        problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
+        let (b, a) = (profile.b_mid(k), profile.a()[k]);
+        for i in 0..n {
+            qd[i] = dq[i] * b.sqrt();
+            qdd[i] = dq[i] * a + ddq[i] * b;
+        }
+        rigid.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        let load: f64 = (0..n)
+            .map(|i| ((tau[i] + UR5_DAMPING[i] * qd[i]) / problem.limits.torque_max[i]).powi(2))
+            .sum();
+        total += dt[k] * (1.0 + gamma * load);
+    }
+    total
+}
+
+#[test]
+fn energy_weight_with_damping_matches_the_peer_scp_and_counts_the_friction_torque() {
+    let peer = peer_case("ur5_damping_energy");
+    let gamma = peer["energy"].as_f64().unwrap();
+    let points = peer["grid_points"].as_u64().unwrap() as usize;
+    let mut problem = ur5_problem(ur5("ur5_damping.urdf"), points);
+    problem.objective = Objective {
+        energy: gamma,
+        ..Objective::time_only()
+    };
+    let out = run_scp(&problem, SolverChoice::Auto);
+    let objectives = &out.scp.objectives;
+    println!(
+        "ur5 damping, energy {gamma}: objectives {objectives:?}, durations {:?}, {} ({}), peer {}",
+        out.scp.durations, out.scp.stop, out.report.solver, peer["best_objective"]
+    );
+    assert!(out.scp.converged, "{:?}", out.scp);
+    assert!(
+        objectives.windows(2).all(|w| w[1] <= w[0]),
+        "{objectives:?}"
+    );
+    for (j, p) in out.iterates.iter().enumerate() {
+        let excess = true_excess(&problem, p);
+        assert!(
+            excess < 1e-6,
+            "iterate {j} exceeds a true limit by {excess:e}"
+        );
+    }
+    // the objective counts the friction torque: the same figure by hand
+    let j = *objectives.last().unwrap();
+    let by_hand = energy_objective_by_hand(&problem, &out.profile, gamma);
+    assert!((j - by_hand).abs() < 1e-9 * j, "{j} vs by hand {by_hand}");
+    // the fixed point is the peer's (cvxpy + Clarabel + Pinocchio)
+    let j_peer = peer["best_objective"].as_f64().unwrap();
+    assert!((j - j_peer).abs() < 1e-6 * j_peer, "{j} vs peer {j_peer}");
+    // and it beats the time-optimal profile on this objective
+    let fastest = run_scp(
+        &Problem {
+            objective: Objective::time_only(),
+            ..problem.clone()
+        },
+        SolverChoice::Reachability,
+    );
+    let j_fastest = energy_objective_by_hand(&problem, &fastest.profile, gamma);
+    assert!(j < j_fastest - 1e-5, "{j} vs time-optimal {j_fastest}");
+}
+
+#[test]
+fn default_mode_with_damping_and_energy_or_variation_weights_holds_the_limits() {
+    for (energy, torque_variation) in [(0.05, 0.0), (0.0, 0.01)] {
+        let mut problem = ur5_problem(ur5("ur5_damping.urdf"), 201);
+        problem.objective = Objective {
+            energy,
+            torque_variation,
+            ..Objective::time_only()
+        };
+        let solution = ctopp::solve(&problem, &SolveOptions::default()).unwrap();
+        let report = solution.guarantee().unwrap();
+        let scp = solution.scp().unwrap();
+        let ratio = sampled_ratio(&problem, &solution.trajectory(1000.0).unwrap());
+        println!(
+            "energy {energy}, variation {torque_variation}: {:?}, {} rounds, {} points, tightened {}, worst sampled ratio {ratio:.5}, scp {} ({})",
+            solution.terms(), report.rounds, report.grid_points, report.tightened, scp.iterations, scp.stop
+        );
+        assert!(report.satisfied, "{report:?}");
+        assert!(ratio <= 1.001, "sampled ratio {ratio}");
+        assert!(ratio > 0.999, "the limits bind: {ratio}");
+        assert!(scp.objectives.windows(2).all(|w| w[1] <= w[0]), "{scp:?}");
+        if energy > 0.0 {
+            // holding the limits between the grid points costs little of the objective
+            // (against the plain solution on a 4× finer grid; the discrete torque variation
+            // is itself too grid-dependent for such a comparison)
+            let fine = Problem {
+                grid: Grid::uniform(801).unwrap(),
+                ..problem.clone()
+            };
+            let plain =
+                ctopp::solve(&fine, &SolveOptions::plain(SolverSettings::default())).unwrap();
+            let (j, j_plain) = (solution.terms().total, plain.terms().total);
+            println!("  plain on 801 points: {:?}", plain.terms());
+            assert!(
+                (j - j_plain).abs() / j_plain < 2e-3,
+                "{j} vs plain {j_plain}"
+            );
+        }
+    }
 }

@@ -274,9 +274,19 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
         b_term(&mut e, k + 1, 0.5 * beta + h);
         e
     };
-    // Scaled midpoint torque τ̃_ik = (m a + c b̂ + g)/τ̄.
+    // Scaled midpoint torque τ̃_ik = (m a + c b̂ + g + d √b̂)/τ̄, the viscous term by its tangent
+    // at the reference's b̂₀ (sequential convex programming, crate::scp), dropped without one.
+    let viscous = samples
+        .d
+        .as_ref()
+        .zip(reference.filter(|r| r.b().len() == n + 1));
     let torque = |k: usize, i: usize| -> Affine {
-        let (m, c, g) = (samples.m.at(k)[i], samples.c.at(k)[i], samples.g.at(k)[i]);
+        let (m, mut c, mut g) = (samples.m.at(k)[i], samples.c.at(k)[i], samples.g.at(k)[i]);
+        if let Some((d, r)) = viscous {
+            let root = crate::scp::reference_mid(r.b(), k).sqrt();
+            c += d.at(k)[i] / (2.0 * root);
+            g += 0.5 * d.at(k)[i] * root;
+        }
         row_expr(k, m, c, g).scaled(1.0 / scale[i])
     };
     // ε_k = (c_k + c_{k+1})/ē_k.
