@@ -545,7 +545,7 @@ fn energy_objective_by_hand(problem: &Problem, profile: &Profile, gamma: f64) ->
     let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let dt = profile.interval_times().unwrap();
     let mut total = 0.0;
-    for k in 0..profile.intervals() {
+    for (k, dt) in dt.iter().enumerate() {
         let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
         problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
         let (b, a) = (profile.b_mid(k), profile.a()[k]);
@@ -557,7 +557,7 @@ fn energy_objective_by_hand(problem: &Problem, profile: &Profile, gamma: f64) ->
         let load: f64 = (0..n)
             .map(|i| ((tau[i] + UR5_DAMPING[i] * qd[i]) / problem.limits.torque_max[i]).powi(2))
             .sum();
-        total += dt[k] * (1.0 + gamma * load);
+        total += dt * (1.0 + gamma * load);
     }
     total
 }
