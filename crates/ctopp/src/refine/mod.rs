@@ -16,7 +16,9 @@
 //! - **end-point rows**: where a grid point itself is exceeded (on the side of interval k), the
 //!   exact value there, `m(s_p) a_k + c(s_p) b_p + g(s_p)` with `b_p = b̂_k ∓ Δs_k a_k`, is linear
 //!   in `(a_k, b̂_k)` and becomes one more row of interval k ([`end_point_rows`], for every
-//!   kind of limit with linear rows).
+//!   kind of limit with linear rows). Kinds with `√b` terms (viscous friction, torque–speed,
+//!   power) are linear in `b_p` but for `√b_p`: their end-point rows are tangents and chords in
+//!   `b_p` about the reference, exact there, rebuilt at every SCP iterate ([`ExactRowSource`]).
 //!
 //! Refined grids keep every old point, so [`resample`] evaluates the path and the model only at
 //! the new points.
