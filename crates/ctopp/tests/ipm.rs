@@ -275,7 +275,7 @@ proptest! {
             c.primal_objective >= lo - tol && c.primal_objective <= hi + tol
         };
         prop_assert!(intervals.iter().any(near), "ipm {:?} vs clarabel {:?}", c, intervals);
-        // where the path form (no torque variation) certifies, it is the same optimum
+        // where the path form certifies, it is the same optimum
         if let Some(path) = ipm::solve_path_form(&program, &IpmSettings::default()) {
             let pc = path.certificate;
             let rel = (pc.primal_objective - c.primal_objective).abs() / c.primal_objective.abs();
@@ -310,14 +310,13 @@ fn path_form_agrees(problem: &Problem, tol: f64) {
 #[test]
 fn path_form_agrees_with_the_conic_interior_point() {
     for points in [11, 101, 1001] {
-        for energy in [0.0, 1.0] {
-            path_form_agrees(&demo(points, energy, 0.0), 1e-7);
+        for (energy, variation) in [(0.0, 0.0), (1.0, 0.0), (0.0, 0.01), (1.0, 0.01)] {
+            path_form_agrees(&demo(points, energy, variation), 1e-7);
         }
     }
 }
 
-/// The path form is a fast path: on random feasible problems without torque variation it
-/// certifies nearly always (the rest goes to the conic interior point), and every answer it
+/// The path form is a fast path: on random feasible problems it certifies nearly always (the rest goes to the conic interior point), and every answer it
 /// certifies is the conic interior point's optimum.
 #[test]
 fn path_form_certifies_random_problems_and_agrees() {
@@ -326,8 +325,7 @@ fn path_form_certifies_random_problems_and_agrees() {
     let mut runner = TestRunner::deterministic();
     let (mut solved, mut certified) = (0, 0);
     for _ in 0..120 {
-        let mut case = cases().new_tree(&mut runner).unwrap().current();
-        case.variation = 0.0;
+        let case = cases().new_tree(&mut runner).unwrap().current();
         let (program, _) = program_of(&random_problem(&case, 101));
         let conic = ipm::solve_program(&program, &IpmSettings::default()).unwrap();
         if conic.status != IpmStatus::Solved {

@@ -48,8 +48,8 @@ pub struct ConicProgram {
     b_end: f64,
     /// Whether Clarabel should equilibrate (the torque-variation rows are not pre-scaled).
     equilibrate: bool,
-    /// The program in path form, for the path-space interior point (`None` with torque
-    /// variation or cone rows of the limits).
+    /// The program in path form, for the path-space interior point (`None` with cone rows of
+    /// the limits).
     pub(crate) path_form: Option<PathForm>,
 }
 
@@ -77,6 +77,9 @@ pub(crate) struct PathForm {
     /// Scaled midpoint torque `τ̃_ik = p β_k + q β_{k+1} + r` per interval and joint (row-major
     /// by interval), with the ends' terms in `r`.
     pub(crate) torque: Vec<[f64; 3]>,
+    /// First index and number of the torque-variation bounds `u` in `x` (0, 0 without).
+    pub(crate) variation_start: usize,
+    pub(crate) variation_count: usize,
 }
 
 impl PathForm {
@@ -461,7 +464,7 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
         let dim = p.b.len() - start;
         p.push_cone(SupportedConeT::SecondOrderConeT(dim), start);
     }
-    if !lay.variation && (0..n).all(|k| cons.interval_cones(k).is_empty()) {
+    if (0..n).all(|k| cons.interval_cones(k).is_empty()) {
         let mut torques = Vec::with_capacity(n * dof);
         for k in 0..n {
             for i in 0..dof {
@@ -486,6 +489,8 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
             energy: if energy { objective.energy } else { 0.0 },
             dof,
             torque: torques,
+            variation_start: if lay.variation { lay.u(1, 0) } else { 0 },
+            variation_count: if lay.variation { (n - 1) * dof } else { 0 },
         });
     }
     p.speed_scale = sigma;

@@ -534,8 +534,8 @@ impl Iterate {
     }
 }
 
-/// Solves a program that has a path form (time and energy objectives, nonnegative rows; see
-/// the `path` module) over the speeds alone, with a tridiagonal Newton matrix; `None` when it
+/// Solves a program that has a path form (nonnegative rows, no cone rows of the limits; see the
+/// `path` module) over the speeds alone, with a banded Newton matrix; `None` when it
 /// has no path form or the method does not end with a certified optimum (the conic
 /// [`solve_program`] is then the way).
 pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option<PathSolution> {
@@ -551,7 +551,8 @@ pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option
 }
 
 /// Solves a built program with the interior point — over the speeds alone when it has a path
-/// form, otherwise (or when that does not certify) the conic one — and reports as
+/// form without torque variation, otherwise (or when that does not certify) the conic one —
+/// and reports as
 /// [`socp::solve_program`] does: the profile, ctopp's certificate, infeasibility as
 /// [`Error::InfeasibleUnlocated`].
 pub fn solve_profile(
@@ -560,7 +561,16 @@ pub fn solve_profile(
     settings: &SolverSettings,
 ) -> Result<(Profile, SolverReport)> {
     let started = Instant::now();
-    if let Some(sol) = solve_path_form(program, &IpmSettings::from(settings)) {
+    // with torque variation the path form certifies too, but in more iterations than the
+    // conic method needs (its u-bounds are badly centred at the start), so it is not used
+    let no_variation = program
+        .path_form
+        .as_ref()
+        .is_some_and(|f| f.variation_count == 0);
+    if let Some(sol) = no_variation
+        .then(|| solve_path_form(program, &IpmSettings::from(settings)))
+        .flatten()
+    {
         let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
         return Ok((
             profile,

@@ -1,12 +1,16 @@
 //! The path-space interior point: the SOCP of formulation §2 with its cones eliminated, solved
-//! over the interior speeds² `β` alone, whose Newton matrix is tridiagonal.
+//! over the interior speeds² `β` alone (and the torque-variation bounds `u`, eliminated from
+//! each Newton step), whose Newton matrix is banded: tridiagonal, pentadiagonal with `u`.
 //!
 //! At the optimum every cone of the program is tight (`γ_k = √β_k`, `ν_k ε_k = 1 + γ₁‖τ̃_k‖²`),
 //! so the program is `min f(β)  s.t.  Gβ + s = h, s ≥ 0` with the smooth convex
 //! `f(β) = Σ_k 2Δs_k (1 + γ₁‖τ̃_k‖²)/(√(σ_k β_k) + √(σ_{k+1} β_{k+1}))` ([`PathForm`]) and `G`
-//! the program's nonnegative rows, each on two neighbouring `β`. A primal–dual Newton step
-//! solves `(∇²f + Gᵀ Z S⁻¹ G) Δβ = r`, tridiagonal, in O(N) with a small constant — one pass
-//! over the rows, not the dozens over the cones' rows the conic method needs.
+//! the program's nonnegative rows, each on up to three neighbouring `β`; a torque-variation
+//! bound `u` (objective `γ₂ u`) sits in exactly two rows, `u ∓ d(β) ≥ 0`. A primal–dual Newton
+//! step solves `(∇²f + Gᵀ Z S⁻¹ G) Δ = r`; eliminating each `Δu` from its two rows leaves
+//! `4 D₁D₂/(D₁ + D₂) ∇d ∇dᵀ` on `Δβ`, so the matrix is banded and the solve O(N) with a small
+//! constant — a few passes over the rows, not the dozens over the cones' rows of the conic
+//! method.
 //! Mehrotra's predictor–corrector, with a backtracking on the residual for the nonlinear `f`.
 //!
 //! The answer is certified on the conic program itself: the conic primal is rebuilt from `β`
@@ -26,28 +30,52 @@ use crate::solve::Certificate;
 const STEP_FRACTION: f64 = 0.99;
 /// Regularization of the Newton matrix's diagonal, relative to each entry.
 const REGULARIZATION: f64 = 1e-14;
-/// Iterative-refinement steps per Newton solve.
+/// At most this many iterative-refinement steps per Newton solve; they stop once the
+/// unreduced residual is below `REFINE_TOLERANCE` relative to the right-hand sides.
 const REFINE_STEPS: usize = 3;
+const REFINE_TOLERANCE: f64 = 1e-13;
+/// Refinement starts once the relative gap is below this.
+const REFINE_BELOW_GAP: f64 = 1e-4;
 /// Stop when the complementarity gap, relative to `f`, is below this fraction of the
 /// requested tolerance (the conic certificate's gap then meets it).
 const GAP_MARGIN: f64 = 0.05;
 
-/// A row `s = h − (a₀ β_j + a₁ β_{j+1}) ≥ 0` (`a₁ = 0` for a row on one `β`).
+/// A row `s = h − (Σ_i a_i β_{j+i} + a_u u_p) ≥ 0` (`len` entries on `β`, `p` the variation
+/// bound it holds or `NONE`).
 #[derive(Debug, Clone, Copy)]
 struct Row {
-    j: usize,
-    a: [f64; 2],
+    a: [f64; 3],
+    a_u: f64,
     h: f64,
+    j: usize,
+    p: usize,
+    len: usize,
+}
+
+/// No variation bound in the row.
+const NONE: usize = usize::MAX;
+
+/// The two rows `u_p ∓ d(β) ≥ 0` of a variation bound (second row's `β` part negated, the
+/// same `a_u < 0`).
+#[derive(Debug, Clone, Copy)]
+struct Pair {
+    rows: [usize; 2],
 }
 
 /// The program in path form, with the positivity rows `β ≥ 0` appended.
 struct PathProgram<'a> {
     form: &'a PathForm,
     rows: Vec<Row>,
+    /// Variation bounds, by `p`; their rows are not in the generic Newton assembly.
+    pairs: Vec<Pair>,
+    paired: Vec<bool>,
+    /// Objective coefficient `γ₂` of each `u`.
+    u_cost: Vec<f64>,
+    /// `β` entries.
     n: usize,
 }
 
-/// Primal–dual iterate.
+/// Primal–dual iterate (`x = [β; u]`).
 #[derive(Clone)]
 struct State {
     x: Vec<f64>,
@@ -68,7 +96,7 @@ pub struct PathSolution {
 }
 
 /// Solves `program` in path form when it has one; `None` when it has none, when the rows do
-/// not have the two-neighbour shape, or when the method does not reach a certified optimum
+/// not have the banded shape, or when the method does not reach a certified optimum
 /// within `tolerance` (gap and residuals, as in [`Certificate`]).
 pub(crate) fn solve(
     program: &ConicProgram,
@@ -78,12 +106,22 @@ pub(crate) fn solve(
     verbose: bool,
 ) -> Option<PathSolution> {
     let form = program.path_form.as_ref()?;
+    let t0 = std::time::Instant::now();
     let path = PathProgram::new(form, program, rows)?;
+    let t1 = t0.elapsed();
     let (state, iterations) = path.iterate(tolerance, max_iterations, verbose)?;
+    let t2 = t0.elapsed();
     let (x, s, z) = conic_pair(program, rows, form, &state)?;
+    let t3 = t0.elapsed();
     let certificate = program.certificate(&x, &s, &z);
     if verbose {
         eprintln!("path ipm: {iterations} iterations, {certificate:?}");
+        eprintln!(
+            "path ipm: set-up {t1:?}, iterations {:?}, conic pair {:?}, certificate {:?}",
+            t2 - t1,
+            t3 - t2,
+            t0.elapsed() - t3
+        );
     }
     let ok = certificate.relative_gap <= tolerance
         && certificate.primal_residual <= tolerance
@@ -101,47 +139,131 @@ impl<'a> PathProgram<'a> {
         if n == 0 || form.nonneg == 0 {
             return None;
         }
+        let (u_start, n_u) = (form.variation_start, form.variation_count);
         let mut rows = Vec::with_capacity(form.nonneg + n);
         for r in 0..form.nonneg {
             let range = a.rowptr[r]..a.rowptr[r + 1];
-            let (cols, vals) = (&a.colval[range.clone()], &a.nzval[range]);
-            let row = match (cols, vals) {
-                ([], []) => continue,
-                ([j], [v]) => Row {
-                    j: *j,
-                    a: [*v, 0.0],
-                    h: program.b[r],
-                },
-                ([j0, j1], [v0, v1]) if *j1 == *j0 + 1 => Row {
-                    j: *j0,
-                    a: [*v0, *v1],
-                    h: program.b[r],
-                },
-                _ => return None,
+            let mut row = Row {
+                j: NONE,
+                len: 0,
+                a: [0.0; 3],
+                p: NONE,
+                a_u: 0.0,
+                h: program.b[r],
             };
-            if row.j >= n || (row.a[1] != 0.0 && row.j + 1 >= n) {
+            for (&col, &v) in a.colval[range.clone()].iter().zip(&a.nzval[range]) {
+                if col < n {
+                    if row.j == NONE {
+                        row.j = col;
+                    }
+                    let i = col.checked_sub(row.j)?;
+                    if i >= 3 {
+                        return None;
+                    }
+                    row.a[i] = v;
+                    row.len = row.len.max(i + 1);
+                } else if col >= u_start && col < u_start + n_u && row.p == NONE {
+                    row.p = col - u_start;
+                    row.a_u = v;
+                } else {
+                    return None;
+                }
+            }
+            if row.j == NONE {
+                if row.p == NONE {
+                    // an empty row: not the program's shape
+                    return None;
+                }
+                // a variation bound of a joint whose torque does not move: u ≥ |constant|
+                row.j = 0;
+            }
+            if row.j + row.len > n {
                 return None;
             }
             rows.push(row);
         }
+        let (pairs, paired) = Self::pairs(&rows, n_u)?;
         // β ≥ 0, as s = β
         rows.extend((0..n).map(|j| Row {
             j,
-            a: [-1.0, 0.0],
+            len: 1,
+            a: [-1.0, 0.0, 0.0],
+            p: NONE,
+            a_u: 0.0,
             h: 0.0,
         }));
-        // an empty row was skipped: then its multiplier is 0 and the mapping below needs the
-        // one-to-one order, so refuse
-        (rows.len() == form.nonneg + n).then_some(PathProgram { form, rows, n })
+        let mut paired = paired;
+        paired.resize(rows.len(), false);
+        let u_cost = (0..n_u).map(|p| program.q[u_start + p]).collect();
+        Some(PathProgram {
+            form,
+            rows,
+            pairs,
+            paired,
+            u_cost,
+            n,
+        })
     }
 
+    /// Groups the rows holding each `u` into its pair; `None` unless every `u` is in exactly
+    /// two rows of the shape `u ∓ d(β)`.
+    fn pairs(rows: &[Row], n_u: usize) -> Option<(Vec<Pair>, Vec<bool>)> {
+        let mut found: Vec<Vec<usize>> = vec![Vec::new(); n_u];
+        for (r, row) in rows.iter().enumerate() {
+            if row.p != NONE {
+                found[row.p].push(r);
+            }
+        }
+        let mut paired = vec![false; rows.len()];
+        let mut pairs = Vec::with_capacity(n_u);
+        for f in found {
+            let [r1, r2] = f[..] else { return None };
+            let (a, b) = (&rows[r1], &rows[r2]);
+            let mirrored = a.j == b.j
+                && a.len == b.len
+                && a.a_u == b.a_u
+                && a.a_u < 0.0
+                && (0..3).all(|i| a.a[i] == -b.a[i]);
+            if !mirrored {
+                return None;
+            }
+            paired[r1] = true;
+            paired[r2] = true;
+            pairs.push(Pair { rows: [r1, r2] });
+        }
+        Some((pairs, paired))
+    }
+
+    /// `a·β` of a row (its `β` part).
     #[inline]
-    fn row_value(&self, r: &Row, x: &[f64]) -> f64 {
-        let mut v = r.a[0] * x[r.j];
-        if r.a[1] != 0.0 {
-            v += r.a[1] * x[r.j + 1];
+    fn row_beta(&self, r: &Row, x: &[f64]) -> f64 {
+        let mut v = 0.0;
+        for i in 0..r.len {
+            v += r.a[i] * x[r.j + i];
         }
         v
+    }
+
+    /// `a·β + a_u u` of a row, `x = [β; u]`.
+    #[inline]
+    fn row_value(&self, r: &Row, x: &[f64]) -> f64 {
+        let v = self.row_beta(r, x);
+        if r.p == NONE {
+            v
+        } else {
+            v + r.a_u * x[self.n + r.p]
+        }
+    }
+
+    /// Adds `t·aᵀ` of a row to `out` (`[β; u]`-sized).
+    #[inline]
+    fn row_scatter(&self, r: &Row, t: f64, out: &mut [f64]) {
+        for i in 0..r.len {
+            out[r.j + i] += r.a[i] * t;
+        }
+        if r.p != NONE {
+            out[self.n + r.p] += r.a_u * t;
+        }
     }
 
     /// `β_k` with the fixed ends (`β ≡ 1` there, its `σ` being the end value).
@@ -236,18 +358,22 @@ impl<'a> PathProgram<'a> {
     fn iterate(&self, tol: f64, max_iterations: u32, verbose: bool) -> Option<(State, u32)> {
         let (n, m) = (self.n, self.rows.len());
         let mut st = self.initial_point()?;
-        let (mut grad, mut diag, mut off) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let mut w = Work::new(n, self.u_cost.len(), m);
         let norm_h = 1.0 + self.rows.iter().fold(0.0f64, |a, r| a.max(r.h.abs()));
-        let mut w = Work::new(n, m);
         let target = GAP_MARGIN * tol;
         // the best iterate with the gap and the primal residual met, by dual residual
         let mut best: Option<(f64, State, u32)> = None;
         for iter in 0..=max_iterations {
-            let fx = self.objective(&st.x, &mut grad, &mut diag, &mut off)?;
-            let (pres, dres) = self.residuals(&st, &grad, &mut w);
+            let fx = self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?
+                + dot(&self.u_cost, &st.x[n..]);
+            let (pres, dres) = self.residuals(&st, &mut w);
             let mu = dot(&st.s, &st.z) / m as f64;
             let gap = mu * m as f64 / fx.abs().max(1e-12);
-            let norm_g = 1.0 + grad.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let norm_g = 1.0
+                + w.grad
+                    .iter()
+                    .chain(&self.u_cost)
+                    .fold(0.0f64, |a, v| a.max(v.abs()));
             let (pres, dres) = (pres / norm_h, dres / norm_g);
             if verbose {
                 eprintln!(
@@ -269,26 +395,14 @@ impl<'a> PathProgram<'a> {
             if iter == max_iterations {
                 break;
             }
-            w.h_diag.copy_from_slice(&diag);
-            w.h_off.copy_from_slice(&off);
-            // Newton matrix ∇²f + Gᵀ D G, D = z/s
-            for (r, row) in self.rows.iter().enumerate() {
-                let dr = st.z[r] / st.s[r];
-                diag[row.j] += dr * row.a[0] * row.a[0];
-                if row.a[1] != 0.0 {
-                    diag[row.j + 1] += dr * row.a[1] * row.a[1];
-                    off[row.j] += dr * row.a[0] * row.a[1];
-                }
-            }
-            // relative to each entry: one active row's huge z/s must not freeze the others
-            diag.iter_mut()
-                .for_each(|v| *v += REGULARIZATION * v.abs() + f64::MIN_POSITIVE);
-            let ldl = Tridiagonal::factor(&diag, &off)?;
+            let band = self.newton_matrix(&st, &w)?;
+            // refinement costs passes over the rows; early iterations do not need it
+            let refine = gap <= REFINE_BELOW_GAP;
             // predictor
             for r in 0..m {
                 w.rc[r] = st.s[r] * st.z[r];
             }
-            self.direction(&st, &ldl, &mut w);
+            self.direction(&st, &band, refine, &mut w);
             let alpha_aff = max_step(&st, &w, 1.0);
             let mu_aff = (0..m)
                 .map(|r| (st.s[r] + alpha_aff * w.ds[r]) * (st.z[r] + alpha_aff * w.dz[r]))
@@ -299,111 +413,130 @@ impl<'a> PathProgram<'a> {
             for r in 0..m {
                 w.rc[r] = st.s[r] * st.z[r] + w.ds[r] * w.dz[r] - sigma * mu;
             }
-            self.direction(&st, &ldl, &mut w);
-            let mut alpha = (STEP_FRACTION * max_step(&st, &w, f64::INFINITY)).min(1.0);
-            // backtrack while f leaves its domain (β ≥ 0 is a row, so this is rare)
-            let mut next = st.clone();
-            loop {
-                for j in 0..n {
-                    next.x[j] = st.x[j] + alpha * w.dx[j];
-                }
-                for r in 0..m {
-                    next.s[r] = st.s[r] + alpha * w.ds[r];
-                    next.z[r] = st.z[r] + alpha * w.dz[r];
-                }
-                if self
-                    .objective(&next.x, &mut grad, &mut diag, &mut off)
-                    .is_some()
-                {
-                    break;
-                }
-                alpha *= 0.5;
-                if alpha < 1e-12 {
-                    return None;
-                }
+            self.direction(&st, &band, refine, &mut w);
+            let alpha = (STEP_FRACTION * max_step(&st, &w, f64::INFINITY)).min(1.0);
+            // β ≥ 0 is a row, so f stays defined (checked at the next evaluation)
+            for (x, d) in st.x.iter_mut().zip(&w.dx) {
+                *x += alpha * d;
             }
-            st = next;
+            for r in 0..m {
+                st.s[r] += alpha * w.ds[r];
+                st.z[r] += alpha * w.dz[r];
+            }
         }
         best.map(|(_, st, iter)| (st, iter))
     }
 
-    /// Infeasible start: `β = 0.9` (near the reference profile), slacks of at least 0.1,
-    /// `z = μ₀/s` with `μ₀` making the gap equal to `f`.
+    /// The Newton matrix on `Δβ`: `∇²f + Σ D aaᵀ` over the unpaired rows, plus each variation
+    /// pair with its `Δu` eliminated, `4 D₁D₂/(D₁ + D₂) ∇d ∇dᵀ`; factored.
+    fn newton_matrix(&self, st: &State, w: &Work) -> Option<Banded> {
+        let mut m = Banded::from_tridiagonal(&w.h_diag, &w.h_off);
+        for (r, row) in self.rows.iter().enumerate() {
+            if !self.paired[r] {
+                m.add_outer(row.j, &row.a[..row.len], st.z[r] / st.s[r]);
+            }
+        }
+        for pair in &self.pairs {
+            let [r1, r2] = pair.rows;
+            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
+            let row = &self.rows[r1];
+            m.add_outer(row.j, &row.a[..row.len], 4.0 * d1 * d2 / (d1 + d2));
+        }
+        m.factor()
+    }
+
+    /// Infeasible start: `β = 0.9` (near the reference profile), each `u` 20 % above what its
+    /// rows need, slacks of at least 0.1, `z = μ₀/s` with `μ₀` making the gap equal to `f`.
     fn initial_point(&self) -> Option<State> {
         let n = self.n;
-        let x = vec![0.9; n];
+        let mut x = vec![0.9; n + self.u_cost.len()];
         let (mut g, mut d, mut o) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let fx = self.objective(&x, &mut g, &mut d, &mut o)?;
+        for pair in &self.pairs {
+            let row = &self.rows[pair.rows[0]];
+            let need = pair
+                .rows
+                .iter()
+                .map(|&r| (self.row_beta(&self.rows[r], &x) - self.rows[r].h) / -row.a_u)
+                .fold(0.0f64, f64::max);
+            x[n + row.p] = 1.2 * need + 1e-6;
+        }
         let s: Vec<f64> = self
             .rows
             .iter()
             .map(|r| (r.h - self.row_value(r, &x)).max(0.1))
             .collect();
-        let m = s.len() as f64;
-        let mu0 = fx.abs().max(1e-6) / m;
+        let mu0 = fx.abs().max(1e-6) / s.len() as f64;
         let z = s.iter().map(|s| mu0 / s).collect();
         Some(State { x, s, z })
     }
 
-    /// Fills `w.rp = Gx + s − h`, `w.rd = ∇f + Gᵀz`; returns their ∞-norms.
-    fn residuals(&self, st: &State, grad: &[f64], w: &mut Work) -> (f64, f64) {
-        w.rd.copy_from_slice(grad);
+    /// Fills `w.rp = Gx + s − h` and `w.rd = [∇f; γ₂] + Gᵀz` (from `w.grad`); returns their
+    /// ∞-norms.
+    fn residuals(&self, st: &State, w: &mut Work) -> (f64, f64) {
+        let n = self.n;
+        w.rd[..n].copy_from_slice(&w.grad);
+        w.rd[n..].copy_from_slice(&self.u_cost);
         let mut pres = 0.0f64;
         for (r, row) in self.rows.iter().enumerate() {
             // s = h − a·x: G = a in Gx + s = h
             let rp = self.row_value(row, &st.x) + st.s[r] - row.h;
             w.rp[r] = rp;
             pres = pres.max(rp.abs());
-            w.rd[row.j] += row.a[0] * st.z[r];
-            if row.a[1] != 0.0 {
-                w.rd[row.j + 1] += row.a[1] * st.z[r];
-            }
+            self.row_scatter(row, st.z[r], &mut w.rd);
         }
         let dres = w.rd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         (pres, dres)
     }
 
     /// The Newton direction for the residuals in `w` and the complementarity right-hand side
-    /// `w.rc`, refined on the unreduced system (the reduction multiplies rounding by
-    /// `z/s`, huge on active rows).
-    fn direction(&self, st: &State, ldl: &Tridiagonal, w: &mut Work) {
-        let m = self.rows.len();
+    /// `w.rc`; with `refine`, refined on the unreduced system (the reduction multiplies
+    /// rounding by `z/s`, huge on active rows).
+    fn direction(&self, st: &State, band: &Banded, refine: bool, w: &mut Work) {
+        let (n, m) = (self.n, self.rows.len());
         self.newton(
-            st, ldl, &w.rd, &w.rp, &w.rc, &mut w.dx, &mut w.ds, &mut w.dz,
+            st, band, &w.rd, &w.rp, &w.rc, &mut w.dx, &mut w.ds, &mut w.dz,
         );
+        if !refine {
+            return;
+        }
+        let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let scale = [1.0 + inf(&w.rd), 1.0 + inf(&w.rp), 1.0 + inf(&w.rc)];
+        let mut last = f64::INFINITY;
         for _ in 0..REFINE_STEPS {
-            // e = the right-hand sides minus the system applied to the direction
+            // −e = the system applied to the direction minus the right-hand sides
             let (ed, ep, ec) = (&mut w.ed, &mut w.ep, &mut w.ec);
-            for j in 0..self.n {
+            for j in 0..n {
                 let mut hx = w.h_diag[j] * w.dx[j];
                 if j > 0 {
                     hx += w.h_off[j - 1] * w.dx[j - 1];
                 }
-                if j + 1 < self.n {
+                if j + 1 < n {
                     hx += w.h_off[j] * w.dx[j + 1];
                 }
-                ed[j] = -w.rd[j] - hx;
+                ed[j] = w.rd[j] + hx;
             }
+            ed[n..].copy_from_slice(&w.rd[n..]);
             for (r, row) in self.rows.iter().enumerate() {
-                ed[row.j] -= row.a[0] * w.dz[r];
-                if row.a[1] != 0.0 {
-                    ed[row.j + 1] -= row.a[1] * w.dz[r];
-                }
-                ep[r] = -w.rp[r] - self.row_value(row, &w.dx) - w.ds[r];
-                ec[r] = -w.rc[r] - st.z[r] * w.ds[r] - st.s[r] * w.dz[r];
+                self.row_scatter(row, w.dz[r], ed);
+                ep[r] = w.rp[r] + self.row_value(row, &w.dx) + w.ds[r];
+                ec[r] = w.rc[r] + st.z[r] * w.ds[r] + st.s[r] * w.dz[r];
             }
-            // the correction solves the system with right-hand sides e, i.e. residuals −e
-            ed.iter_mut().for_each(|v| *v = -*v);
-            ep.iter_mut().for_each(|v| *v = -*v);
-            ec.iter_mut().for_each(|v| *v = -*v);
+            let err = (inf(ed) / scale[0])
+                .max(inf(ep) / scale[1])
+                .max(inf(ec) / scale[2]);
+            if err <= REFINE_TOLERANCE || err >= 0.5 * last {
+                break;
+            }
+            last = err;
             let (mut cx, mut cs, mut cz) = (
                 std::mem::take(&mut w.cx),
                 std::mem::take(&mut w.cs),
                 std::mem::take(&mut w.cz),
             );
-            self.newton(st, ldl, &w.ed, &w.ep, &w.ec, &mut cx, &mut cs, &mut cz);
-            for j in 0..self.n {
-                w.dx[j] += cx[j];
+            self.newton(st, band, &w.ed, &w.ep, &w.ec, &mut cx, &mut cs, &mut cz);
+            for (d, c) in w.dx.iter_mut().zip(&cx) {
+                *d += c;
             }
             for r in 0..m {
                 w.ds[r] += cs[r];
@@ -413,14 +546,15 @@ impl<'a> PathProgram<'a> {
         }
     }
 
-    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −r_c` by the reduction
-    /// `(H + GᵀDG) Δx = −r_d − Gᵀ(D r_p − r_c/s)`, `Δz = D(GΔx + r_p) − r_c/s`,
-    /// `Δs = −r_p − GΔx` (`G = a` per row, `D = z/s`).
+    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −r_c` (`H` = `∇²f` on `β`,
+    /// 0 on `u`; `G = a` per row, `D = z/s`, `t = (z r_p − r_c)/s`): the right-hand side
+    /// `−r_d − Gᵀt`, each `Δu` eliminated from its pair, the banded solve for `Δβ`, then
+    /// `Δu`, `Δz = D(GΔx + r_p) − r_c/s`, `Δs = −r_p − GΔx`.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
         st: &State,
-        ldl: &Tridiagonal,
+        band: &Banded,
         rd: &[f64],
         rp: &[f64],
         rc: &[f64],
@@ -428,17 +562,34 @@ impl<'a> PathProgram<'a> {
         ds: &mut [f64],
         dz: &mut [f64],
     ) {
-        for j in 0..self.n {
-            dx[j] = -rd[j];
+        let n = self.n;
+        for (d, r) in dx.iter_mut().zip(rd) {
+            *d = -r;
         }
         for (r, row) in self.rows.iter().enumerate() {
             let t = (st.z[r] * rp[r] - rc[r]) / st.s[r];
-            dx[row.j] -= row.a[0] * t;
-            if row.a[1] != 0.0 {
-                dx[row.j + 1] -= row.a[1] * t;
+            self.row_scatter(row, -t, dx);
+        }
+        // pair (D₁, D₂), rows g and −g, a_u = α: M_uu = α²(D₁ + D₂), M_βu = α(D₁ − D₂) g
+        for pair in &self.pairs {
+            let [r1, r2] = pair.rows;
+            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
+            let row = &self.rows[r1];
+            let f = (d1 - d2) / (row.a_u * (d1 + d2));
+            let rhs_u = dx[n + row.p];
+            for i in 0..row.len {
+                dx[row.j + i] -= f * row.a[i] * rhs_u;
             }
         }
-        ldl.solve(dx);
+        band.solve(&mut dx[..n]);
+        for pair in &self.pairs {
+            let [r1, r2] = pair.rows;
+            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
+            let row = &self.rows[r1];
+            let a = row.a_u;
+            let g_dx = self.row_beta(row, dx);
+            dx[n + row.p] = (dx[n + row.p] - a * (d1 - d2) * g_dx) / (a * a * (d1 + d2));
+        }
         for (r, row) in self.rows.iter().enumerate() {
             let gdx = self.row_value(row, dx);
             dz[r] = (st.z[r] * (gdx + rp[r]) - rc[r]) / st.s[r];
@@ -461,17 +612,18 @@ fn max_step(st: &State, w: &Work, cap: f64) -> f64 {
     alpha
 }
 
-/// Scratch of the iteration.
+/// Scratch of the iteration (`n` entries of `β`, `n_u` of `u`, `m` rows).
 struct Work {
+    /// `∇f` and `∇²f` (tridiagonal) on `β`.
+    grad: Vec<f64>,
+    h_diag: Vec<f64>,
+    h_off: Vec<f64>,
     rd: Vec<f64>,
     rp: Vec<f64>,
     rc: Vec<f64>,
     dx: Vec<f64>,
     ds: Vec<f64>,
     dz: Vec<f64>,
-    /// `∇²f` alone (for the refinement's residual).
-    h_diag: Vec<f64>,
-    h_off: Vec<f64>,
     /// Refinement residuals and correction.
     ed: Vec<f64>,
     ep: Vec<f64>,
@@ -482,60 +634,98 @@ struct Work {
 }
 
 impl Work {
-    fn new(n: usize, m: usize) -> Self {
-        let (vn, vm) = (|| vec![0.0; n], || vec![0.0; m]);
+    fn new(n: usize, n_u: usize, m: usize) -> Self {
+        let (vn, vx, vm) = (|| vec![0.0; n], || vec![0.0; n + n_u], || vec![0.0; m]);
         Work {
-            rd: vn(),
-            rp: vm(),
-            rc: vm(),
-            dx: vn(),
-            ds: vm(),
-            dz: vm(),
+            grad: vn(),
             h_diag: vn(),
             h_off: vn(),
-            ed: vn(),
+            rd: vx(),
+            rp: vm(),
+            rc: vm(),
+            dx: vx(),
+            ds: vm(),
+            dz: vm(),
+            ed: vx(),
             ep: vm(),
             ec: vm(),
-            cx: vn(),
+            cx: vx(),
             cs: vm(),
             cz: vm(),
         }
     }
 }
 
-/// `LDLᵀ` of a symmetric tridiagonal matrix.
-struct Tridiagonal {
-    d: Vec<f64>,
-    l: Vec<f64>,
+/// A symmetric matrix of bandwidth 2 (`band[j] = [A_jj, A_j,j+1, A_j,j+2]`) and, once
+/// factored, its `LDLᵀ` (`[d_j, L_j+1,j, L_j+2,j]`).
+struct Banded {
+    band: Vec<[f64; 3]>,
 }
 
-impl Tridiagonal {
-    /// `None` when a pivot is not positive (the matrix is positive definite in exact
-    /// arithmetic: `∇²f ⪰ 0`, `D > 0`, plus the regularization).
-    fn factor(diag: &[f64], off: &[f64]) -> Option<Self> {
-        let n = diag.len();
-        let (mut d, mut l) = (vec![0.0; n], vec![0.0; n]);
-        d[0] = diag[0];
-        for j in 1..n {
-            if d[j - 1].is_nan() || d[j - 1] <= 0.0 {
+impl Banded {
+    fn from_tridiagonal(diag: &[f64], off: &[f64]) -> Self {
+        Banded {
+            band: diag.iter().zip(off).map(|(&d, &o)| [d, o, 0.0]).collect(),
+        }
+    }
+
+    /// `A += w · a aᵀ` for `a` on the consecutive entries from `j` (at most 3).
+    #[inline]
+    fn add_outer(&mut self, j: usize, a: &[f64], w: f64) {
+        for p in 0..a.len() {
+            for q in p..a.len() {
+                self.band[j + p][q - p] += w * a[p] * a[q];
+            }
+        }
+    }
+
+    /// `LDLᵀ` in place, the diagonal regularized relative to each entry (one active row's huge
+    /// `z/s` must not swamp the others); `None` when a pivot is not positive (the matrix is
+    /// positive definite in exact arithmetic: `∇²f ⪰ 0`, `D > 0`).
+    fn factor(mut self) -> Option<Self> {
+        let n = self.band.len();
+        for j in 0..n {
+            let mut d = self.band[j][0] * (1.0 + REGULARIZATION) + f64::MIN_POSITIVE;
+            let mut a1 = if j + 1 < n { self.band[j][1] } else { 0.0 };
+            if j >= 1 {
+                let [d1, l11, l12] = self.band[j - 1];
+                d -= l11 * l11 * d1;
+                // L_{j+1,j−1} L_{j,j−1} d_{j−1}
+                a1 -= l12 * l11 * d1;
+            }
+            if j >= 2 {
+                let [d2, _, l22] = self.band[j - 2];
+                d -= l22 * l22 * d2;
+            }
+            if d.is_nan() || d <= 0.0 || !d.is_finite() {
                 return None;
             }
-            l[j] = off[j - 1] / d[j - 1];
-            d[j] = diag[j] - l[j] * off[j - 1];
+            let a2 = if j + 2 < n { self.band[j][2] } else { 0.0 };
+            self.band[j] = [d, a1 / d, a2 / d];
         }
-        (d[n - 1] > 0.0 && d.iter().all(|v| v.is_finite())).then_some(Tridiagonal { d, l })
+        Some(self)
     }
 
     fn solve(&self, x: &mut [f64]) {
         let n = x.len();
-        for j in 1..n {
-            x[j] -= self.l[j] * x[j - 1];
+        for j in 0..n {
+            if j >= 1 {
+                x[j] -= self.band[j - 1][1] * x[j - 1];
+            }
+            if j >= 2 {
+                x[j] -= self.band[j - 2][2] * x[j - 2];
+            }
         }
         for j in 0..n {
-            x[j] /= self.d[j];
+            x[j] /= self.band[j][0];
         }
-        for j in (0..n - 1).rev() {
-            x[j] -= self.l[j + 1] * x[j + 1];
+        for j in (0..n).rev() {
+            if j + 1 < n {
+                x[j] -= self.band[j][1] * x[j + 1];
+            }
+            if j + 2 < n {
+                x[j] -= self.band[j][2] * x[j + 2];
+            }
         }
     }
 }
@@ -556,7 +746,9 @@ fn conic_pair(
 ) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     let nb = form.intervals - 1;
     let mut x = vec![0.0; program.n_vars];
-    x[..nb].copy_from_slice(&st.x);
+    x[..nb].copy_from_slice(&st.x[..nb]);
+    let u = form.variation_start..form.variation_start + form.variation_count;
+    x[u].copy_from_slice(&st.x[nb..]);
     for k in 1..form.intervals {
         x[form.gamma(k)] = st.x[k - 1].max(0.0).sqrt();
     }
@@ -698,6 +890,8 @@ mod tests {
             e_ref: vec![1.0; 5],
             energy: 0.7,
             dof: 2,
+            variation_start: 0,
+            variation_count: 0,
             torque: (0..10)
                 .map(|i| {
                     let f = i as f64;
@@ -713,6 +907,9 @@ mod tests {
         let path = PathProgram {
             form: &form,
             rows: Vec::new(),
+            pairs: Vec::new(),
+            paired: Vec::new(),
+            u_cost: Vec::new(),
             n: 4,
         };
         let x = vec![0.8, 1.3, 0.6, 1.1];
@@ -746,24 +943,36 @@ mod tests {
     }
 
     #[test]
-    fn tridiagonal_solve_inverts_the_matrix() {
-        let diag = [4.0, 5.0, 3.0, 6.0];
-        let off = [1.0, -2.0, 0.5, 0.0];
-        let ldl = Tridiagonal::factor(&diag, &off).unwrap();
-        let mut x = vec![1.0, 2.0, 3.0, 4.0];
-        ldl.solve(&mut x);
-        let mul = |j: usize| {
-            let mut v = diag[j] * x[j];
-            if j > 0 {
-                v += off[j - 1] * x[j - 1];
+    fn banded_solve_inverts_a_pentadiagonal_matrix() {
+        let n = 6;
+        let mut m = Banded::from_tridiagonal(
+            &[6.0, 7.0, 5.0, 8.0, 6.0, 9.0],
+            &[1.0, -2.0, 0.5, 1.5, -1.0, 0.0],
+        );
+        m.add_outer(1, &[1.0, -0.5, 2.0], 0.7);
+        m.add_outer(3, &[0.3, 1.0, -1.0], 1.3);
+        let dense = |i: usize, j: usize| {
+            let (i, j) = (i.min(j), i.max(j));
+            if j - i > 2 {
+                0.0
+            } else {
+                m.band[i][j - i]
             }
-            if j + 1 < 4 {
-                v += off[j] * x[j + 1];
-            }
-            v
         };
-        for (j, b) in [1.0, 2.0, 3.0, 4.0].iter().enumerate() {
-            assert!((mul(j) - b).abs() < 1e-12);
+        let a: Vec<Vec<f64>> = (0..n)
+            .map(|i| (0..n).map(|j| dense(i, j)).collect())
+            .collect();
+        let b = [1.0, -2.0, 3.0, 0.5, 4.0, -1.0];
+        let ldl = Banded {
+            band: m.band.clone(),
+        }
+        .factor()
+        .unwrap();
+        let mut x = b.to_vec();
+        ldl.solve(&mut x);
+        for i in 0..n {
+            let ax: f64 = (0..n).map(|j| a[i][j] * x[j]).sum();
+            assert!((ax - b[i]).abs() < 1e-12, "row {i}: {ax} vs {}", b[i]);
         }
     }
 }
