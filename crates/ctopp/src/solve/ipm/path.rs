@@ -366,8 +366,9 @@ impl<'a> PathProgram<'a> {
         for iter in 0..=max_iterations {
             let fx = self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?
                 + dot(&self.u_cost, &st.x[n..]);
-            let (pres, dres) = self.residuals(&st, &mut w);
-            let mu = dot(&st.s, &st.z) / m as f64;
+            // one pass: residuals, s∘z (the predictor's right-hand side), the Newton matrix
+            let (pres, dres, sz, matrix) = self.residuals_and_matrix(&st, &mut w);
+            let mu = sz / m as f64;
             let gap = mu * m as f64 / fx.abs().max(1e-12);
             let norm_g = 1.0
                 + w.grad
@@ -395,25 +396,21 @@ impl<'a> PathProgram<'a> {
             if iter == max_iterations {
                 break;
             }
-            let band = self.newton_matrix(&st, &w)?;
+            let band = matrix.factor()?;
             // refinement costs passes over the rows; early iterations do not need it
             let refine = gap <= REFINE_BELOW_GAP;
-            // predictor
-            for r in 0..m {
-                w.rc[r] = st.s[r] * st.z[r];
-            }
-            self.direction(&st, &band, refine, &mut w);
+            // predictor (r_c = s∘z, set above)
+            self.direction(&st, &band, refine, 0.0, &mut w);
             let alpha_aff = max_step(&st, &w, 1.0);
-            let mu_aff = (0..m)
-                .map(|r| (st.s[r] + alpha_aff * w.ds[r]) * (st.z[r] + alpha_aff * w.dz[r]))
-                .sum::<f64>()
-                / m as f64;
-            let sigma = (mu_aff / mu).clamp(0.0, 1.0).powi(3);
-            // corrector
+            // one pass: μ after the affine step, and the corrector's s∘z + Δs_a∘Δz_a
+            let mut mu_aff = 0.0;
             for r in 0..m {
-                w.rc[r] = st.s[r] * st.z[r] + w.ds[r] * w.dz[r] - sigma * mu;
+                mu_aff += (st.s[r] + alpha_aff * w.ds[r]) * (st.z[r] + alpha_aff * w.dz[r]);
+                w.rc[r] = st.s[r] * st.z[r] + w.ds[r] * w.dz[r];
             }
-            self.direction(&st, &band, refine, &mut w);
+            let sigma = (mu_aff / m as f64 / mu).clamp(0.0, 1.0).powi(3);
+            // corrector: r_c − σμ
+            self.direction(&st, &band, refine, sigma * mu, &mut w);
             let alpha = (STEP_FRACTION * max_step(&st, &w, f64::INFINITY)).min(1.0);
             // β ≥ 0 is a row, so f stays defined (checked at the next evaluation)
             for (x, d) in st.x.iter_mut().zip(&w.dx) {
@@ -425,24 +422,6 @@ impl<'a> PathProgram<'a> {
             }
         }
         best.map(|(_, st, iter)| (st, iter))
-    }
-
-    /// The Newton matrix on `Δβ`: `∇²f + Σ D aaᵀ` over the unpaired rows, plus each variation
-    /// pair with its `Δu` eliminated, `4 D₁D₂/(D₁ + D₂) ∇d ∇dᵀ`; factored.
-    fn newton_matrix(&self, st: &State, w: &Work) -> Option<Banded> {
-        let mut m = Banded::from_tridiagonal(&w.h_diag, &w.h_off);
-        for (r, row) in self.rows.iter().enumerate() {
-            if !self.paired[r] {
-                m.add_outer(row.j, &row.a[..row.len], st.z[r] / st.s[r]);
-            }
-        }
-        for pair in &self.pairs {
-            let [r1, r2] = pair.rows;
-            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
-            let row = &self.rows[r1];
-            m.add_outer(row.j, &row.a[..row.len], 4.0 * d1 * d2 / (d1 + d2));
-        }
-        m.factor()
     }
 
     /// Infeasible start: `β = 0.9` (near the reference profile), each `u` 20 % above what its
@@ -471,37 +450,54 @@ impl<'a> PathProgram<'a> {
         Some(State { x, s, z })
     }
 
-    /// Fills `w.rp = Gx + s − h` and `w.rd = [∇f; γ₂] + Gᵀz` (from `w.grad`); returns their
-    /// ∞-norms.
-    fn residuals(&self, st: &State, w: &mut Work) -> (f64, f64) {
+    /// In one pass over the rows: `w.rp = Gx + s − h`, `w.rd = [∇f; γ₂] + Gᵀz` (from
+    /// `w.grad`), `w.rc = s∘z`, and the Newton matrix on `Δβ` — `∇²f + Σ D aaᵀ` over the
+    /// unpaired rows plus each variation pair with its `Δu` eliminated,
+    /// `4 D₁D₂/(D₁ + D₂) ∇d ∇dᵀ` (`D = z/s`). Returns the ∞-norms of `r_p`, `r_d`, `sᵀz` and
+    /// the matrix.
+    fn residuals_and_matrix(&self, st: &State, w: &mut Work) -> (f64, f64, f64, Banded) {
         let n = self.n;
         w.rd[..n].copy_from_slice(&w.grad);
         w.rd[n..].copy_from_slice(&self.u_cost);
-        let mut pres = 0.0f64;
+        let mut matrix = Banded::from_tridiagonal(&w.h_diag, &w.h_off);
+        let (mut pres, mut sz) = (0.0f64, 0.0);
         for (r, row) in self.rows.iter().enumerate() {
+            let (s, z) = (st.s[r], st.z[r]);
             // s = h − a·x: G = a in Gx + s = h
-            let rp = self.row_value(row, &st.x) + st.s[r] - row.h;
+            let rp = self.row_value(row, &st.x) + s - row.h;
             w.rp[r] = rp;
             pres = pres.max(rp.abs());
-            self.row_scatter(row, st.z[r], &mut w.rd);
+            self.row_scatter(row, z, &mut w.rd);
+            w.rc[r] = s * z;
+            w.inv_s[r] = 1.0 / s;
+            sz += s * z;
+            if !self.paired[r] {
+                matrix.add_outer(row.j, &row.a[..row.len], z / s);
+            }
+        }
+        for pair in &self.pairs {
+            let [r1, r2] = pair.rows;
+            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
+            let row = &self.rows[r1];
+            matrix.add_outer(row.j, &row.a[..row.len], 4.0 * d1 * d2 / (d1 + d2));
         }
         let dres = w.rd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        (pres, dres)
+        (pres, dres, sz, matrix)
     }
 
     /// The Newton direction for the residuals in `w` and the complementarity right-hand side
-    /// `w.rc`; with `refine`, refined on the unreduced system (the reduction multiplies
+    /// `w.rc − shift`; with `refine`, refined on the unreduced system (the reduction multiplies
     /// rounding by `z/s`, huge on active rows).
-    fn direction(&self, st: &State, band: &Banded, refine: bool, w: &mut Work) {
+    fn direction(&self, st: &State, band: &Banded, refine: bool, shift: f64, w: &mut Work) {
         let (n, m) = (self.n, self.rows.len());
         self.newton(
-            st, band, &w.rd, &w.rp, &w.rc, &mut w.dx, &mut w.ds, &mut w.dz,
+            st, band, &w.rd, &w.rp, &w.rc, shift, &w.inv_s, &mut w.dx, &mut w.ds, &mut w.dz,
         );
         if !refine {
             return;
         }
         let inf = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let scale = [1.0 + inf(&w.rd), 1.0 + inf(&w.rp), 1.0 + inf(&w.rc)];
+        let scale = [1.0 + inf(&w.rd), 1.0 + inf(&w.rp), 1.0 + inf(&w.rc) + shift];
         let mut last = f64::INFINITY;
         for _ in 0..REFINE_STEPS {
             // −e = the system applied to the direction minus the right-hand sides
@@ -520,7 +516,7 @@ impl<'a> PathProgram<'a> {
             for (r, row) in self.rows.iter().enumerate() {
                 self.row_scatter(row, w.dz[r], ed);
                 ep[r] = w.rp[r] + self.row_value(row, &w.dx) + w.ds[r];
-                ec[r] = w.rc[r] + st.z[r] * w.ds[r] + st.s[r] * w.dz[r];
+                ec[r] = w.rc[r] - shift + st.z[r] * w.ds[r] + st.s[r] * w.dz[r];
             }
             let err = (inf(ed) / scale[0])
                 .max(inf(ep) / scale[1])
@@ -534,7 +530,9 @@ impl<'a> PathProgram<'a> {
                 std::mem::take(&mut w.cs),
                 std::mem::take(&mut w.cz),
             );
-            self.newton(st, band, &w.ed, &w.ep, &w.ec, &mut cx, &mut cs, &mut cz);
+            self.newton(
+                st, band, &w.ed, &w.ep, &w.ec, 0.0, &w.inv_s, &mut cx, &mut cs, &mut cz,
+            );
             for (d, c) in w.dx.iter_mut().zip(&cx) {
                 *d += c;
             }
@@ -546,7 +544,7 @@ impl<'a> PathProgram<'a> {
         }
     }
 
-    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −r_c` (`H` = `∇²f` on `β`,
+    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −(r_c − shift)` (`H` = `∇²f` on `β`,
     /// 0 on `u`; `G = a` per row, `D = z/s`, `t = (z r_p − r_c)/s`): the right-hand side
     /// `−r_d − Gᵀt`, each `Δu` eliminated from its pair, the banded solve for `Δβ`, then
     /// `Δu`, `Δz = D(GΔx + r_p) − r_c/s`, `Δs = −r_p − GΔx`.
@@ -558,6 +556,8 @@ impl<'a> PathProgram<'a> {
         rd: &[f64],
         rp: &[f64],
         rc: &[f64],
+        shift: f64,
+        inv_s: &[f64],
         dx: &mut [f64],
         ds: &mut [f64],
         dz: &mut [f64],
@@ -567,7 +567,7 @@ impl<'a> PathProgram<'a> {
             *d = -r;
         }
         for (r, row) in self.rows.iter().enumerate() {
-            let t = (st.z[r] * rp[r] - rc[r]) / st.s[r];
+            let t = (st.z[r] * rp[r] - (rc[r] - shift)) * inv_s[r];
             self.row_scatter(row, -t, dx);
         }
         // pair (D₁, D₂), rows g and −g, a_u = α: M_uu = α²(D₁ + D₂), M_βu = α(D₁ − D₂) g
@@ -592,7 +592,7 @@ impl<'a> PathProgram<'a> {
         }
         for (r, row) in self.rows.iter().enumerate() {
             let gdx = self.row_value(row, dx);
-            dz[r] = (st.z[r] * (gdx + rp[r]) - rc[r]) / st.s[r];
+            dz[r] = (st.z[r] * (gdx + rp[r]) - (rc[r] - shift)) * inv_s[r];
             ds[r] = -rp[r] - gdx;
         }
     }
@@ -618,6 +618,8 @@ struct Work {
     grad: Vec<f64>,
     h_diag: Vec<f64>,
     h_off: Vec<f64>,
+    /// `1/s` at the iterate.
+    inv_s: Vec<f64>,
     rd: Vec<f64>,
     rp: Vec<f64>,
     rc: Vec<f64>,
@@ -640,6 +642,7 @@ impl Work {
             grad: vn(),
             h_diag: vn(),
             h_off: vn(),
+            inv_s: vm(),
             rd: vx(),
             rp: vm(),
             rc: vm(),
