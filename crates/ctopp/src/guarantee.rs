@@ -4,8 +4,8 @@
 //! and caps at grid points; in between, the exact trajectory can exceed them. Each round solves
 //! on the current grid and checks the exact model on both sides of every grid point (where `s̈`
 //! jumps) and, once those hold, at every output sample:
-//! - a limit used beyond `1 − ROW_MARGIN` at a grid point gets that interval side's exact
-//!   end-point row ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the tolerance);
+//! - a limit used beyond `1 − ROW_MARGIN` on either side of a grid point gets the exact
+//!   end-point rows of both sides ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the tolerance);
 //! - an interval whose interior exceeds the tolerance at a sample is split by the O(Δs²)
 //!   model of the excess, and intervals where the end-point values stand far off the midpoint
 //!   value (the saw-tooth of a piecewise-constant `s̈`, which costs time) are halved — in the
@@ -21,7 +21,6 @@
 //! Contract: a [`DiscreteProblem`], a [`Solver`] and [`LimitGuarantee`] settings in; the
 //! [`Solution`] (carrying its [`GuaranteeReport`]) and its trajectory at the guarantee's rate out.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -112,8 +111,10 @@ pub struct GuaranteeReport {
     pub total_time: Duration,
 }
 
-/// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point.
-const ROW_MARGIN: f64 = 5e-3;
+/// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point
+/// (wide enough that the rows the next solution binds are mostly there already: each round
+/// costs a solve).
+const ROW_MARGIN: f64 = 1.5e-2;
 /// ... and allow this fraction of the tolerance (the rest is left for the interiors).
 const ROW_ALLOWANCE: f64 = 0.75;
 /// Interior excesses beyond this fraction of the tolerance split their interval.
@@ -148,7 +149,7 @@ pub fn solve_within_limits(
         let solution = solve_round(discrete, solver, reference.as_ref())?;
         run.durations.push(solution.terms().duration);
         let mut found = run.check_grid(solution.profile());
-        let new_rows = run.add_rows(&found);
+        let new_rows = run.add_rows(&mut found);
         let grid_holds = found.worst_ratio() <= 1.0 + SPLIT_AT * guarantee.tolerance;
         let last = run.durations.len() >= refine_rounds(guarantee);
         let trajectory = if grid_holds || last {
@@ -207,7 +208,7 @@ fn finish(
         rounds: run.durations.len() - 1,
         initial_points: run.initial_points,
         grid_points: solution.profile().s().len(),
-        end_point_rows: run.exact.len(),
+        end_point_rows: run.exact.rows,
         tightened,
         tightened_infeasible: run.tightened_infeasible,
         max_violation: findings.ratios.shifted(1.0),
@@ -300,35 +301,64 @@ fn check_settings(g: &LimitGuarantee) -> Result<()> {
     Ok(())
 }
 
-/// An exact row: grid point (its `s` as bits, kept exactly by refinement), side, constraint
-/// index in the limit set, component.
-type RowKey = (u64, End, usize, usize);
+/// An exact row component: grid point (its `s` as bits, kept exactly by refinement),
+/// constraint index in the limit set, component. It gets a row on both sides of the point
+/// (a limit that binds on one side of a grid point comes near it on the other side too).
+type RowKey = (u64, usize, usize);
 
-/// The exact rows: per grid point (as bits) and side, the `(source, component)` pairs.
+/// The exact row components, sorted and without duplicates (so the rows' order, and the
+/// result, do not depend on the order they were found in).
 #[derive(Debug, Default)]
 struct ExactRows {
-    by_point: BTreeMap<(u64, End), Vec<(usize, usize)>>,
-    count: usize,
+    keys: Vec<RowKey>,
+    /// Rows built from them on the current grid (two per key but at the path ends).
+    rows: usize,
 }
 
 impl ExactRows {
-    /// Adds one; true if it is new.
-    fn insert(&mut self, (bits, end, source, i): RowKey) -> bool {
-        let list = self.by_point.entry((bits, end)).or_default();
-        if list.contains(&(source, i)) {
-            return false;
+    /// Adds `more`; returns how many are new.
+    fn add(&mut self, mut more: Vec<RowKey>) -> usize {
+        if more.is_empty() {
+            return 0;
         }
-        list.push((source, i));
-        self.count += 1;
-        true
+        more.sort_unstable();
+        more.dedup();
+        let before = self.keys.len();
+        let old = std::mem::take(&mut self.keys);
+        let mut out = Vec::with_capacity(before + more.len());
+        let (mut i, mut j) = (0, 0);
+        while i < old.len() && j < more.len() {
+            match old[i].cmp(&more[j]) {
+                std::cmp::Ordering::Less => {
+                    out.push(old[i]);
+                    i += 1;
+                }
+                std::cmp::Ordering::Greater => {
+                    out.push(more[j]);
+                    j += 1;
+                }
+                std::cmp::Ordering::Equal => {
+                    out.push(old[i]);
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        out.extend_from_slice(&old[i..]);
+        out.extend_from_slice(&more[j..]);
+        self.keys = out;
+        self.keys.len() - before
     }
 
-    fn len(&self) -> usize {
-        self.count
+    /// The keys at the grid point `bits`.
+    fn at(&self, bits: u64) -> &[RowKey] {
+        let lo = self.keys.partition_point(|k| k.0 < bits);
+        let hi = lo + self.keys[lo..].partition_point(|k| k.0 == bits);
+        &self.keys[lo..hi]
     }
 
     fn is_empty(&self) -> bool {
-        self.count == 0
+        self.keys.is_empty()
     }
 }
 
@@ -479,16 +509,14 @@ impl<'a> Run<'a> {
             return Ok(());
         }
         let rows = self.row_components();
+        let mut keys = Vec::new();
         for &x in points
             .iter()
             .filter(|x| zones.iter().any(|z| z.0 <= **x && **x <= z.1))
         {
-            for &(source, i) in &rows {
-                for end in [End::Start, End::Finish] {
-                    self.exact.insert((x.to_bits(), end, source, i));
-                }
-            }
+            keys.extend(rows.iter().map(|&(source, i)| (x.to_bits(), source, i)));
         }
+        self.exact.add(keys);
         self.regrid(points)
     }
 
@@ -531,41 +559,48 @@ impl<'a> Run<'a> {
             )?)
         };
         let discrete = if self.exact.is_empty() {
+            self.exact.rows = 0;
             plain
         } else {
             let rows = self.exact_rows();
+            self.exact.rows = rows.len();
             Arc::new(plain.with_constraints(plain.constraints().with_rows(&rows)))
         };
         self.current = Some(discrete.clone());
         Ok(discrete)
     }
 
-    /// The end-point rows of `exact` on the current grid.
+    /// The end-point rows of `exact` on the current grid, on both sides of their points.
     fn exact_rows(&self) -> Vec<(usize, Row)> {
         let s = &self.samples.s;
-        let mut out = Vec::with_capacity(self.exact.len());
+        let mut out = Vec::with_capacity(2 * self.exact.keys.len());
         let mut scratch = EndPointRows::new(self.set(), self.samples.dof);
         let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
-        for (&(bits, end), wanted) in &self.exact.by_point {
-            let at = f64::from_bits(bits);
+        let mut wanted = Vec::new();
+        for group in self.exact.keys.chunk_by(|x, y| x.0 == y.0) {
+            let at = f64::from_bits(group[0].0);
             let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
                 continue;
             };
-            let k = match end {
-                End::Start if p + 1 < s.len() => p,
-                End::Finish if p > 0 => p - 1,
-                _ => continue,
-            };
-            let (samples, coefficients) = (&self.samples, &self.coefficients);
-            scratch.build(
-                samples,
-                coefficients,
-                self.set(),
-                (k, end),
-                allowance,
-                wanted,
-                &mut out,
-            );
+            wanted.clear();
+            wanted.extend(group.iter().map(|&(_, source, i)| (source, i)));
+            let sides = [
+                ((p + 1 < s.len()).then_some(p), End::Start),
+                (p.checked_sub(1), End::Finish),
+            ];
+            for (k, end) in sides {
+                let Some(k) = k else { continue };
+                let (samples, coefficients) = (&self.samples, &self.coefficients);
+                scratch.build(
+                    samples,
+                    coefficients,
+                    self.set(),
+                    (k, end),
+                    allowance,
+                    &wanted,
+                    &mut out,
+                );
+            }
         }
         out
     }
@@ -587,28 +622,31 @@ impl<'a> Run<'a> {
             .collect();
         let mut motion = Motion::new(self.samples.dof);
         let mut buffer = RatioBuffer::new(set);
+        let mut hits = Vec::new();
         for k in 0..=intervals {
             let b = p.b()[k];
-            let sides = [
-                (k.checked_sub(1), End::Finish),
-                ((k < intervals).then_some(k), End::Start),
-            ];
-            for (side, end) in sides {
-                let Some(side) = side else { continue };
+            let bits = p.s()[k].to_bits();
+            hits.clear();
+            for side in [k.checked_sub(1), (k < intervals).then_some(k)]
+                .into_iter()
+                .flatten()
+            {
                 let a = p.a()[side];
                 self.coefficients
                     .motion(&self.samples, k, a, b, &mut motion);
                 let ratios = buffer.ratios(set, &motion.state(&self.samples, k, a, b));
-                let bits = p.s()[k].to_bits();
-                let (rows, excess) = (&mut found.rows, &mut found.end_excess[side]);
+                let excess = &mut found.end_excess[side];
                 let target = (&mut found.ratios, &mut found.worst);
                 observe(target, set, p.s()[k], ratios, |source, i, r| {
                     if rows_kind[source] && r > 1.0 - ROW_MARGIN {
-                        rows.push((bits, end, source, i));
+                        hits.push((bits, source, i));
                     }
                     *excess = excess.max(r - 1.0);
                 });
             }
+            hits.sort_unstable();
+            hits.dedup();
+            found.rows.extend_from_slice(&hits);
         }
         found
     }
@@ -637,12 +675,8 @@ impl<'a> Run<'a> {
     }
 
     /// Adds the rows `found` asks for; returns how many are new.
-    fn add_rows(&mut self, found: &Findings) -> usize {
-        found
-            .rows
-            .iter()
-            .map(|key| self.exact.insert(*key) as usize)
-            .sum()
+    fn add_rows(&mut self, found: &mut Findings) -> usize {
+        self.exact.add(std::mem::take(&mut found.rows))
     }
 
     /// The next grid, if anything is to be split.
@@ -722,10 +756,6 @@ impl<'a> Run<'a> {
     /// New points of a split interval get, on both sides, the rows its end points have (the
     /// limits that bind at its ends bind inside it too), so that splitting needs no extra round.
     fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
-        let mut kinds: BTreeMap<u64, Vec<(usize, usize)>> = BTreeMap::new();
-        for (&(bits, _), pairs) in &self.exact.by_point {
-            kinds.entry(bits).or_default().extend(pairs);
-        }
         let mut j = 0;
         let mut added = Vec::new();
         for &x in new {
@@ -735,16 +765,12 @@ impl<'a> Run<'a> {
             if old[j] == x || j + 1 >= old.len() {
                 continue;
             }
-            let parents = [old[j].to_bits(), old[j + 1].to_bits()];
-            for (source, i) in parents.iter().filter_map(|b| kinds.get(b)).flatten() {
-                for end in [End::Start, End::Finish] {
-                    added.push((x.to_bits(), end, *source, *i));
-                }
+            for parent in [old[j], old[j + 1]] {
+                let keys = self.exact.at(parent.to_bits());
+                added.extend(keys.iter().map(|&(_, source, i)| (x.to_bits(), source, i)));
             }
         }
-        for key in added {
-            self.exact.insert(key);
-        }
+        self.exact.add(added);
     }
 
     /// The last resort: the last grid's rows tightened by the measured excess, re-solved while
