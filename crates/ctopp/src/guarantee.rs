@@ -536,7 +536,8 @@ impl<'a> Run<'a> {
         let p = self.base.problem();
         let (robot, path) = (p.robot.as_ref(), p.path.as_ref());
         let samples = refine::resample(&self.samples, &points, robot, path)?;
-        self.coefficients = GridCoefficients::evaluate(robot, &samples, Some(&self.coefficients));
+        self.coefficients =
+            GridCoefficients::refined(robot, &samples, &self.coefficients, &self.samples);
         self.samples = Arc::new(samples);
         self.original = false;
         self.current = None;

@@ -511,8 +511,11 @@ impl Constraints {
         let mut sorted: Vec<&(usize, Row)> = extra.iter().collect();
         sorted.sort_by_key(|(k, _)| *k);
         let mut next = sorted.into_iter().peekable();
-        let mut out = self.clone();
-        out.rows = Vec::with_capacity(self.rows.len() + extra.len());
+        let mut out = Constraints {
+            rows: Vec::with_capacity(self.rows.len() + extra.len()),
+            row_start: self.row_start.clone(),
+            ..self.without_rows()
+        };
         for k in 0..self.intervals() {
             out.row_start[k] = out.rows.len();
             out.rows.extend_from_slice(self.interval_rows(k));
@@ -522,6 +525,22 @@ impl Constraints {
         }
         out.row_start[self.intervals()] = out.rows.len();
         out
+    }
+
+    /// A copy of everything but the rows (empty, and `row_start` too).
+    fn without_rows(&self) -> Constraints {
+        Constraints {
+            s: self.s.clone(),
+            ds: self.ds.clone(),
+            rows: Vec::new(),
+            row_start: Vec::new(),
+            cones: self.cones.clone(),
+            cone_start: self.cone_start.clone(),
+            b_max: self.b_max.clone(),
+            b_max_source: self.b_max_source.clone(),
+            b_start: self.b_start,
+            b_end: self.b_end,
+        }
     }
 
     /// These rows with `backoff` taken off (plus half the tolerance of the limit's size, to

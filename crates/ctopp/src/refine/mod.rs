@@ -139,7 +139,11 @@ fn subdivide(a: f64, b: f64, ha: Option<f64>, hb: Option<f64>, cap: f64, out: &m
         (None, None) => {
             let p = ((b - a) / cap * (1.0 - 1e-12)).ceil().max(1.0) as u64;
             let h = (b - a) / p as f64;
-            out.extend((1..p).map(|j| a + j as f64 * h));
+            // the middle point exactly as the interval's midpoint, whose samples are reused
+            out.extend((1..p).map(|j| match 2 * j == p {
+                true => 0.5 * (a + b),
+                false => a + j as f64 * h,
+            }));
         }
         (Some(h), None) => march(a, b, h, cap, out),
         (None, Some(h)) => {
@@ -277,12 +281,20 @@ pub fn resample(
         while j + 1 < old.s.len() && old.s[j + 1] <= points[k] {
             j += 1;
         }
-        if old.s[j] == points[k] {
-            out.q.at_mut(k).copy_from_slice(old.q.at(j));
-            out.dq.at_mut(k).copy_from_slice(old.dq.at(j));
-            out.ddq.at_mut(k).copy_from_slice(old.ddq.at(j));
+        let from = if old.s[j] == points[k] {
+            Some((&old.q, &old.dq, &old.ddq))
+        } else if old.s_mid.get(j) == Some(&points[k]) {
+            Some((&old.mid_q, &old.mid_dq, &old.mid_ddq))
         } else {
-            out.evaluate_point(path, k)?;
+            None
+        };
+        match from {
+            Some((q, dq, ddq)) => {
+                out.q.at_mut(k).copy_from_slice(q.at(j));
+                out.dq.at_mut(k).copy_from_slice(dq.at(j));
+                out.ddq.at_mut(k).copy_from_slice(ddq.at(j));
+            }
+            None => out.evaluate_point(path, k)?,
         }
         if k + 1 == np {
             break;
@@ -330,6 +342,27 @@ impl GridCoefficients {
     /// Evaluates the model at every grid point of `samples`, reusing `old`'s values at the
     /// points it has (refined grids keep every old point exactly).
     pub fn evaluate(robot: &dyn Robot, samples: &PathSamples, old: Option<&Self>) -> Self {
+        Self::evaluate_reusing(robot, samples, old, None)
+    }
+
+    /// [`GridCoefficients::evaluate`] on a grid refined from `old` (on `old_samples`' grid),
+    /// also reusing the path coefficients of `old_samples`' midpoints at new points that are
+    /// old midpoints (every halved interval's new point).
+    pub fn refined(
+        robot: &dyn Robot,
+        samples: &PathSamples,
+        old: &Self,
+        old_samples: &PathSamples,
+    ) -> Self {
+        Self::evaluate_reusing(robot, samples, Some(old), Some(old_samples))
+    }
+
+    fn evaluate_reusing(
+        robot: &dyn Robot,
+        samples: &PathSamples,
+        old: Option<&Self>,
+        mids: Option<&PathSamples>,
+    ) -> Self {
         let n = samples.dof;
         let np = samples.s.len();
         let mut out = GridCoefficients {
@@ -349,6 +382,12 @@ impl GridCoefficients {
                     out.m.at_mut(k).copy_from_slice(old.m.at(j));
                     out.c.at_mut(k).copy_from_slice(old.c.at(j));
                     out.g.at_mut(k).copy_from_slice(old.g.at(j));
+                    continue;
+                }
+                if let Some(mids) = mids.filter(|m| m.s_mid.get(j) == Some(&samples.s[k])) {
+                    out.m.at_mut(k).copy_from_slice(mids.m.at(j));
+                    out.c.at_mut(k).copy_from_slice(mids.c.at(j));
+                    out.g.at_mut(k).copy_from_slice(mids.g.at(j));
                     continue;
                 }
             }
@@ -442,6 +481,8 @@ pub enum End {
 pub struct EndPointRows {
     motion: Motion,
     values: [Vec<Vec<f64>>; 3],
+    /// The point (`s` as bits) whose values `values` holds: both sides of a point share them.
+    at: Option<u64>,
 }
 
 impl EndPointRows {
@@ -451,11 +492,13 @@ impl EndPointRows {
         EndPointRows {
             motion: Motion::new(dof),
             values: [buffer(), buffer(), buffer()],
+            at: None,
         }
     }
 
     /// Appends interval k's rows at `end` for the `(source, component)` pairs in `wanted` to
-    /// `out`, as `(k, row)`.
+    /// `out`, as `(k, row)`. The values at the point are kept for the next call at the same
+    /// point (the other side), so use one scratch per problem (path, robot and `set`).
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         &mut self,
@@ -472,18 +515,22 @@ impl EndPointRows {
             End::Finish => (k + 1, 1.0),
         };
         let ds = samples.s[k + 1] - samples.s[k];
-        for (values, (a, b)) in self
-            .values
-            .iter_mut()
-            .zip([(0.0, 1.0), (1.0, 1.0), (0.0, 2.0)])
-        {
-            coefficients.motion(samples, p, a, b, &mut self.motion);
-            let state = self.motion.state(samples, p, a, b);
-            for (source, c) in set.iter().enumerate() {
-                if c.tightening() == Tightening::Rows {
-                    c.values(&state, &mut values[source]);
+        let at = samples.s[p].to_bits();
+        if self.at != Some(at) {
+            for (values, (a, b)) in self
+                .values
+                .iter_mut()
+                .zip([(0.0, 1.0), (1.0, 1.0), (0.0, 2.0)])
+            {
+                coefficients.motion(samples, p, a, b, &mut self.motion);
+                let state = self.motion.state(samples, p, a, b);
+                for (source, c) in set.iter().enumerate() {
+                    if c.tightening() == Tightening::Rows {
+                        c.values(&state, &mut values[source]);
+                    }
                 }
             }
+            self.at = Some(at);
         }
         let [base, along_a, along_b] = &self.values;
         for &(source, i) in wanted {
@@ -696,6 +743,10 @@ mod tests {
         marks.cut(3, 4);
         marks.focus(0.5, 0.05 / 8.0);
         let points = refine(&old.s, &marks);
+        assert!(
+            points.contains(&old.s_mid[3]),
+            "a midpoint reused as a grid point"
+        );
         let fresh = PathSamples::evaluate(robot, path, &Grid::from_points(points.clone()).unwrap())
             .unwrap();
         let reused = resample(&old, &points, robot, path).unwrap();
@@ -786,10 +837,13 @@ mod tests {
         let old_c = GridCoefficients::evaluate(robot, &old, None);
         let mut marks = Marks::new(20);
         marks.cut(7, 3);
+        marks.cut(14, 4); // its middle new point is the old midpoint, whose model is reused
         let points = refine(&old.s, &marks);
+        assert!(points.contains(&old.s_mid[14]));
         let new = resample(&old, &points, robot, path).unwrap();
         let fresh = GridCoefficients::evaluate(robot, &new, None);
         assert_eq!(GridCoefficients::evaluate(robot, &new, Some(&old_c)), fresh);
+        assert_eq!(GridCoefficients::refined(robot, &new, &old_c, &old), fresh);
     }
 
     #[test]
