@@ -585,9 +585,10 @@ impl<'a> Run<'a> {
             };
             wanted.clear();
             wanted.extend(group.iter().map(|&(_, source, i)| (source, i)));
+            // interval p − 1's rows before interval p's: the output comes sorted by interval
             let sides = [
-                ((p + 1 < s.len()).then_some(p), End::Start),
                 (p.checked_sub(1), End::Finish),
+                ((p + 1 < s.len()).then_some(p), End::Start),
             ];
             for (k, end) in sides {
                 let Some(k) = k else { continue };
@@ -759,6 +760,8 @@ impl<'a> Run<'a> {
     fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
         let mut j = 0;
         let mut added = Vec::new();
+        // the parents' keys, looked up once per split interval
+        let mut parents: (usize, Vec<(usize, usize)>) = (usize::MAX, Vec::new());
         for &x in new {
             while j + 1 < old.len() && old[j + 1] <= x {
                 j += 1;
@@ -766,10 +769,22 @@ impl<'a> Run<'a> {
             if old[j] == x || j + 1 >= old.len() {
                 continue;
             }
-            for parent in [old[j], old[j + 1]] {
-                let keys = self.exact.at(parent.to_bits());
-                added.extend(keys.iter().map(|&(_, source, i)| (x.to_bits(), source, i)));
+            if parents.0 != j {
+                parents.1.clear();
+                for parent in [old[j], old[j + 1]] {
+                    let keys = self.exact.at(parent.to_bits());
+                    parents
+                        .1
+                        .extend(keys.iter().map(|&(_, source, i)| (source, i)));
+                }
+                parents.0 = j;
             }
+            added.extend(
+                parents
+                    .1
+                    .iter()
+                    .map(|&(source, i)| (x.to_bits(), source, i)),
+            );
         }
         self.exact.add(added);
     }
