@@ -24,7 +24,7 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{Backoff, LimitSet, Row, State, Tightening};
+use crate::constraints::{range_ratio, Backoff, LimitSet, Row, State, Tightening};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::problem::{Grid, Problem};
@@ -120,13 +120,21 @@ const ROW_ALLOWANCE: f64 = 0.75;
 /// Interior excesses beyond this fraction of the tolerance split their interval.
 const SPLIT_AT: f64 = 0.9;
 /// The saw-tooth splits aim at a predicted time loss below this fraction of the duration.
-const LOSS_BUDGET: f64 = 5e-4;
+const LOSS_BUDGET: f64 = 4.5e-4;
 /// Most pieces a saw-tooth split cuts an interval into in one round.
 const MAX_SAW_PIECES: u32 = 8;
-/// A relative duration change per round below which the grid counts as converged.
-const CONVERGED: f64 = 1e-3;
+/// A duration growth since the first solve beyond this fraction re-plans the saw-tooth splits…
+const LOSS_LIMIT: f64 = 4e-4;
+/// … for a loss of this fraction, with the model scaled by the measured-to-predicted ratio.
+const LOSS_RETRY: f64 = 2.5e-4;
 /// Solves of `max_rounds` kept for the last resort, tightening.
 const TIGHTENING_ROUNDS: usize = 2;
+/// Path breakpoints get grid points if there is at most one per this many intervals.
+const MAX_BREAKPOINTS_PER: usize = 4;
+/// A breakpoint closer than this fraction of its interval's width to a grid point is left.
+const BREAK_SNAP: f64 = 0.05;
+/// A zero-speed path end whose interval's rows are all used below `1 −` this is graded.
+const SLOW_END_MARGIN: f64 = 0.05;
 /// The first and last interval at a path end with `q' = 0`, relative to their initial width.
 const END_GRADING: f64 = 1.0 / 64.0;
 
@@ -380,6 +388,62 @@ struct Run<'a> {
     budget_hit: bool,
     /// Whether tightened rows became infeasible.
     tightened_infeasible: bool,
+    /// Whether the path ends with `q' = 0` at its start and at its end.
+    rest_ends: (bool, bool),
+    /// The first round's saw-tooth splits, for a second, calibrated pass.
+    saw: Option<SawPlan>,
+}
+
+/// The saw-tooth splits planned on the first round's solution: its grid, per interval the time,
+/// the end excess and the piece count chosen, and the loss predicted for what is left.
+struct SawPlan {
+    grid: Vec<f64>,
+    dt: Vec<f64>,
+    excess: Vec<f64>,
+    skip: Vec<bool>,
+    pieces: Vec<u32>,
+    predicted: f64,
+    /// Whether the calibrated second pass has been made.
+    recalibrated: bool,
+}
+
+impl SawPlan {
+    /// The predicted loss of interval k cut into p pieces.
+    fn loss(&self, k: usize, p: u32, allowance: f64) -> f64 {
+        0.5 * self.dt[k] * (self.excess[k] / p as f64 - allowance).max(0.0)
+    }
+
+    /// The predicted gain per added point of doubling interval k's `p` pieces.
+    fn gain(&self, k: usize, p: u32, allowance: f64) -> f64 {
+        (self.loss(k, p, allowance) - self.loss(k, 2 * p, allowance)) / p as f64
+    }
+
+    /// Doubles the piece counts of the intervals where that gains the most per added point
+    /// (at most `cap` pieces) until the predicted total is within `budget` (seconds).
+    fn plan(&mut self, allowance: f64, budget: f64, cap: u32) {
+        let n = self.dt.len();
+        let mut total: f64 = (0..n)
+            .map(|k| self.loss(k, self.pieces[k], allowance))
+            .sum();
+        let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..n)
+            .filter(|&k| !self.skip[k] && self.pieces[k] < cap)
+            .map(|k| (Ordered(self.gain(k, self.pieces[k], allowance)), k))
+            .filter(|(g, _)| g.0 > 0.0)
+            .collect();
+        while total > budget {
+            let Some((_, k)) = heap.pop() else {
+                break;
+            };
+            let p = self.pieces[k];
+            total -= self.loss(k, p, allowance) - self.loss(k, 2 * p, allowance);
+            self.pieces[k] = 2 * p;
+            let gain = self.gain(k, 2 * p, allowance);
+            if 2 * p < cap && gain > 0.0 {
+                heap.push((Ordered(gain), k));
+            }
+        }
+        self.predicted = total.max(0.0);
+    }
 }
 
 /// Where the current solution is exceeded.
@@ -475,9 +539,13 @@ impl<'a> Run<'a> {
             current: None,
             budget_hit: false,
             tightened_infeasible: false,
+            rest_ends: (false, false),
+            saw: None,
         };
+        let last = run.samples.s.len() - 1;
+        run.rest_ends = (at_rest(&run.samples, 0), at_rest(&run.samples, last));
         if grade {
-            run.grade_rest_ends()?;
+            run.prepare_grid()?;
         }
         Ok(run)
     }
@@ -489,8 +557,10 @@ impl<'a> Run<'a> {
     /// Grades the grid toward a path end where `q' = 0` (a zero-inertia end: the speed can
     /// jump there, and the first interval's width sets how much time the discretization loses);
     /// every row kind gets its end-point rows in the graded zone from the start, since the
-    /// exact values there are O(1) off the midpoint ones whatever the width.
-    fn grade_rest_ends(&mut self) -> Result<()> {
+    /// exact values there are O(1) off the midpoint ones whatever the width. Puts grid points
+    /// on the path's breakpoints ([`JointPath::breakpoints`](crate::JointPath::breakpoints):
+    /// there the torque has a kink, which inside an interval would peak between the checks).
+    fn prepare_grid(&mut self) -> Result<()> {
         let s = &self.samples.s;
         let last = s.len() - 1;
         let mut marks = Marks::new(last);
@@ -499,6 +569,17 @@ impl<'a> Run<'a> {
             if at_rest(&self.samples, k) {
                 marks.focus(s[k], (zone.1 - zone.0) * END_GRADING);
                 zones.push(zone);
+            }
+        }
+        let breaks = self.base.problem().path.breakpoints();
+        if breaks.len() <= last / MAX_BREAKPOINTS_PER {
+            for x in breaks {
+                let k = s.partition_point(|&v| v <= x).clamp(1, last) - 1;
+                let w = s[k + 1] - s[k];
+                // a break next to a grid point is left to it (a sliver would only cost time)
+                if (x - s[k]).min(s[k + 1] - x) > BREAK_SNAP * w {
+                    marks.focus(x, w);
+                }
             }
         }
         if !marks.any() {
@@ -682,15 +763,17 @@ impl<'a> Run<'a> {
     }
 
     /// The next grid, if anything is to be split.
-    fn next_grid(&self, sol: &Solution, found: &Findings) -> Option<Vec<f64>> {
+    fn next_grid(&mut self, sol: &Solution, found: &Findings) -> Option<Vec<f64>> {
         let tol = self.guarantee.tolerance;
         let mut marks = Marks::new(sol.profile().intervals());
         for &(k, excess) in &found.splits {
             marks.split(k, excess, tol / 8.0);
         }
-        let moving = relative_change(&self.durations).abs() > CONVERGED;
-        if self.durations.len() == 1 || moving {
+        if self.durations.len() == 1 {
             self.split_saw_tooth(sol, found, &mut marks);
+            self.grade_slow_ends(sol, &mut marks);
+        } else {
+            self.resplit_saw_tooth(sol, &mut marks);
         }
         marks
             .any()
@@ -703,46 +786,93 @@ impl<'a> Run<'a> {
     /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
     /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
     /// excess does not fall with Δs (zero-inertia points) are left to their rows.
-    fn split_saw_tooth(&self, sol: &Solution, found: &Findings, marks: &mut Marks) {
+    fn split_saw_tooth(&mut self, sol: &Solution, found: &Findings, marks: &mut Marks) {
         let Ok(dt) = sol.profile().interval_times() else {
             return;
         };
+        let n = dt.len();
+        let mut plan = SawPlan {
+            grid: sol.profile().s().to_vec(),
+            dt,
+            excess: found.end_excess.clone(),
+            skip: (0..n).map(|k| self.rest_end(k)).collect(),
+            pieces: vec![1; n],
+            predicted: 0.0,
+            recalibrated: false,
+        };
         let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
-        let loss =
-            |k: usize, p: u32| 0.5 * dt[k] * (found.end_excess[k] / p as f64 - allowance).max(0.0);
-        let mut pieces = vec![1u32; dt.len()];
-        let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..dt.len())
-            .filter(|&k| loss(k, 1) > 0.0)
-            .map(|k| (Ordered(loss(k, 1)), k))
-            .collect();
-        let mut total: f64 = heap.iter().map(|(l, _)| l.0).sum();
         let budget = LOSS_BUDGET * sol.terms().duration;
-        while total > budget {
-            let Some((Ordered(l), k)) = heap.pop() else {
-                break;
-            };
-            if pieces[k] >= MAX_SAW_PIECES || self.rest_end(k) {
-                continue;
-            }
-            pieces[k] *= 2;
-            let now = loss(k, pieces[k]);
-            total -= l - now;
-            if now > 0.0 {
-                heap.push((Ordered(now), k));
-            }
-        }
-        for (k, &p) in pieces.iter().enumerate() {
+        plan.plan(allowance, budget, MAX_SAW_PIECES);
+        for (k, &p) in plan.pieces.iter().enumerate() {
             if p > 1 {
                 marks.cut(k, p);
+            }
+        }
+        self.saw = Some(plan);
+    }
+
+    /// The loss model is first order and local (a slower interval also slows its arc): if
+    /// the duration grew more than [`LOSS_LIMIT`] since the first solve, the first round's
+    /// plan is continued once, its budget divided by the measured-to-predicted ratio, and the
+    /// current grid's pieces of each first-round interval cut accordingly.
+    fn resplit_saw_tooth(&mut self, sol: &Solution, marks: &mut Marks) {
+        let (first, last) = (self.durations[0], sol.terms().duration);
+        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
+        let Some(plan) = self.saw.as_mut().filter(|p| !p.recalibrated) else {
+            return;
+        };
+        let measured = last - first;
+        if measured <= LOSS_LIMIT * last || plan.predicted <= 0.0 {
+            return;
+        }
+        plan.recalibrated = true;
+        let factor = (measured / plan.predicted).max(1.0);
+        let before = plan.pieces.clone();
+        let budget = LOSS_RETRY * last / factor;
+        plan.plan(allowance, budget, 2 * MAX_SAW_PIECES);
+        let s = sol.profile().s();
+        for j in 0..s.len() - 1 {
+            let mid = 0.5 * (s[j] + s[j + 1]);
+            let k = plan
+                .grid
+                .partition_point(|&x| x <= mid)
+                .clamp(1, plan.dt.len())
+                - 1;
+            if plan.pieces[k] > before[k] {
+                marks.cut(j, plan.pieces[k] / before[k]);
+            }
+        }
+    }
+
+    /// A path end where the speed is zero, but whose interval's rows do not hold the speed
+    /// back (it rises as fast as the next point's speed cap lets it, not as the limits on
+    /// `s̈` do), loses up to half the interval's time: `b` is linear across the interval,
+    /// where the exact profile reaches the cap within a fraction of it. Such ends are graded
+    /// like the rest ends (slow motions held by velocity limits: up to 0.2 % of the duration).
+    fn grade_slow_ends(&self, sol: &Solution, marks: &mut Marks) {
+        let p = sol.profile();
+        let (s, n) = (p.s(), p.intervals());
+        for (k, point) in [(0, 0), (n - 1, n)] {
+            if p.b()[point] != 0.0 || self.rest_end(k) {
+                continue;
+            }
+            let (a, b) = (p.a()[k], p.b_mid(k));
+            let used = sol
+                .constraints()
+                .interval_rows(k)
+                .iter()
+                .map(|r| range_ratio(r.value(a, b) + r.offset, r.lo + r.offset, r.hi + r.offset))
+                .fold(0.0, f64::max);
+            if used < 1.0 - SLOW_END_MARGIN {
+                marks.focus(s[point], (s[k + 1] - s[k]) * END_GRADING);
             }
         }
     }
 
     /// Whether interval k lies in a graded rest-end zone (its excess does not fall with Δs).
     fn rest_end(&self, k: usize) -> bool {
-        let s = &self.samples.s;
-        let n = s.len() - 1;
-        (k < 8 && at_rest(&self.samples, 0)) || (k + 8 >= n && at_rest(&self.samples, n))
+        let n = self.samples.s.len() - 1;
+        (k < 8 && self.rest_ends.0) || (k + 8 >= n && self.rest_ends.1)
     }
 
     /// Moves to the next round: the refined grid (if any), its split intervals' new points

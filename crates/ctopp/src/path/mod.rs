@@ -27,6 +27,13 @@ pub trait JointPath: Send + Sync {
     /// Fails where the path is not defined at `s` (an unreachable or singular point).
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()>;
 
+    /// Path parameters inside `(0, 1)` where the path is less smooth than elsewhere (a joint
+    /// spline's knots, where `q'''` jumps and so the torque has a kink): the default mode puts
+    /// grid points there, where the exact values are checked. None by default.
+    fn breakpoints(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
     /// The tool path behind this joint path, if any (for plots of tool pose).
     fn tool_path(&self) -> Option<&dyn ToolPath> {
         None

@@ -365,6 +365,11 @@ impl JointPath for JointSplinePath {
         self.dof
     }
 
+    fn breakpoints(&self) -> Vec<f64> {
+        let n = self.knots.len();
+        self.knots[1..n - 1].to_vec()
+    }
+
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
         if !s.is_finite() {
             return Err(Error::invalid("s", format!("must be finite, got {s}")));
