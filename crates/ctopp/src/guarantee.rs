@@ -24,12 +24,12 @@
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{range_ratio, Backoff, LimitSet, Row, State, Tightening};
+use crate::constraints::{range_ratio, Backoff, LimitSet, State, Tightening};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::problem::{Grid, Problem};
 use crate::profile::Profile;
-use crate::refine::{self, at_rest, End, EndPointRows, GridCoefficients, Marks, Motion};
+use crate::refine::{self, at_rest, End, GridCoefficients, Marks, Motion};
 use crate::samples::PathSamples;
 use crate::solution::Solution;
 use crate::solve::{Reachability, Solver};
@@ -397,6 +397,9 @@ struct Run<'a> {
 /// The saw-tooth splits planned on the first round's solution: its grid, per interval the time,
 /// the end excess and the piece count chosen, and the loss predicted for what is left.
 struct SawPlan {
+    /// The time lost per unit of relative load given up: ½ for values ∝ ṡ² (they come back
+    /// by e when ṡ drops by e/2), 1 with a part ∝ ṡ (viscous friction, torque–speed, power).
+    slow: f64,
     grid: Vec<f64>,
     dt: Vec<f64>,
     excess: Vec<f64>,
@@ -410,7 +413,7 @@ struct SawPlan {
 impl SawPlan {
     /// The predicted loss of interval k cut into p pieces.
     fn loss(&self, k: usize, p: u32, allowance: f64) -> f64 {
-        0.5 * self.dt[k] * (self.excess[k] / p as f64 - allowance).max(0.0)
+        self.slow * self.dt[k] * (self.excess[k] / p as f64 - allowance).max(0.0)
     }
 
     /// The predicted gain per added point of doubling interval k's `p` pieces.
@@ -644,48 +647,34 @@ impl<'a> Run<'a> {
             self.exact.rows = 0;
             plain
         } else {
-            let rows = self.exact_rows();
-            self.exact.rows = rows.len();
-            Arc::new(plain.with_constraints(plain.constraints().with_rows(&rows)))
+            let merged = plain.with_extra_rows(Arc::new(self.exact_rows(&plain)));
+            self.exact.rows = merged.constraints().rows().len() - plain.constraints().rows().len();
+            Arc::new(merged)
         };
         self.current = Some(discrete.clone());
         Ok(discrete)
     }
 
-    /// The end-point rows of `exact` on the current grid, on both sides of their points.
-    fn exact_rows(&self) -> Vec<(usize, Row)> {
-        let s = &self.samples.s;
-        let mut out = Vec::with_capacity(2 * self.exact.keys.len());
-        let mut scratch = EndPointRows::new(self.set(), self.samples.dof);
-        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
-        let mut wanted = Vec::new();
+    /// The end-point rows of `exact` on the current grid (of `plain`'s boundary speeds), on
+    /// both sides of their points, rebuilt about each reference for kinds with `√b` terms.
+    fn exact_rows(&self, plain: &DiscreteProblem) -> refine::ExactRowSource {
+        let cons = plain.constraints();
+        let mut points = Vec::with_capacity(2 * self.exact.keys.len());
         for group in self.exact.keys.chunk_by(|x, y| x.0 == y.0) {
-            let at = f64::from_bits(group[0].0);
-            let Ok(p) = s.binary_search_by(|x| x.total_cmp(&at)) else {
-                continue;
-            };
-            wanted.clear();
-            wanted.extend(group.iter().map(|&(_, source, i)| (source, i)));
-            // interval p − 1's rows before interval p's: the output comes sorted by interval
-            let sides = [
-                (p.checked_sub(1), End::Finish),
-                ((p + 1 < s.len()).then_some(p), End::Start),
-            ];
-            for (k, end) in sides {
-                let Some(k) = k else { continue };
-                let (samples, coefficients) = (&self.samples, &self.coefficients);
-                scratch.build(
-                    samples,
-                    coefficients,
-                    self.set(),
-                    (k, end),
-                    allowance,
-                    &wanted,
-                    &mut out,
-                );
-            }
+            let wanted: Vec<(usize, usize)> =
+                group.iter().map(|&(_, source, i)| (source, i)).collect();
+            // interval p − 1's rows before interval p's: the rows come sorted by interval
+            points.push(((group[0].0, End::Finish), wanted.clone()));
+            points.push(((group[0].0, End::Start), wanted));
         }
-        out
+        refine::ExactRowSource {
+            samples: self.samples.clone(),
+            coefficients: Arc::new(self.coefficients.clone()),
+            set: self.set().clone(),
+            points,
+            allowance: ROW_ALLOWANCE * self.guarantee.tolerance,
+            pinned: (cons.b_start(), cons.b_end()),
+        }
     }
 
     /// The exact model on both sides of every grid point.
@@ -782,7 +771,8 @@ impl<'a> Run<'a> {
 
     /// The saw-tooth of a piecewise-constant `s̈` costs time where the end-point rows bind: an
     /// interval whose end values stand `e` (relative) off its midpoint value must slow down by
-    /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)`. Splitting it in p
+    /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)` (`Δt (e − allowance)`
+    /// with limits that have `√b` terms, whose values fall only like `ṡ`). Splitting it in p
     /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
     /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
     /// excess does not fall with Δs (zero-inertia points) are left to their rows.
@@ -792,6 +782,11 @@ impl<'a> Run<'a> {
         };
         let n = dt.len();
         let mut plan = SawPlan {
+            slow: if self.set().needs_reference() {
+                1.0
+            } else {
+                0.5
+            },
             grid: sol.profile().s().to_vec(),
             dt,
             excess: found.end_excess.clone(),

@@ -22,7 +22,10 @@
 //!   becomes one linear row per segment. Exact at `b̂₀`, valid for every `b̂ ≥ 0`.
 //!
 //! So every subproblem's rows are linear in `(a, b̂)` and any [`Solver`] takes them:
-//! reachability for time-only problems, the SOCP otherwise. Every iterate satisfies the true
+//! reachability for time-only problems, the SOCP otherwise. With energy or torque-variation
+//! weights the objective's torque has the friction term too: the SOCP takes it by its
+//! tangent at the reference ([`crate::solve::socp::build`]), and the SCP accepts an iterate
+//! only while the true objective decreases. Every iterate satisfies the true
 //! limits, and the previous iterate is feasible for the next subproblem, so the duration never
 //! increases (up to the subproblem solver's own optimality gap). Without a reference (the first
 //! build) the kinds give their rows without the `√b` terms: that problem's optimum is the first
@@ -34,6 +37,7 @@ use crate::constraints::{Row, State};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::profile::Profile;
+use crate::samples::PathSamples;
 use crate::solve::{Solver, SolverReport};
 
 /// One side of a limit with `√b` terms on one interval: `α a + β b̂ + e √b̂ + h / √b̂ ≤ r`
@@ -58,6 +62,47 @@ pub struct SqrtSide {
     pub power_speed: Option<f64>,
 }
 
+/// How the `√` argument of a [`SqrtSide`] enters its linear rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SqrtArgument {
+    /// No reference yet (the first build): the side without its `√b` terms.
+    Dropped,
+    /// Linearized about the reference's value (tangents and chords, exact there).
+    About(f64),
+    /// The argument is fixed (a grid point whose speed the boundary pins): its `√` terms are
+    /// constants and the side is exact.
+    Fixed(f64),
+}
+
+/// The model at one point of the path, from which the kinds with `√b` terms build their
+/// [`SqrtSide`]s: `τ = m a + c b + g + d √b` and `q̇ = q' √b` there.
+#[derive(Debug, Clone, Copy)]
+pub struct PointModel<'a> {
+    /// Path coefficient `m = M q'`.
+    pub m: &'a [f64],
+    /// Path coefficient `c`.
+    pub c: &'a [f64],
+    /// Path coefficient `g` (gravity, Coulomb friction).
+    pub g: &'a [f64],
+    /// Viscous coefficient `d = D q'`, if the robot has viscous friction.
+    pub d: Option<&'a [f64]>,
+    /// `q'`.
+    pub dq: &'a [f64],
+}
+
+impl<'a> PointModel<'a> {
+    /// The model at interval k's midpoint of `samples`.
+    pub fn midpoint(samples: &'a PathSamples, k: usize) -> Self {
+        PointModel {
+            m: samples.m.at(k),
+            c: samples.c.at(k),
+            g: samples.g.at(k),
+            d: samples.d.as_ref().map(|d| d.at(k)),
+            dq: samples.mid_dq.at(k),
+        }
+    }
+}
+
 /// Multiples of `b̂₀` where the convex side's interpolant of `√` has its nodes (with 0): dense
 /// next to `b̂₀`, so that its kink there is small, sparse further out.
 const NODES: [f64; 12] = [
@@ -72,6 +117,21 @@ pub fn reference_mid(reference: &[f64], k: usize) -> f64 {
     (0.5 * (reference[k] + reference[k + 1])).max(MIN_REFERENCE)
 }
 
+/// `b₀` at grid point p of a reference `b` at the grid points.
+pub fn reference_at(reference: &[f64], p: usize) -> f64 {
+    reference[p].max(MIN_REFERENCE)
+}
+
+/// `[lo, hi]` widened by the relative `allowance` as the refinement's end-point rows are
+/// ([`crate::refine::widened`]); unchanged (exactly) for 0.
+pub fn widened(lo: f64, hi: f64, allowance: f64) -> (f64, f64) {
+    if allowance == 0.0 {
+        (lo, hi)
+    } else {
+        crate::refine::widened(lo, hi, allowance)
+    }
+}
+
 impl SqrtSide {
     /// `α a + β b̂ + e √b̂ + h/√b̂ − r` at `(a, b̂)`: ≤ 0 where the side holds.
     pub fn excess(&self, a: f64, b_mid: f64) -> f64 {
@@ -84,14 +144,28 @@ impl SqrtSide {
         self.alpha * a + self.beta * b_mid + self.e * root + inverse - self.r
     }
 
-    /// The linear rows `α a + β' b̂ ≤ r'` that imply the side, exact at `b_ref` (module docs);
-    /// without a reference, the side with its `√b` terms dropped (none for a power side).
-    fn linearized(&self, b_ref: Option<f64>, out: &mut Vec<(f64, f64)>) {
-        let Some(b0) = b_ref else {
-            if self.h == 0.0 {
-                out.push((self.beta, self.r));
+    /// The linear rows `α a + β' x ≤ r'` that imply the side in its `√` argument `x`, exact at
+    /// the reference (module docs); without one, the side with its `√b` terms dropped (none
+    /// for a power side); for a fixed argument, the side with its `√` terms as constants.
+    fn linearized(&self, argument: SqrtArgument, out: &mut Vec<(f64, f64)>) {
+        let b0 = match argument {
+            SqrtArgument::Dropped => {
+                if self.h == 0.0 {
+                    out.push((self.beta, self.r));
+                }
+                return;
             }
-            return;
+            SqrtArgument::Fixed(x) => {
+                let root = x.max(0.0).sqrt();
+                match (self.h < 0.0, root > 0.0) {
+                    // h/√x → −∞: a power side at rest holds whatever a is
+                    (true, false) => {}
+                    (true, true) => out.push((self.beta, self.r - self.e * root - self.h / root)),
+                    (false, _) => out.push((self.beta, self.r - self.e * root)),
+                }
+                return;
+            }
+            SqrtArgument::About(b0) => b0,
         };
         let (mut beta, mut r) = (self.beta, self.r);
         let root = b0.sqrt();
@@ -129,15 +203,39 @@ impl SqrtSide {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) {
-        let b_ref = reference.map(|b| reference_mid(b, k));
-        let weight = match (self.power_speed, b_ref) {
-            (Some(speed), Some(b0)) => speed * b0.sqrt(),
+        let argument = match reference {
+            Some(b) => SqrtArgument::About(reference_mid(b, k)),
+            None => SqrtArgument::Dropped,
+        };
+        self.push_rows_in(kind, component, argument, 0.0, out);
+    }
+
+    /// [`SqrtSide::push_rows`] for a side whose `√` argument is `x = b̂ + shift · a` rather
+    /// than `b̂` (at an end point of an interval, `b_p = b̂ ∓ Δs a`), linearized as `argument`
+    /// says: the rows are linear in `x`, hence in `(a, b̂)`.
+    pub fn push_rows_in(
+        &self,
+        kind: LimitKind,
+        component: usize,
+        argument: SqrtArgument,
+        shift: f64,
+        out: &mut Vec<Row>,
+    ) {
+        let weight = match (self.power_speed, argument) {
+            (Some(speed), SqrtArgument::About(x0) | SqrtArgument::Fixed(x0)) => {
+                speed * x0.max(0.0).sqrt()
+            }
             _ => 1.0,
         };
         let mut linear = Vec::with_capacity(NODES.len() + 1);
-        self.linearized(b_ref, &mut linear);
+        self.linearized(argument, &mut linear);
         for (beta, r) in linear {
-            let (alpha, beta, r) = (weight * self.alpha, weight * beta, weight * r);
+            let alpha = if shift == 0.0 {
+                self.alpha
+            } else {
+                self.alpha + shift * beta
+            };
+            let (alpha, beta, r) = (weight * alpha, weight * beta, weight * r);
             out.push(if self.sign > 0.0 {
                 Row::new(kind, component, [alpha, beta], [f64::NEG_INFINITY, r])
                     .with_offset(self.bound - r)
@@ -172,10 +270,14 @@ impl Default for ScpSettings {
 pub struct ScpReport {
     /// Subproblems solved and accepted (the iterates).
     pub iterations: usize,
-    /// Duration of each accepted iterate (non-increasing).
+    /// Duration of each accepted iterate (non-increasing for a time-only objective).
     pub durations: Vec<f64>,
-    /// Relative change of the last iteration, `(T_{j−1} − T_j)/T_j` (negative when the last
-    /// subproblem came back slower, by its solver's tolerance or gap, and was not accepted).
+    /// Objective (`T + γ₁·energy + γ₂·variation`, friction torque included) of each accepted
+    /// iterate (non-increasing; the durations for a time-only objective).
+    pub objectives: Vec<f64>,
+    /// Relative change of the objective in the last iteration, `(J_{j−1} − J_j)/J_j` (negative
+    /// when the last subproblem came back worse, by its solver's tolerance or gap, and was not
+    /// accepted).
     pub final_change: f64,
     /// Whether the relative change fell to the tolerance.
     pub converged: bool,
@@ -218,31 +320,56 @@ pub fn solve_scp(
     solver: &dyn Solver,
     settings: &ScpSettings,
 ) -> Result<ScpOutcome> {
+    solve_scp_from(discrete, solver, settings, None)
+}
+
+/// [`solve_scp`] linearized first about `start` (a profile on the same grid, e.g. the previous
+/// refinement round's, interpolated): its first subproblem is then near the fixed point. If
+/// that subproblem is infeasible, or `start` is on another grid, the SCP starts as
+/// [`solve_scp`] does.
+pub fn solve_scp_from(
+    discrete: &DiscreteProblem,
+    solver: &dyn Solver,
+    settings: &ScpSettings,
+    start: Option<&Profile>,
+) -> Result<ScpOutcome> {
     let started = Instant::now();
     let solve = |dp: &DiscreteProblem, reference: Option<&Profile>| {
         let (mut p, r) = solver.solve(dp, reference)?;
         p.pin_ends(dp.constraints().b_start(), dp.constraints().b_end());
         Ok::<_, Error>((p, r))
     };
-    let (mut start, _) = solve(discrete, None)?;
-    let mut shrinks = 0;
-    let (mut problem, mut profile, mut report) = loop {
-        let lin = discrete.relinearized(&start)?;
-        match solve(&lin, Some(&start)) {
-            Ok((p, r)) => break (lin, p, r),
-            Err(e @ (Error::Infeasible(_) | Error::InfeasibleUnlocated { .. })) if shrinks < 8 => {
-                let _ = e;
-                shrinks += 1;
-                let b = start.b().iter().map(|b| 0.25 * b).collect();
-                start = Profile::from_b(start.s().to_vec(), b)?;
+    let warm = match start.filter(|p| p.s() == discrete.constraints().s()) {
+        Some(start) => {
+            let lin = discrete.relinearized(start)?;
+            match solve(&lin, Some(start)) {
+                Ok((p, r)) => Some((lin, p, r)),
+                Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => None,
+                Err(e) => return Err(e),
             }
-            Err(e) => return Err(e),
+        }
+        None => None,
+    };
+    let mut shrinks = 0;
+    let (mut problem, mut profile, mut report) = match warm {
+        Some(first) => first,
+        None => cold_start(discrete, &solve, &mut shrinks)?,
+    };
+
+    let objective = &discrete.problem().objective;
+    let merit = |p: &Profile| -> Result<f64> {
+        if objective.is_time_only() {
+            p.duration()
+        } else {
+            let limits = &discrete.problem().limits;
+            Ok(crate::objective::evaluate(p, discrete.samples(), objective, limits)?.total)
         }
     };
-    let mut duration = profile.duration()?;
+    let mut value = merit(&profile)?;
     let mut out = ScpReport {
         iterations: 1,
-        durations: vec![duration],
+        durations: vec![profile.duration()?],
+        objectives: vec![value],
         final_change: f64::INFINITY,
         converged: false,
         stop: "iteration cap".into(),
@@ -262,24 +389,26 @@ pub fn solve_scp(
                 break;
             }
         };
-        let next_duration = next.duration()?;
-        let change = (duration - next_duration) / next_duration;
+        let next_value = merit(&next)?;
+        let change = (value - next_value) / next_value;
         out.final_change = change;
         if change < 0.0 {
-            // the subproblem solver's tolerance or gap: keep the better iterate
+            // the subproblem solver's tolerance or gap (or, with energy or torque-variation
+            // weights, the objective's linearized friction torque): keep the better iterate
             out.converged = -change <= settings.tolerance;
-            out.stop = if out.converged {
-                "converged".into()
-            } else {
-                format!("no decrease (next {next_duration:.12} s)")
+            out.stop = match (out.converged, objective.is_time_only()) {
+                (true, _) => "converged".into(),
+                (false, true) => format!("no decrease (next {next_value:.12} s)"),
+                (false, false) => format!("no decrease (next objective {next_value:.12})"),
             };
             break;
         }
         out.iterations += 1;
-        out.durations.push(next_duration);
+        out.durations.push(next.duration()?);
+        out.objectives.push(next_value);
         out.max_violation = out.max_violation.max(max_violation(discrete, &next));
         iterates.push(next.clone());
-        (problem, profile, report, duration) = (lin, next, next_report, next_duration);
+        (problem, profile, report, value) = (lin, next, next_report, next_value);
         if change <= settings.tolerance {
             out.converged = true;
             out.stop = "converged".into();
@@ -294,6 +423,32 @@ pub fn solve_scp(
         scp: out,
         iterates,
     })
+}
+
+/// One subproblem's solve: its profile (ends pinned) and the solver's report.
+type SubproblemSolve<'a> =
+    dyn Fn(&DiscreteProblem, Option<&Profile>) -> Result<(Profile, SolverReport)> + 'a;
+
+/// The first iterate without a start: the optimum without the `√b` terms, shrunk towards rest
+/// (counted in `shrinks`) while the subproblem linearized about it is infeasible.
+fn cold_start(
+    discrete: &DiscreteProblem,
+    solve: &SubproblemSolve<'_>,
+    shrinks: &mut usize,
+) -> Result<(DiscreteProblem, Profile, SolverReport)> {
+    let (mut start, _) = solve(discrete, None)?;
+    loop {
+        let lin = discrete.relinearized(&start)?;
+        match solve(&lin, Some(&start)) {
+            Ok((p, r)) => return Ok((lin, p, r)),
+            Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) if *shrinks < 8 => {
+                *shrinks += 1;
+                let b = start.b().iter().map(|b| 0.25 * b).collect();
+                start = Profile::from_b(start.s().to_vec(), b)?;
+            }
+            Err(e) => return Err(e),
+        }
+    }
 }
 
 /// Largest `value/limit − 1` of the limits with `√b` terms of `discrete` (those imposed at the
