@@ -730,6 +730,18 @@ impl<'a> Run<'a> {
         let intervals = p.intervals();
         let mut excess = vec![0.0f64; intervals];
         let mut buffer = RatioBuffer::new(set);
+        // the midpoints too, exactly from the samples: there a velocity, capped only at the
+        // grid points, bulges most, and the output rate may not sample an interval near it
+        let mut motion = Motion::new(self.samples.dof);
+        for (k, e) in excess.iter_mut().enumerate() {
+            let (a, b) = (p.a()[k], p.b_mid(k));
+            let state = midpoint_state(&self.samples, k, a, b, &mut motion);
+            let ratios = buffer.ratios(set, &state);
+            let target = (&mut found.ratios, &mut found.worst);
+            observe(target, set, self.samples.s_mid[k], ratios, |_, _, r| {
+                *e = e.max(r - 1.0);
+            });
+        }
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
             let ratios = buffer.ratios(set, &tr.state(j));
@@ -983,6 +995,40 @@ impl<'a> Run<'a> {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
             record_backoff(sol, k, &tr.state(j), backoff);
         }
+    }
+}
+
+/// The exact state at the midpoint of interval k of `samples` for `(a, b̂)` (b is linear on
+/// the interval, so `b = b̂` there), with `motion` as its buffers.
+fn midpoint_state<'a>(
+    samples: &'a PathSamples,
+    k: usize,
+    a: f64,
+    b: f64,
+    motion: &'a mut Motion,
+) -> State<'a> {
+    let v = b.max(0.0).sqrt();
+    let (dq, ddq) = (samples.mid_dq.at(k), samples.mid_ddq.at(k));
+    let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
+    for i in 0..dq.len() {
+        motion.qd[i] = dq[i] * v;
+        motion.qdd[i] = dq[i] * a + ddq[i] * b;
+        motion.tau[i] = m[i] * a + c[i] * b + g[i];
+    }
+    if let Some(d) = samples.d.as_ref() {
+        for (tau, d) in motion.tau.iter_mut().zip(d.at(k)) {
+            *tau += d * v;
+        }
+    }
+    State {
+        s: samples.s_mid[k],
+        b,
+        sd: v,
+        sdd: a,
+        q: samples.mid_q.at(k),
+        qd: &motion.qd,
+        qdd: &motion.qdd,
+        tau: &motion.tau,
     }
 }
 

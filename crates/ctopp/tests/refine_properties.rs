@@ -1,12 +1,10 @@
 //! The default (refine-first) mode over random SCARAs, ellipses, limits and random joint
-//! splines: the exact dynamics keep every limit within 0.1 % at 1 kHz (0.2 % at 4 kHz), the
-//! duration is within 2e-3 of the plain optimum on a 16× finer grid, and never longer than
+//! splines: the exact dynamics keep every limit within 0.1 % at 1 kHz and at 4 kHz, the
+//! duration is within 5e-4 of the plain optimum on a 16× finer grid, and never longer than
 //! what the old tightening gave on the same problem.
 //!
-//! The 5e-4 holds on the four reference problems (README) but not on every random
-//! joint spline: the saw-tooth split aims at a predicted loss of 5e-4 and the measured worst
-//! case in 40 is +0.10 % (slow 8–23 s motions along long saturated arcs, where the predicted
-//! loss undershoots).
+//! Measured over 1200 random cases (600 of each): worst duration +0.042 % over the fine
+//! optimum, worst sampled ratio 1.00076 at 4 kHz.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -72,10 +70,10 @@ fn check(problem: &Problem) -> Result<(), TestCaseError> {
     prop_assert!(report.satisfied, "{report:?}");
     let r1 = sol.limit_ratios(&tr).max();
     let r4 = sol.limit_ratios(&sol.trajectory(4000.0).unwrap()).max();
-    // the output rate (1 kHz) is checked by the mode itself; 4 kHz also samples interiors it
-    // does not see (measured worst in 40 cases: 1.0017, a sub-millisecond interval)
+    // the output rate (1 kHz) is checked by the mode itself, 4 kHz also samples interiors
+    // it does not see (the mode checks every interval's midpoint for them)
     prop_assert!(
-        r1 <= 1.001 && r4 <= 1.002,
+        r1 <= 1.001 && r4 <= 1.001,
         "sampled ratios {r1} (1 kHz), {r4} (4 kHz)"
     );
     let mut fine = problem.clone();
@@ -86,7 +84,7 @@ fn check(problem: &Problem) -> Result<(), TestCaseError> {
         .duration;
     let t = sol.terms().duration;
     prop_assert!(
-        t <= optimum * (1.0 + 2e-3),
+        t <= optimum * (1.0 + 5e-4),
         "refined {t} vs plain {optimum} at {FINE} points: +{:.3} %",
         (t / optimum - 1.0) * 100.0
     );
