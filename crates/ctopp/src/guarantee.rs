@@ -730,17 +730,27 @@ impl<'a> Run<'a> {
         let intervals = p.intervals();
         let mut excess = vec![0.0f64; intervals];
         let mut buffer = RatioBuffer::new(set);
-        // the midpoints too, exactly from the samples: there a velocity, capped only at the
-        // grid points, bulges most, and the output rate may not sample an interval near it
+        // the midpoints too, exactly from the samples, for kinds capped only at the grid
+        // points (the others have their rows there): a velocity bulges most there, and the
+        // output rate may not sample an interval near it
+        let capped: Vec<usize> = (0..set.len())
+            .filter(|&j| set.get(j).tightening() == Tightening::SpeedCap)
+            .collect();
         let mut motion = Motion::new(self.samples.dof);
-        for (k, e) in excess.iter_mut().enumerate() {
+        // the other kinds' ratios stay 0 (below any observed)
+        let mut ratios: Vec<Vec<f64>> = set.iter().map(|c| vec![0.0; c.components()]).collect();
+        for (k, e) in excess.iter_mut().enumerate().filter(|_| !capped.is_empty()) {
             let (a, b) = (p.a()[k], p.b_mid(k));
             let state = midpoint_state(&self.samples, k, a, b, &mut motion);
-            let ratios = buffer.ratios(set, &state);
+            for &j in &capped {
+                let c = set.get(j);
+                c.values(&state, &mut ratios[j]);
+                for (i, x) in ratios[j].iter_mut().enumerate() {
+                    *x = c.ratio(*x, i);
+                }
+            }
             let target = (&mut found.ratios, &mut found.worst);
-            observe(target, set, self.samples.s_mid[k], ratios, |_, _, r| {
-                *e = e.max(r - 1.0);
-            });
+            observe(target, set, state.s, &ratios, |_, _, r| *e = e.max(r - 1.0));
         }
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;

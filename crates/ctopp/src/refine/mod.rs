@@ -669,7 +669,7 @@ pub struct ExactRowSource {
 impl crate::discrete::ExtraRows for ExactRowSource {
     fn rows(&self, reference: Option<&[f64]>) -> Vec<(usize, Row)> {
         let s = &self.samples.s;
-        let mut out = Vec::new();
+        let mut out = Vec::with_capacity(self.points.iter().map(|(_, w)| w.len()).sum());
         let mut scratch = EndPointRows::new(&self.set, self.samples.dof);
         scratch.linearize_about(reference, self.pinned);
         for ((bits, end), wanted) in &self.points {
