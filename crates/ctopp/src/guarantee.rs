@@ -376,7 +376,7 @@ struct Run<'a> {
     guarantee: &'a LimitGuarantee,
     /// The current grid's samples and grid-point coefficients.
     samples: Arc<PathSamples>,
-    coefficients: GridCoefficients,
+    coefficients: Arc<GridCoefficients>,
     /// Whether `samples` is still the given problem's (no refinement yet).
     original: bool,
     exact: ExactRows,
@@ -511,13 +511,19 @@ fn observe(
             each(source, i, r);
             if worst.as_ref().is_none_or(|w| r > w.ratio) {
                 let c = set.get(source);
-                *worst = Some(Worst {
-                    s,
-                    limit: c.kind(),
-                    component: i,
-                    name: c.component_name(i),
-                    ratio: r,
-                });
+                match worst {
+                    // the same limit again (the usual case): no new name
+                    Some(w) if w.limit == c.kind() && w.component == i => (w.s, w.ratio) = (s, r),
+                    _ => {
+                        *worst = Some(Worst {
+                            s,
+                            limit: c.kind(),
+                            component: i,
+                            name: c.component_name(i),
+                            ratio: r,
+                        })
+                    }
+                }
             }
         }
     }
@@ -529,7 +535,7 @@ impl<'a> Run<'a> {
         let p = base.problem();
         let samples = base.samples_arc().clone();
         let initial_points = samples.s.len();
-        let coefficients = GridCoefficients::evaluate(p.robot.as_ref(), &samples, None);
+        let coefficients = Arc::new(GridCoefficients::evaluate(p.robot.as_ref(), &samples, None));
         let mut run = Run {
             base,
             guarantee,
@@ -620,8 +626,12 @@ impl<'a> Run<'a> {
         let p = self.base.problem();
         let (robot, path) = (p.robot.as_ref(), p.path.as_ref());
         let samples = refine::resample(&self.samples, &points, robot, path)?;
-        self.coefficients =
-            GridCoefficients::refined(robot, &samples, &self.coefficients, &self.samples);
+        self.coefficients = Arc::new(GridCoefficients::refined(
+            robot,
+            &samples,
+            &self.coefficients,
+            &self.samples,
+        ));
         self.samples = Arc::new(samples);
         self.original = false;
         self.current = None;
@@ -669,7 +679,7 @@ impl<'a> Run<'a> {
         }
         refine::ExactRowSource {
             samples: self.samples.clone(),
-            coefficients: Arc::new(self.coefficients.clone()),
+            coefficients: self.coefficients.clone(),
             set: self.set().clone(),
             points,
             allowance: ROW_ALLOWANCE * self.guarantee.tolerance,
