@@ -3,15 +3,22 @@
 //! The discretization of formulation §2 imposes torque and acceleration limits at interval midpoints
 //! and caps at grid points; in between, the exact trajectory can exceed them. Each round solves
 //! on the current grid and checks the exact model on both sides of every grid point (where `s̈`
-//! jumps) and, once those hold, at every output sample:
+//! jumps) and, once those hold, at every interval's midpoint (kinds capped only at grid
+//! points) and every output sample:
 //! - a limit used beyond `1 − ROW_MARGIN` on either side of a grid point gets the exact
-//!   end-point rows of both sides ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the tolerance);
-//! - an interval whose interior exceeds the tolerance at a sample is split by the O(Δs²)
-//!   model of the excess, and intervals where the end-point values stand far off the midpoint
-//!   value (the saw-tooth of a piecewise-constant `s̈`, which costs time) are halved — in the
-//!   first round, and again while the duration still moves;
-//! - path ends where `q' = 0` are graded from the start ([`LimitGuarantee::max_points`] bounds
-//!   the grid; refined grids keep every old point, and only new points are evaluated).
+//!   end-point rows of both sides ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the
+//!   tolerance); the margin is wide so that the next solution mostly finds its rows there;
+//! - an interval whose interior exceeds the tolerance is split by the O(Δs²) model of the
+//!   excess;
+//! - the saw-tooth of a piecewise-constant `s̈` costs time where the end-point rows bind: on
+//!   the first solution, intervals are halved where that gains the most predicted time per
+//!   added point, down to a predicted loss of `LOSS_BUDGET`; if the duration then grew by
+//!   more than `LOSS_LIMIT`, the plan is continued once with the model scaled by the measured
+//!   growth;
+//! - path ends where `q' = 0` are graded from the start, zero-speed ends whose first interval
+//!   is not held by its rows after the first solve, and the path's breakpoints (spline knots)
+//!   become grid points ([`LimitGuarantee::max_points`] bounds the grid; refined grids keep
+//!   every old point, and only new points are evaluated).
 //!
 //! When the grid budget or the rounds run out with a limit still exceeded, the rows of the last
 //! grid are tightened by the measured excess ([`Constraints::tightened`](crate::constraints::Constraints::tightened)) as a last resort, and
