@@ -812,9 +812,10 @@ impl<'a> Run<'a> {
     /// interval whose end values stand `e` (relative) off its midpoint value must slow down by
     /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)` (`Δt (e − allowance)`
     /// with limits that have `√b` terms, whose values fall only like `ṡ`). Splitting it in p
-    /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
-    /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
-    /// excess does not fall with Δs (zero-inertia points) are left to their rows.
+    /// divides `e` by p. Intervals are split where doubling p gains the most predicted time
+    /// per added point (at most 8 pieces) until the predicted total is within [`LOSS_BUDGET`]
+    /// of the duration; intervals whose excess does not fall with Δs (the graded rest ends)
+    /// are left to their rows. The plan is kept for [`Run::resplit_saw_tooth`].
     fn split_saw_tooth(&mut self, sol: &Solution, found: &Findings, marks: &mut Marks) {
         let Ok(dt) = sol.profile().interval_times() else {
             return;
