@@ -3,15 +3,22 @@
 //! The discretization of formulation §2 imposes torque and acceleration limits at interval midpoints
 //! and caps at grid points; in between, the exact trajectory can exceed them. Each round solves
 //! on the current grid and checks the exact model on both sides of every grid point (where `s̈`
-//! jumps) and, once those hold, at every output sample:
-//! - a limit used beyond `1 − ROW_MARGIN` at a grid point gets that interval side's exact
-//!   end-point row ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the tolerance);
-//! - an interval whose interior exceeds the tolerance at a sample is split by the O(Δs²)
-//!   model of the excess, and intervals where the end-point values stand far off the midpoint
-//!   value (the saw-tooth of a piecewise-constant `s̈`, which costs time) are halved — in the
-//!   first round, and again while the duration still moves;
-//! - path ends where `q' = 0` are graded from the start ([`LimitGuarantee::max_points`] bounds
-//!   the grid; refined grids keep every old point, and only new points are evaluated).
+//! jumps) and, once those hold, at every interval's midpoint (kinds capped only at grid
+//! points) and every output sample:
+//! - a limit used beyond `1 − ROW_MARGIN` on either side of a grid point gets the exact
+//!   end-point rows of both sides ([`refine::end_point_rows`], allowing `ROW_ALLOWANCE` of the
+//!   tolerance); the margin is wide so that the next solution mostly finds its rows there;
+//! - an interval whose interior exceeds the tolerance is split by the O(Δs²) model of the
+//!   excess;
+//! - the saw-tooth of a piecewise-constant `s̈` costs time where the end-point rows bind: on
+//!   the first solution, intervals are halved where that gains the most predicted time per
+//!   added point, down to a predicted loss of `LOSS_BUDGET`; if the duration then grew by
+//!   more than `LOSS_LIMIT`, the plan is continued once with the model scaled by the measured
+//!   growth;
+//! - path ends where `q' = 0` are graded from the start, zero-speed ends whose first interval
+//!   is not held by its rows after the first solve, and the path's breakpoints (spline knots)
+//!   become grid points ([`LimitGuarantee::max_points`] bounds the grid; refined grids keep
+//!   every old point, and only new points are evaluated).
 //!
 //! When the grid budget or the rounds run out with a limit still exceeded, the rows of the last
 //! grid are tightened by the measured excess ([`Constraints::tightened`](crate::constraints::Constraints::tightened)) as a last resort, and
@@ -21,11 +28,10 @@
 //! Contract: a [`DiscreteProblem`], a [`Solver`] and [`LimitGuarantee`] settings in; the
 //! [`Solution`] (carrying its [`GuaranteeReport`]) and its trajectory at the guarantee's rate out.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use crate::constraints::{Backoff, LimitSet, State, Tightening};
+use crate::constraints::{range_ratio, Backoff, LimitSet, State, Tightening};
 use crate::discrete::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::problem::{Grid, Problem};
@@ -112,20 +118,30 @@ pub struct GuaranteeReport {
     pub total_time: Duration,
 }
 
-/// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point.
-const ROW_MARGIN: f64 = 5e-3;
+/// End-point rows are added where a limit is used beyond `1 − ROW_MARGIN` at a grid point
+/// (wide enough that the rows the next solution binds are mostly there already: each round
+/// costs a solve).
+const ROW_MARGIN: f64 = 1.5e-2;
 /// ... and allow this fraction of the tolerance (the rest is left for the interiors).
 const ROW_ALLOWANCE: f64 = 0.75;
 /// Interior excesses beyond this fraction of the tolerance split their interval.
 const SPLIT_AT: f64 = 0.9;
 /// The saw-tooth splits aim at a predicted time loss below this fraction of the duration.
-const LOSS_BUDGET: f64 = 5e-4;
+const LOSS_BUDGET: f64 = 4.5e-4;
 /// Most pieces a saw-tooth split cuts an interval into in one round.
 const MAX_SAW_PIECES: u32 = 8;
-/// A relative duration change per round below which the grid counts as converged.
-const CONVERGED: f64 = 1e-3;
+/// A duration growth since the first solve beyond this fraction re-plans the saw-tooth splits…
+const LOSS_LIMIT: f64 = 4e-4;
+/// … for a loss of this fraction, with the model scaled by the measured-to-predicted ratio.
+const LOSS_RETRY: f64 = 2.5e-4;
 /// Solves of `max_rounds` kept for the last resort, tightening.
 const TIGHTENING_ROUNDS: usize = 2;
+/// Path breakpoints get grid points if there is at most one per this many intervals.
+const MAX_BREAKPOINTS_PER: usize = 4;
+/// A breakpoint closer than this fraction of its interval's width to a grid point is left.
+const BREAK_SNAP: f64 = 0.05;
+/// A zero-speed path end whose interval's rows are all used below `1 −` this is graded.
+const SLOW_END_MARGIN: f64 = 0.05;
 /// The first and last interval at a path end with `q' = 0`, relative to their initial width.
 const END_GRADING: f64 = 1.0 / 64.0;
 
@@ -148,7 +164,7 @@ pub fn solve_within_limits(
         let solution = solve_round(discrete, solver, reference.as_ref())?;
         run.durations.push(solution.terms().duration);
         let mut found = run.check_grid(solution.profile());
-        let new_rows = run.add_rows(&found);
+        let new_rows = run.add_rows(&mut found);
         let grid_holds = found.worst_ratio() <= 1.0 + SPLIT_AT * guarantee.tolerance;
         let last = run.durations.len() >= refine_rounds(guarantee);
         let trajectory = if grid_holds || last {
@@ -207,7 +223,7 @@ fn finish(
         rounds: run.durations.len() - 1,
         initial_points: run.initial_points,
         grid_points: solution.profile().s().len(),
-        end_point_rows: run.exact.len(),
+        end_point_rows: run.exact.rows,
         tightened,
         tightened_infeasible: run.tightened_infeasible,
         max_violation: findings.ratios.shifted(1.0),
@@ -300,35 +316,64 @@ fn check_settings(g: &LimitGuarantee) -> Result<()> {
     Ok(())
 }
 
-/// An exact row: grid point (its `s` as bits, kept exactly by refinement), side, constraint
-/// index in the limit set, component.
-type RowKey = (u64, End, usize, usize);
+/// An exact row component: grid point (its `s` as bits, kept exactly by refinement),
+/// constraint index in the limit set, component. It gets a row on both sides of the point
+/// (a limit that binds on one side of a grid point comes near it on the other side too).
+type RowKey = (u64, usize, usize);
 
-/// The exact rows: per grid point (as bits) and side, the `(source, component)` pairs.
+/// The exact row components, sorted and without duplicates (so the rows' order, and the
+/// result, do not depend on the order they were found in).
 #[derive(Debug, Default)]
 struct ExactRows {
-    by_point: BTreeMap<(u64, End), Vec<(usize, usize)>>,
-    count: usize,
+    keys: Vec<RowKey>,
+    /// Rows built from them on the current grid (two per key but at the path ends).
+    rows: usize,
 }
 
 impl ExactRows {
-    /// Adds one; true if it is new.
-    fn insert(&mut self, (bits, end, source, i): RowKey) -> bool {
-        let list = self.by_point.entry((bits, end)).or_default();
-        if list.contains(&(source, i)) {
-            return false;
+    /// Adds `more`; returns how many are new.
+    fn add(&mut self, mut more: Vec<RowKey>) -> usize {
+        if more.is_empty() {
+            return 0;
         }
-        list.push((source, i));
-        self.count += 1;
-        true
+        more.sort_unstable();
+        more.dedup();
+        let before = self.keys.len();
+        let old = std::mem::take(&mut self.keys);
+        let mut out = Vec::with_capacity(before + more.len());
+        let (mut i, mut j) = (0, 0);
+        while i < old.len() && j < more.len() {
+            match old[i].cmp(&more[j]) {
+                std::cmp::Ordering::Less => {
+                    out.push(old[i]);
+                    i += 1;
+                }
+                std::cmp::Ordering::Greater => {
+                    out.push(more[j]);
+                    j += 1;
+                }
+                std::cmp::Ordering::Equal => {
+                    out.push(old[i]);
+                    i += 1;
+                    j += 1;
+                }
+            }
+        }
+        out.extend_from_slice(&old[i..]);
+        out.extend_from_slice(&more[j..]);
+        self.keys = out;
+        self.keys.len() - before
     }
 
-    fn len(&self) -> usize {
-        self.count
+    /// The keys at the grid point `bits`.
+    fn at(&self, bits: u64) -> &[RowKey] {
+        let lo = self.keys.partition_point(|k| k.0 < bits);
+        let hi = lo + self.keys[lo..].partition_point(|k| k.0 == bits);
+        &self.keys[lo..hi]
     }
 
     fn is_empty(&self) -> bool {
-        self.count == 0
+        self.keys.is_empty()
     }
 }
 
@@ -338,7 +383,7 @@ struct Run<'a> {
     guarantee: &'a LimitGuarantee,
     /// The current grid's samples and grid-point coefficients.
     samples: Arc<PathSamples>,
-    coefficients: GridCoefficients,
+    coefficients: Arc<GridCoefficients>,
     /// Whether `samples` is still the given problem's (no refinement yet).
     original: bool,
     exact: ExactRows,
@@ -350,6 +395,65 @@ struct Run<'a> {
     budget_hit: bool,
     /// Whether tightened rows became infeasible.
     tightened_infeasible: bool,
+    /// Whether the path ends with `q' = 0` at its start and at its end.
+    rest_ends: (bool, bool),
+    /// The first round's saw-tooth splits, for a second, calibrated pass.
+    saw: Option<SawPlan>,
+}
+
+/// The saw-tooth splits planned on the first round's solution: its grid, per interval the time,
+/// the end excess and the piece count chosen, and the loss predicted for what is left.
+struct SawPlan {
+    /// The time lost per unit of relative load given up: ½ for values ∝ ṡ² (they come back
+    /// by e when ṡ drops by e/2), 1 with a part ∝ ṡ (viscous friction, torque–speed, power).
+    slow: f64,
+    grid: Vec<f64>,
+    dt: Vec<f64>,
+    excess: Vec<f64>,
+    skip: Vec<bool>,
+    pieces: Vec<u32>,
+    predicted: f64,
+    /// Whether the calibrated second pass has been made.
+    recalibrated: bool,
+}
+
+impl SawPlan {
+    /// The predicted loss of interval k cut into p pieces.
+    fn loss(&self, k: usize, p: u32, allowance: f64) -> f64 {
+        self.slow * self.dt[k] * (self.excess[k] / p as f64 - allowance).max(0.0)
+    }
+
+    /// The predicted gain per added point of doubling interval k's `p` pieces.
+    fn gain(&self, k: usize, p: u32, allowance: f64) -> f64 {
+        (self.loss(k, p, allowance) - self.loss(k, 2 * p, allowance)) / p as f64
+    }
+
+    /// Doubles the piece counts of the intervals where that gains the most per added point
+    /// (at most `cap` pieces) until the predicted total is within `budget` (seconds).
+    fn plan(&mut self, allowance: f64, budget: f64, cap: u32) {
+        let n = self.dt.len();
+        let mut total: f64 = (0..n)
+            .map(|k| self.loss(k, self.pieces[k], allowance))
+            .sum();
+        let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..n)
+            .filter(|&k| !self.skip[k] && self.pieces[k] < cap)
+            .map(|k| (Ordered(self.gain(k, self.pieces[k], allowance)), k))
+            .filter(|(g, _)| g.0 > 0.0)
+            .collect();
+        while total > budget {
+            let Some((_, k)) = heap.pop() else {
+                break;
+            };
+            let p = self.pieces[k];
+            total -= self.loss(k, p, allowance) - self.loss(k, 2 * p, allowance);
+            self.pieces[k] = 2 * p;
+            let gain = self.gain(k, 2 * p, allowance);
+            if 2 * p < cap && gain > 0.0 {
+                heap.push((Ordered(gain), k));
+            }
+        }
+        self.predicted = total.max(0.0);
+    }
 }
 
 /// Where the current solution is exceeded.
@@ -414,13 +518,19 @@ fn observe(
             each(source, i, r);
             if worst.as_ref().is_none_or(|w| r > w.ratio) {
                 let c = set.get(source);
-                *worst = Some(Worst {
-                    s,
-                    limit: c.kind(),
-                    component: i,
-                    name: c.component_name(i),
-                    ratio: r,
-                });
+                match worst {
+                    // the same limit again (the usual case): no new name
+                    Some(w) if w.limit == c.kind() && w.component == i => (w.s, w.ratio) = (s, r),
+                    _ => {
+                        *worst = Some(Worst {
+                            s,
+                            limit: c.kind(),
+                            component: i,
+                            name: c.component_name(i),
+                            ratio: r,
+                        })
+                    }
+                }
             }
         }
     }
@@ -432,7 +542,7 @@ impl<'a> Run<'a> {
         let p = base.problem();
         let samples = base.samples_arc().clone();
         let initial_points = samples.s.len();
-        let coefficients = GridCoefficients::evaluate(p.robot.as_ref(), &samples, None);
+        let coefficients = Arc::new(GridCoefficients::evaluate(p.robot.as_ref(), &samples, None));
         let mut run = Run {
             base,
             guarantee,
@@ -445,9 +555,13 @@ impl<'a> Run<'a> {
             current: None,
             budget_hit: false,
             tightened_infeasible: false,
+            rest_ends: (false, false),
+            saw: None,
         };
+        let last = run.samples.s.len() - 1;
+        run.rest_ends = (at_rest(&run.samples, 0), at_rest(&run.samples, last));
         if grade {
-            run.grade_rest_ends()?;
+            run.prepare_grid()?;
         }
         Ok(run)
     }
@@ -459,8 +573,10 @@ impl<'a> Run<'a> {
     /// Grades the grid toward a path end where `q' = 0` (a zero-inertia end: the speed can
     /// jump there, and the first interval's width sets how much time the discretization loses);
     /// every row kind gets its end-point rows in the graded zone from the start, since the
-    /// exact values there are O(1) off the midpoint ones whatever the width.
-    fn grade_rest_ends(&mut self) -> Result<()> {
+    /// exact values there are O(1) off the midpoint ones whatever the width. Puts grid points
+    /// on the path's breakpoints ([`JointPath::breakpoints`](crate::JointPath::breakpoints):
+    /// there the torque has a kink, which inside an interval would peak between the checks).
+    fn prepare_grid(&mut self) -> Result<()> {
         let s = &self.samples.s;
         let last = s.len() - 1;
         let mut marks = Marks::new(last);
@@ -471,6 +587,17 @@ impl<'a> Run<'a> {
                 zones.push(zone);
             }
         }
+        let breaks = self.base.problem().path.breakpoints();
+        if breaks.len() <= last / MAX_BREAKPOINTS_PER {
+            for x in breaks {
+                let k = s.partition_point(|&v| v <= x).clamp(1, last) - 1;
+                let w = s[k + 1] - s[k];
+                // a break next to a grid point is left to it (a sliver would only cost time)
+                if (x - s[k]).min(s[k + 1] - x) > BREAK_SNAP * w {
+                    marks.focus(x, w);
+                }
+            }
+        }
         if !marks.any() {
             return Ok(());
         }
@@ -479,16 +606,14 @@ impl<'a> Run<'a> {
             return Ok(());
         }
         let rows = self.row_components();
+        let mut keys = Vec::new();
         for &x in points
             .iter()
             .filter(|x| zones.iter().any(|z| z.0 <= **x && **x <= z.1))
         {
-            for &(source, i) in &rows {
-                for end in [End::Start, End::Finish] {
-                    self.exact.insert((x.to_bits(), end, source, i));
-                }
-            }
+            keys.extend(rows.iter().map(|&(source, i)| (x.to_bits(), source, i)));
         }
+        self.exact.add(keys);
         self.regrid(points)
     }
 
@@ -508,7 +633,12 @@ impl<'a> Run<'a> {
         let p = self.base.problem();
         let (robot, path) = (p.robot.as_ref(), p.path.as_ref());
         let samples = refine::resample(&self.samples, &points, robot, path)?;
-        self.coefficients = GridCoefficients::evaluate(robot, &samples, Some(&self.coefficients));
+        self.coefficients = Arc::new(GridCoefficients::refined(
+            robot,
+            &samples,
+            &self.coefficients,
+            &self.samples,
+        ));
         self.samples = Arc::new(samples);
         self.original = false;
         self.current = None;
@@ -531,28 +661,34 @@ impl<'a> Run<'a> {
             )?)
         };
         let discrete = if self.exact.is_empty() {
+            self.exact.rows = 0;
             plain
         } else {
-            Arc::new(plain.with_extra_rows(Arc::new(self.exact_rows(&plain))))
+            let merged = plain.with_extra_rows(Arc::new(self.exact_rows(&plain)));
+            self.exact.rows = merged.constraints().rows().len() - plain.constraints().rows().len();
+            Arc::new(merged)
         };
         self.current = Some(discrete.clone());
         Ok(discrete)
     }
 
-    /// The end-point rows of `exact` on the current grid (of `plain`'s boundary speeds),
-    /// rebuilt about each reference for kinds with `√b` terms.
+    /// The end-point rows of `exact` on the current grid (of `plain`'s boundary speeds), on
+    /// both sides of their points, rebuilt about each reference for kinds with `√b` terms.
     fn exact_rows(&self, plain: &DiscreteProblem) -> refine::ExactRowSource {
         let cons = plain.constraints();
+        let mut points = Vec::with_capacity(2 * self.exact.keys.len());
+        for group in self.exact.keys.chunk_by(|x, y| x.0 == y.0) {
+            let wanted: Vec<(usize, usize)> =
+                group.iter().map(|&(_, source, i)| (source, i)).collect();
+            // interval p − 1's rows before interval p's: the rows come sorted by interval
+            points.push(((group[0].0, End::Finish), wanted.clone()));
+            points.push(((group[0].0, End::Start), wanted));
+        }
         refine::ExactRowSource {
             samples: self.samples.clone(),
-            coefficients: Arc::new(self.coefficients.clone()),
+            coefficients: self.coefficients.clone(),
             set: self.set().clone(),
-            points: self
-                .exact
-                .by_point
-                .iter()
-                .map(|(key, wanted)| (*key, wanted.clone()))
-                .collect(),
+            points,
             allowance: ROW_ALLOWANCE * self.guarantee.tolerance,
             pinned: (cons.b_start(), cons.b_end()),
         }
@@ -575,28 +711,31 @@ impl<'a> Run<'a> {
             .collect();
         let mut motion = Motion::new(self.samples.dof);
         let mut buffer = RatioBuffer::new(set);
+        let mut hits = Vec::new();
         for k in 0..=intervals {
             let b = p.b()[k];
-            let sides = [
-                (k.checked_sub(1), End::Finish),
-                ((k < intervals).then_some(k), End::Start),
-            ];
-            for (side, end) in sides {
-                let Some(side) = side else { continue };
+            let bits = p.s()[k].to_bits();
+            hits.clear();
+            for side in [k.checked_sub(1), (k < intervals).then_some(k)]
+                .into_iter()
+                .flatten()
+            {
                 let a = p.a()[side];
                 self.coefficients
                     .motion(&self.samples, k, a, b, &mut motion);
                 let ratios = buffer.ratios(set, &motion.state(&self.samples, k, a, b));
-                let bits = p.s()[k].to_bits();
-                let (rows, excess) = (&mut found.rows, &mut found.end_excess[side]);
+                let excess = &mut found.end_excess[side];
                 let target = (&mut found.ratios, &mut found.worst);
                 observe(target, set, p.s()[k], ratios, |source, i, r| {
                     if rows_kind[source] && r > 1.0 - ROW_MARGIN {
-                        rows.push((bits, end, source, i));
+                        hits.push((bits, source, i));
                     }
                     *excess = excess.max(r - 1.0);
                 });
             }
+            hits.sort_unstable();
+            hits.dedup();
+            found.rows.extend_from_slice(&hits);
         }
         found
     }
@@ -608,6 +747,28 @@ impl<'a> Run<'a> {
         let intervals = p.intervals();
         let mut excess = vec![0.0f64; intervals];
         let mut buffer = RatioBuffer::new(set);
+        // the midpoints too, exactly from the samples, for kinds capped only at the grid
+        // points (the others have their rows there): a velocity bulges most there, and the
+        // output rate may not sample an interval near it
+        let capped: Vec<usize> = (0..set.len())
+            .filter(|&j| set.get(j).tightening() == Tightening::SpeedCap)
+            .collect();
+        let mut motion = Motion::new(self.samples.dof);
+        // the other kinds' ratios stay 0 (below any observed)
+        let mut ratios: Vec<Vec<f64>> = set.iter().map(|c| vec![0.0; c.components()]).collect();
+        for (k, e) in excess.iter_mut().enumerate().filter(|_| !capped.is_empty()) {
+            let (a, b) = (p.a()[k], p.b_mid(k));
+            let state = midpoint_state(&self.samples, k, a, b, &mut motion);
+            for &j in &capped {
+                let c = set.get(j);
+                c.values(&state, &mut ratios[j]);
+                for (i, x) in ratios[j].iter_mut().enumerate() {
+                    *x = c.ratio(*x, i);
+                }
+            }
+            let target = (&mut found.ratios, &mut found.worst);
+            observe(target, set, state.s, &ratios, |_, _, r| *e = e.max(r - 1.0));
+        }
         for j in 0..tr.len() {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
             let ratios = buffer.ratios(set, &tr.state(j));
@@ -625,24 +786,22 @@ impl<'a> Run<'a> {
     }
 
     /// Adds the rows `found` asks for; returns how many are new.
-    fn add_rows(&mut self, found: &Findings) -> usize {
-        found
-            .rows
-            .iter()
-            .map(|key| self.exact.insert(*key) as usize)
-            .sum()
+    fn add_rows(&mut self, found: &mut Findings) -> usize {
+        self.exact.add(std::mem::take(&mut found.rows))
     }
 
     /// The next grid, if anything is to be split.
-    fn next_grid(&self, sol: &Solution, found: &Findings) -> Option<Vec<f64>> {
+    fn next_grid(&mut self, sol: &Solution, found: &Findings) -> Option<Vec<f64>> {
         let tol = self.guarantee.tolerance;
         let mut marks = Marks::new(sol.profile().intervals());
         for &(k, excess) in &found.splits {
             marks.split(k, excess, tol / 8.0);
         }
-        let moving = relative_change(&self.durations).abs() > CONVERGED;
-        if self.durations.len() == 1 || moving {
+        if self.durations.len() == 1 {
             self.split_saw_tooth(sol, found, &mut marks);
+            self.grade_slow_ends(sol, &mut marks);
+        } else {
+            self.resplit_saw_tooth(sol, &mut marks);
         }
         marks
             .any()
@@ -653,56 +812,102 @@ impl<'a> Run<'a> {
     /// interval whose end values stand `e` (relative) off its midpoint value must slow down by
     /// about `e − allowance` of its load, i.e. lose `½ Δt (e − allowance)` (`Δt (e − allowance)`
     /// with limits that have `√b` terms, whose values fall only like `ṡ`). Splitting it in p
-    /// divides `e` by p. The intervals with the largest loss are split (doubling p, at most 8)
-    /// until the predicted total is within [`LOSS_BUDGET`] of the duration; intervals whose
-    /// excess does not fall with Δs (zero-inertia points) are left to their rows.
-    fn split_saw_tooth(&self, sol: &Solution, found: &Findings, marks: &mut Marks) {
+    /// divides `e` by p. Intervals are split where doubling p gains the most predicted time
+    /// per added point (at most 8 pieces) until the predicted total is within [`LOSS_BUDGET`]
+    /// of the duration; intervals whose excess does not fall with Δs (the graded rest ends)
+    /// are left to their rows. The plan is kept for [`Run::resplit_saw_tooth`].
+    fn split_saw_tooth(&mut self, sol: &Solution, found: &Findings, marks: &mut Marks) {
         let Ok(dt) = sol.profile().interval_times() else {
             return;
         };
-        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
-        // a value ∝ ṡ² comes back by e when ṡ drops by e/2; one with a ∝ ṡ part (viscous
-        // friction, torque–speed, power) needs up to the whole e
-        let slow = if self.set().needs_reference() {
-            1.0
-        } else {
-            0.5
+        let n = dt.len();
+        let mut plan = SawPlan {
+            slow: if self.set().needs_reference() {
+                1.0
+            } else {
+                0.5
+            },
+            grid: sol.profile().s().to_vec(),
+            dt,
+            excess: found.end_excess.clone(),
+            skip: (0..n).map(|k| self.rest_end(k)).collect(),
+            pieces: vec![1; n],
+            predicted: 0.0,
+            recalibrated: false,
         };
-        let loss =
-            |k: usize, p: u32| slow * dt[k] * (found.end_excess[k] / p as f64 - allowance).max(0.0);
-        let mut pieces = vec![1u32; dt.len()];
-        let mut heap: std::collections::BinaryHeap<(Ordered, usize)> = (0..dt.len())
-            .filter(|&k| loss(k, 1) > 0.0)
-            .map(|k| (Ordered(loss(k, 1)), k))
-            .collect();
-        let mut total: f64 = heap.iter().map(|(l, _)| l.0).sum();
+        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
         let budget = LOSS_BUDGET * sol.terms().duration;
-        while total > budget {
-            let Some((Ordered(l), k)) = heap.pop() else {
-                break;
-            };
-            if pieces[k] >= MAX_SAW_PIECES || self.rest_end(k) {
-                continue;
-            }
-            pieces[k] *= 2;
-            let now = loss(k, pieces[k]);
-            total -= l - now;
-            if now > 0.0 {
-                heap.push((Ordered(now), k));
-            }
-        }
-        for (k, &p) in pieces.iter().enumerate() {
+        plan.plan(allowance, budget, MAX_SAW_PIECES);
+        for (k, &p) in plan.pieces.iter().enumerate() {
             if p > 1 {
                 marks.cut(k, p);
+            }
+        }
+        self.saw = Some(plan);
+    }
+
+    /// The loss model is first order and local (a slower interval also slows its arc): if
+    /// the duration grew more than [`LOSS_LIMIT`] since the first solve, the first round's
+    /// plan is continued once, its budget divided by the measured-to-predicted ratio, and the
+    /// current grid's pieces of each first-round interval cut accordingly.
+    fn resplit_saw_tooth(&mut self, sol: &Solution, marks: &mut Marks) {
+        let (first, last) = (self.durations[0], sol.terms().duration);
+        let allowance = ROW_ALLOWANCE * self.guarantee.tolerance;
+        let Some(plan) = self.saw.as_mut().filter(|p| !p.recalibrated) else {
+            return;
+        };
+        let measured = last - first;
+        if measured <= LOSS_LIMIT * last || plan.predicted <= 0.0 {
+            return;
+        }
+        plan.recalibrated = true;
+        let factor = (measured / plan.predicted).max(1.0);
+        let before = plan.pieces.clone();
+        let budget = LOSS_RETRY * last / factor;
+        plan.plan(allowance, budget, 2 * MAX_SAW_PIECES);
+        let s = sol.profile().s();
+        for j in 0..s.len() - 1 {
+            let mid = 0.5 * (s[j] + s[j + 1]);
+            let k = plan
+                .grid
+                .partition_point(|&x| x <= mid)
+                .clamp(1, plan.dt.len())
+                - 1;
+            if plan.pieces[k] > before[k] {
+                marks.cut(j, plan.pieces[k] / before[k]);
+            }
+        }
+    }
+
+    /// A path end where the speed is zero, but whose interval's rows do not hold the speed
+    /// back (it rises as fast as the next point's speed cap lets it, not as the limits on
+    /// `s̈` do), loses up to half the interval's time: `b` is linear across the interval,
+    /// where the exact profile reaches the cap within a fraction of it. Such ends are graded
+    /// like the rest ends (slow motions held by velocity limits: up to 0.2 % of the duration).
+    fn grade_slow_ends(&self, sol: &Solution, marks: &mut Marks) {
+        let p = sol.profile();
+        let (s, n) = (p.s(), p.intervals());
+        for (k, point) in [(0, 0), (n - 1, n)] {
+            if p.b()[point] != 0.0 || self.rest_end(k) {
+                continue;
+            }
+            let (a, b) = (p.a()[k], p.b_mid(k));
+            let used = sol
+                .constraints()
+                .interval_rows(k)
+                .iter()
+                .map(|r| range_ratio(r.value(a, b) + r.offset, r.lo + r.offset, r.hi + r.offset))
+                .fold(0.0, f64::max);
+            if used < 1.0 - SLOW_END_MARGIN {
+                marks.focus(s[point], (s[k + 1] - s[k]) * END_GRADING);
             }
         }
     }
 
     /// Whether interval k lies in a graded rest-end zone (its excess does not fall with Δs).
     fn rest_end(&self, k: usize) -> bool {
-        let s = &self.samples.s;
-        let n = s.len() - 1;
-        (k < 8 && at_rest(&self.samples, 0)) || (k + 8 >= n && at_rest(&self.samples, n))
+        let n = self.samples.s.len() - 1;
+        (k < 8 && self.rest_ends.0) || (k + 8 >= n && self.rest_ends.1)
     }
 
     /// Moves to the next round: the refined grid (if any), its split intervals' new points
@@ -718,12 +923,10 @@ impl<'a> Run<'a> {
     /// New points of a split interval get, on both sides, the rows its end points have (the
     /// limits that bind at its ends bind inside it too), so that splitting needs no extra round.
     fn inherit_rows(&mut self, old: &[f64], new: &[f64]) {
-        let mut kinds: BTreeMap<u64, Vec<(usize, usize)>> = BTreeMap::new();
-        for (&(bits, _), pairs) in &self.exact.by_point {
-            kinds.entry(bits).or_default().extend(pairs);
-        }
         let mut j = 0;
         let mut added = Vec::new();
+        // the parents' keys, looked up once per split interval
+        let mut parents: (usize, Vec<(usize, usize)>) = (usize::MAX, Vec::new());
         for &x in new {
             while j + 1 < old.len() && old[j + 1] <= x {
                 j += 1;
@@ -731,16 +934,24 @@ impl<'a> Run<'a> {
             if old[j] == x || j + 1 >= old.len() {
                 continue;
             }
-            let parents = [old[j].to_bits(), old[j + 1].to_bits()];
-            for (source, i) in parents.iter().filter_map(|b| kinds.get(b)).flatten() {
-                for end in [End::Start, End::Finish] {
-                    added.push((x.to_bits(), end, *source, *i));
+            if parents.0 != j {
+                parents.1.clear();
+                for parent in [old[j], old[j + 1]] {
+                    let keys = self.exact.at(parent.to_bits());
+                    parents
+                        .1
+                        .extend(keys.iter().map(|&(_, source, i)| (source, i)));
                 }
+                parents.0 = j;
             }
+            added.extend(
+                parents
+                    .1
+                    .iter()
+                    .map(|&(source, i)| (x.to_bits(), source, i)),
+            );
         }
-        for key in added {
-            self.exact.insert(key);
-        }
+        self.exact.add(added);
     }
 
     /// The last resort: the last grid's rows tightened by the measured excess, re-solved while
@@ -812,6 +1023,40 @@ impl<'a> Run<'a> {
             let k = p.s().partition_point(|&s| s <= tr.s[j]).clamp(1, intervals) - 1;
             record_backoff(sol, k, &tr.state(j), backoff);
         }
+    }
+}
+
+/// The exact state at the midpoint of interval k of `samples` for `(a, b̂)` (b is linear on
+/// the interval, so `b = b̂` there), with `motion` as its buffers.
+fn midpoint_state<'a>(
+    samples: &'a PathSamples,
+    k: usize,
+    a: f64,
+    b: f64,
+    motion: &'a mut Motion,
+) -> State<'a> {
+    let v = b.max(0.0).sqrt();
+    let (dq, ddq) = (samples.mid_dq.at(k), samples.mid_ddq.at(k));
+    let (m, c, g) = (samples.m.at(k), samples.c.at(k), samples.g.at(k));
+    for i in 0..dq.len() {
+        motion.qd[i] = dq[i] * v;
+        motion.qdd[i] = dq[i] * a + ddq[i] * b;
+        motion.tau[i] = m[i] * a + c[i] * b + g[i];
+    }
+    if let Some(d) = samples.d.as_ref() {
+        for (tau, d) in motion.tau.iter_mut().zip(d.at(k)) {
+            *tau += d * v;
+        }
+    }
+    State {
+        s: samples.s_mid[k],
+        b,
+        sd: v,
+        sdd: a,
+        q: samples.mid_q.at(k),
+        qd: &motion.qd,
+        qdd: &motion.qdd,
+        tau: &motion.tau,
     }
 }
 
