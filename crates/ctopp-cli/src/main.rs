@@ -469,10 +469,11 @@ fn print_summary(
             )?;
             writeln!(
                 w,
-                "  refinement    grid {} → {} points, {} re-solves, {} end-point rows; last round changed the duration by {:+.1e}; {:.1} ms in all vs {:.1} ms for the first solve",
+                "  refinement    grid {} → {} points, {} re-solve{}, {} end-point rows; last round changed the duration by {:+.1e}; {:.1} ms in all vs {:.1} ms for the first solve",
                 g.initial_grid_points,
                 g.grid_points,
                 g.rounds,
+                if g.rounds == 1 { "" } else { "s" },
                 g.end_point_rows,
                 g.last_round_duration_change,
                 g.total_time_ms,

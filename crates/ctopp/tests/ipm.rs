@@ -58,21 +58,32 @@ fn agree(problem: &Problem, tol: f64) {
     let ours = program.certificate(&sol.x, &sol.s, &sol.z);
     let (_, clarabel) = socp::solve_program(&program, &cons, &reference()).unwrap();
     let theirs = clarabel.certificate.unwrap();
-    let rel = (ours.primal_objective - theirs.primal_objective).abs() / theirs.primal_objective;
     println!(
-        "N+1 = {}: ipm {} its {:?}, clarabel {} its, rel {rel:.2e}, factor {:?}",
+        "N+1 = {}: ipm {} its, clarabel {} its, factor {:?}",
         cons.intervals() + 1,
         sol.iterations,
-        ours,
         clarabel.iterations,
         sol.factor
     );
+    assert_certified_near(&ours, &theirs, tol);
+}
+
+/// `ours` is certified to 1e-8 (gap and residuals) and its objective within `tol` (relative)
+/// of the reference's.
+fn assert_certified_near(
+    ours: &ctopp::solve::Certificate,
+    reference: &ctopp::solve::Certificate,
+    tol: f64,
+) {
+    let rel = (ours.primal_objective - reference.primal_objective).abs()
+        / reference.primal_objective.abs();
+    println!("  ours {ours:?}, reference {reference:?}, rel {rel:.2e}");
     assert!(ours.relative_gap <= 1e-8, "{ours:?}");
     assert!(
         ours.primal_residual <= 1e-8 && ours.dual_residual <= 1e-8,
         "{ours:?}"
     );
-    assert!(rel <= tol, "ipm {ours:?} vs clarabel {theirs:?}");
+    assert!(rel <= tol, "{ours:?} vs the reference {reference:?}");
 }
 
 #[test]
@@ -291,20 +302,13 @@ fn path_form_agrees(problem: &Problem, tol: f64) {
     let path = ipm::solve_path_form(&program, &verbose()).expect("path form certifies");
     let conic = ipm::solve_program(&program, &verbose()).unwrap();
     let theirs = program.certificate(&conic.x, &conic.s, &conic.z);
-    let ours = path.certificate;
-    let rel = (ours.primal_objective - theirs.primal_objective).abs() / theirs.primal_objective;
     println!(
-        "N+1 = {}: path {} its {ours:?}; conic {} its, rel {rel:.2e}",
+        "N+1 = {}: path {} its; conic {} its",
         cons.intervals() + 1,
         path.iterations,
         conic.iterations
     );
-    assert!(ours.relative_gap <= 1e-8, "{ours:?}");
-    assert!(
-        ours.primal_residual <= 1e-8 && ours.dual_residual <= 1e-8,
-        "{ours:?}"
-    );
-    assert!(rel <= tol, "path {ours:?} vs conic {theirs:?}");
+    assert_certified_near(&path.certificate, &theirs, tol);
 }
 
 #[test]

@@ -96,22 +96,31 @@ fn run_scp(problem: &Problem, solver: SolverChoice) -> ScpOutcome {
     .unwrap()
 }
 
+/// Joint state `(q, q̇, q̈)` at interval `k`'s midpoint: `q̇ = q'√b̂`, `q̈ = q'a + q''b̂`.
+fn midpoint_state(
+    problem: &Problem,
+    profile: &Profile,
+    k: usize,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let n = problem.robot.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
+    problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
+    let (b, a) = (profile.b_mid(k), profile.a()[k]);
+    let qd = dq.iter().map(|d| d * b.sqrt()).collect();
+    let qdd = dq.iter().zip(&ddq).map(|(d, dd)| d * a + dd * b).collect();
+    (q, qd, qdd)
+}
+
 /// Largest relative excess of the true limits on `profile`, from inverse dynamics at the
 /// midpoints (`q̇ = q'√b̂`, `q̈ = q'a + q''b̂`), independent of the rows the SCP builds.
 fn true_excess(problem: &Problem, profile: &Profile) -> f64 {
     let n = problem.robot.dof();
-    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut tau = vec![0.0; n];
     let limits = &problem.limits;
     let mut worst = f64::NEG_INFINITY;
     for k in 0..profile.intervals() {
-        let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
-        problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
-        let (b, a) = (profile.b_mid(k), profile.a()[k]);
-        for i in 0..n {
-            qd[i] = dq[i] * b.sqrt();
-            qdd[i] = dq[i] * a + ddq[i] * b;
-        }
+        let (q, qd, qdd) = midpoint_state(problem, profile, k);
         problem.robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
         for i in 0..n {
             worst = worst.max(tau[i].abs() / limits.torque_max[i] - 1.0);
@@ -541,18 +550,11 @@ fn end_point_rows_with_sqrt_terms_are_exact_at_the_reference_and_conservative() 
 fn energy_objective_by_hand(problem: &Problem, profile: &Profile, gamma: f64) -> f64 {
     let rigid = ur5("ur5.urdf");
     let n = rigid.dof();
-    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qd, mut qdd, mut tau) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut tau = vec![0.0; n];
     let dt = profile.interval_times().unwrap();
     let mut total = 0.0;
     for (k, dt) in dt.iter().enumerate() {
-        let s_mid = 0.5 * (profile.s()[k] + profile.s()[k + 1]);
-        problem.path.eval(s_mid, &mut q, &mut dq, &mut ddq).unwrap();
-        let (b, a) = (profile.b_mid(k), profile.a()[k]);
-        for i in 0..n {
-            qd[i] = dq[i] * b.sqrt();
-            qdd[i] = dq[i] * a + ddq[i] * b;
-        }
+        let (q, qd, qdd) = midpoint_state(problem, profile, k);
         rigid.inverse_dynamics(&q, &qd, &qdd, &mut tau);
         let load: f64 = (0..n)
             .map(|i| ((tau[i] + UR5_DAMPING[i] * qd[i]) / problem.limits.torque_max[i]).powi(2))
