@@ -28,6 +28,10 @@ use crate::discrete::DiscreteProblem;
 use crate::error::{Error, Result, Stage, Termination};
 use crate::profile::Profile;
 
+/// With torque variation the path form is tried below this many intervals only: beyond, on
+/// the demo at 10 000 intervals, its residual floor (about 4e-10) summed over the speeds
+/// leaves the conic certificate's gap above 1e-8, and the conic method would run after it.
+const PATH_FORM_VARIATION_MAX_INTERVALS: usize = 5000;
 /// Fraction of the step to the cone boundary taken each iteration.
 const STEP_FRACTION: f64 = 0.99;
 /// Farkas certificates are accepted at this relative accuracy.
@@ -551,8 +555,8 @@ pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option
 }
 
 /// Solves a built program with the interior point — over the speeds alone when it has a path
-/// form without torque variation, otherwise (or when that does not certify) the conic one —
-/// and reports as
+/// form (with torque variation only below 5000 intervals), otherwise (or when that does not
+/// certify) the conic one — and reports as
 /// [`socp::solve_program`] does: the profile, ctopp's certificate, infeasibility as
 /// [`Error::InfeasibleUnlocated`].
 pub fn solve_profile(
@@ -561,13 +565,11 @@ pub fn solve_profile(
     settings: &SolverSettings,
 ) -> Result<(Profile, SolverReport)> {
     let started = Instant::now();
-    // with torque variation the path form certifies too, but in more iterations than the
-    // conic method needs (its u-bounds are badly centred at the start), so it is not used
-    let no_variation = program
+    let worth_trying = program
         .path_form
         .as_ref()
-        .is_some_and(|f| f.variation_count == 0);
-    if let Some(sol) = no_variation
+        .is_some_and(|f| f.variation_count == 0 || f.intervals < PATH_FORM_VARIATION_MAX_INTERVALS);
+    if let Some(sol) = worth_trying
         .then(|| solve_path_form(program, &IpmSettings::from(settings)))
         .flatten()
     {

@@ -424,29 +424,39 @@ impl<'a> PathProgram<'a> {
         best.map(|(_, st, iter)| (st, iter))
     }
 
-    /// Infeasible start: `β = 0.9` (near the reference profile), each `u` 20 % above what its
-    /// rows need, slacks of at least 0.1, `z = μ₀/s` with `μ₀` making the gap equal to `f`.
+    /// Infeasible start: `β = 0.9` (near the reference profile), slacks of at least 0.1,
+    /// `z = μ₀/s` with `μ₀` making the gap equal to `f`; each `u` above what its rows need by
+    /// the slack that centres the tighter one at `z = γ₂/2`, its slacks exact.
     fn initial_point(&self) -> Option<State> {
         let n = self.n;
         let mut x = vec![0.9; n + self.u_cost.len()];
         let (mut g, mut d, mut o) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let fx = self.objective(&x, &mut g, &mut d, &mut o)?;
-        for pair in &self.pairs {
+        let mu0 = fx.abs().max(1e-6) / self.rows.len() as f64;
+        for (pair, cost) in self.pairs.iter().zip(&self.u_cost) {
             let row = &self.rows[pair.rows[0]];
             let need = pair
                 .rows
                 .iter()
                 .map(|&r| (self.row_beta(&self.rows[r], &x) - self.rows[r].h) / -row.a_u)
-                .fold(0.0f64, f64::max);
-            x[n + row.p] = 1.2 * need + 1e-6;
+                .fold(f64::NEG_INFINITY, f64::max);
+            // the tighter row's slack s with s·z = μ₀ at z = γ₂/2
+            x[n + row.p] = need + 2.0 * mu0 / (cost * -row.a_u).max(f64::MIN_POSITIVE);
         }
-        let s: Vec<f64> = self
+        let mut s: Vec<f64> = self
             .rows
             .iter()
             .map(|r| (r.h - self.row_value(r, &x)).max(0.1))
             .collect();
-        let mu0 = fx.abs().max(1e-6) / s.len() as f64;
-        let z = s.iter().map(|s| mu0 / s).collect();
+        let mut z: Vec<f64> = s.iter().map(|s| mu0 / s).collect();
+        // a variation pair starts feasible at its own (small) scale, and dual feasible on u:
+        // z₁ + z₂ = γ₂ (the slack floor above is in the speed rows' units, far too large here)
+        for (pair, cost) in self.pairs.iter().zip(&self.u_cost) {
+            for &r in &pair.rows {
+                s[r] = self.rows[r].h - self.row_value(&self.rows[r], &x);
+                z[r] = 0.5 * cost / -self.rows[r].a_u;
+            }
+        }
         Some(State { x, s, z })
     }
 
