@@ -385,13 +385,11 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
             let norm = e.terms().iter().fold(0.0f64, |m, t| m.max(t.1.abs()));
             let e = if norm > 0.0 { e.scaled(1.0 / norm) } else { e };
             let f = if norm > 0.0 { 1.0 / norm } else { 1.0 };
-            let t: Vec<(usize, f64)> = e.terms().to_vec();
             if row.hi.is_finite() {
-                let neg: Vec<(usize, f64)> = t.iter().map(|&(j, v)| (j, -v)).collect();
-                p.push(&neg, f * row.hi - e.constant);
+                p.push(e.scaled(-1.0).terms(), f * row.hi - e.constant);
             }
             if row.lo.is_finite() {
-                p.push(&t, e.constant - f * row.lo);
+                p.push(e.terms(), e.constant - f * row.lo);
             }
         }
     }
@@ -448,10 +446,9 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
     for k in 0..n {
         let start = p.b.len();
         for sign in [1.0, -1.0] {
-            let e = eps(k, sign);
-            let mut t = vec![(lay.nu(k), 1.0)];
-            t.extend_from_slice(e.terms());
-            p.push(&t, e.constant);
+            let mut e = eps(k, sign);
+            e.add(lay.nu(k), 1.0);
+            p.push(e.terms(), e.constant);
         }
         p.push(&[], 2.0);
         if energy {

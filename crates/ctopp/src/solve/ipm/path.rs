@@ -801,9 +801,6 @@ fn conic_pair(
     Some((x, s, z))
 }
 
-/// A second-order cone's first row, dimension and `Aᵢᵀ J sᵢ` as `(column, value)` pairs.
-type ConeColumns = (usize, usize, Vec<(usize, f64)>);
-
 /// Sets each second-order cone's `z = θ J s` so that `(Aᵀz + q)_j = 0` on the columns past
 /// `first_free` (the cones' own variables), peeling columns touched by one unknown cone.
 fn cone_multipliers(
@@ -824,53 +821,75 @@ fn cone_multipliers(
             }
         }
     }
-    // per cone: its first row, dimension and column vector c = Aᵢᵀ J sᵢ (sparse)
-    let mut cones: Vec<ConeColumns> = Vec::new();
+    // per cone: its first row and dimension, and c = Aᵢᵀ J sᵢ as (column, value), flat
+    let mut cones: Vec<(usize, usize)> = Vec::new();
+    let (mut c_ptr, mut c_col, mut c_val) = (vec![0usize], Vec::new(), Vec::new());
     let mut start = 0;
     for cone in &program.cones {
         match cone {
             SupportedConeT::NonnegativeConeT(d) => start += d,
             SupportedConeT::SecondOrderConeT(d) => {
-                let mut c: Vec<(usize, f64)> = Vec::new();
+                let first = c_col.len();
                 for r in start..start + d {
                     let js = if r == start { s[r] } else { -s[r] };
                     for p in rows.rowptr[r]..rows.rowptr[r + 1] {
                         let (j, v) = (rows.colval[p], rows.nzval[p] * js);
-                        match c.iter_mut().find(|e| e.0 == j) {
-                            Some(e) => e.1 += v,
-                            None => c.push((j, v)),
+                        match c_col[first..].iter().position(|&c| c == j) {
+                            Some(e) => c_val[first + e] += v,
+                            None => {
+                                c_col.push(j);
+                                c_val.push(v);
+                            }
                         }
                     }
                 }
-                cones.push((start, *d, c));
+                c_ptr.push(c_col.len());
+                cones.push((start, *d));
                 start += d;
             }
             _ => return None,
         }
     }
-    // columns ≥ first_free: the cones touching them
-    let mut touching: Vec<Vec<usize>> = vec![Vec::new(); n];
-    for (i, (_, _, c)) in cones.iter().enumerate() {
-        for &(j, v) in c {
+    let entries = |i: usize| (c_ptr[i]..c_ptr[i + 1]).map(|e| (c_col[e], c_val[e]));
+    // columns ≥ first_free: the cones touching them, compressed by column
+    let mut t_ptr = vec![0usize; n + 1];
+    for i in 0..cones.len() {
+        for (j, v) in entries(i) {
             if j >= first_free && v != 0.0 {
-                touching[j].push(i);
+                t_ptr[j + 1] += 1;
             }
         }
     }
-    let mut unknown: Vec<usize> = touching.iter().map(|t| t.len()).collect();
+    for j in 0..n {
+        t_ptr[j + 1] += t_ptr[j];
+    }
+    let mut next = t_ptr.clone();
+    let mut t_cone = vec![0usize; t_ptr[n]];
+    for i in 0..cones.len() {
+        for (j, v) in entries(i) {
+            if j >= first_free && v != 0.0 {
+                t_cone[next[j]] = i;
+                next[j] += 1;
+            }
+        }
+    }
+    let mut unknown: Vec<usize> = (0..n).map(|j| t_ptr[j + 1] - t_ptr[j]).collect();
     let mut theta: Vec<Option<f64>> = vec![None; cones.len()];
     let mut queue: Vec<usize> = (first_free..n).filter(|&j| unknown[j] == 1).collect();
     while let Some(j) = queue.pop() {
-        let Some(&i) = touching[j].iter().find(|&&i| theta[i].is_none()) else {
+        let Some(&i) = t_cone[t_ptr[j]..t_ptr[j + 1]]
+            .iter()
+            .find(|&&i| theta[i].is_none())
+        else {
             continue;
         };
-        let cij = cones[i].2.iter().find(|e| e.0 == j).map_or(0.0, |e| e.1);
+        let cij = entries(i).find(|e| e.0 == j).map_or(0.0, |e| e.1);
         if cij == 0.0 {
             return None;
         }
         let t = (-known[j] / cij).max(0.0);
         theta[i] = Some(t);
-        for &(jj, v) in &cones[i].2 {
+        for (jj, v) in entries(i) {
             known[jj] += t * v;
             if jj >= first_free && v != 0.0 {
                 unknown[jj] -= 1;
@@ -880,10 +899,10 @@ fn cone_multipliers(
             }
         }
     }
-    for (i, (start, d, _)) in cones.iter().enumerate() {
+    for (i, &(start, d)) in cones.iter().enumerate() {
         let t = theta[i]?;
-        for r in *start..start + d {
-            z[r] = t * if r == *start { s[r] } else { -s[r] };
+        for r in start..start + d {
+            z[r] = t * if r == start { s[r] } else { -s[r] };
         }
     }
     Some(())
