@@ -32,6 +32,9 @@ use crate::profile::Profile;
 /// the demo at 10 000 intervals, its residual floor (about 4e-10) summed over the speeds
 /// leaves the conic certificate's gap above 1e-8, and the conic method would run after it.
 const PATH_FORM_VARIATION_MAX_INTERVALS: usize = 5000;
+/// The path form gives up after this many iterations (it certifies in 8–40; an infeasible
+/// program then goes to the conic method, which detects it).
+const PATH_FORM_MAX_ITERATIONS: u32 = 80;
 /// Fraction of the step to the cone boundary taken each iteration.
 const STEP_FRACTION: f64 = 0.99;
 /// Farkas certificates are accepted at this relative accuracy.
@@ -549,7 +552,7 @@ pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option
         program,
         &rows,
         settings.tolerance,
-        settings.max_iterations,
+        settings.max_iterations.min(PATH_FORM_MAX_ITERATIONS),
         settings.verbose,
     )
 }
