@@ -49,7 +49,7 @@ const MIN_STEP: f64 = 1e-10;
 /// The Newton solves are iteratively refined once the relative gap is below this, or after a
 /// step shorter than [`SHORT_STEP`]: early iterations need no more accuracy than the
 /// factorization gives, and refinement costs two passes over `A` per step.
-const REFINE_BELOW_GAP: f64 = 1e-5;
+const REFINE_BELOW_GAP: f64 = 1e-3;
 const SHORT_STEP: f64 = 0.3;
 
 /// Settings of the interior point.
