@@ -308,6 +308,18 @@ pub fn build(problem: &DiscreteProblem, reference: Option<&Profile>) -> ConicPro
         equilibrate: lay.variation,
         ..Default::default()
     };
+    // rows: two per interval row, a cap per point, 3 per γ cone, 3 + dof per interval cone, 2 per
+    // variation bound (cone rows of the limits grow the vectors as needed)
+    let rows_estimate = (0..n)
+        .map(|k| 2 * cons.interval_rows(k).len())
+        .sum::<usize>()
+        + n * (7 + dof)
+        + if lay.variation { 2 * n * dof } else { 0 };
+    p.b.reserve(rows_estimate);
+    for v in [&mut p.rows_i, &mut p.rows_j] {
+        v.reserve(3 * rows_estimate);
+    }
+    p.rows_v.reserve(3 * rows_estimate);
     // ē_k, the reference of c_k + c_{k+1} (positive: interior σ are, and N ≥ 2 or it is 0/0).
     let e_ref: Vec<f64> = (0..n)
         .map(|k| {
