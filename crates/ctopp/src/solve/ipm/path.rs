@@ -41,25 +41,45 @@ const REFINE_BELOW_GAP: f64 = 1e-4;
 const GAP_MARGIN: f64 = 0.05;
 
 /// A row `s = h − (Σ_i a_i β_{j+i} + a_u u_p) ≥ 0` (`len` entries on `β`, `p` the variation
-/// bound it holds or `NONE`).
+/// bound it holds or `NONE`, `a_u` that bound's pair's). 48 bytes: the rows are streamed
+/// several times per iteration, so their size is the method's memory traffic.
 #[derive(Debug, Clone, Copy)]
 struct Row {
     a: [f64; 3],
-    a_u: f64,
     h: f64,
-    j: usize,
-    p: usize,
-    len: usize,
+    j: u32,
+    p: u32,
+    len: u8,
 }
 
 /// No variation bound in the row.
-const NONE: usize = usize::MAX;
+const NONE: u32 = u32::MAX;
+
+impl Row {
+    /// Index of its first `β`.
+    #[inline]
+    fn first(&self) -> usize {
+        self.j as usize
+    }
+    /// Its coefficients on `β`.
+    #[inline]
+    fn beta(&self) -> &[f64] {
+        &self.a[..self.len as usize]
+    }
+    /// The variation bound it holds (`p`, not `NONE`).
+    #[inline]
+    fn bound(&self) -> usize {
+        self.p as usize
+    }
+}
 
 /// The two rows `u_p ∓ d(β) ≥ 0` of a variation bound (second row's `β` part negated, the
 /// same `a_u < 0`).
 #[derive(Debug, Clone, Copy)]
 struct Pair {
     rows: [usize; 2],
+    /// The coefficient of `u` in both rows (negative).
+    a_u: f64,
 }
 
 /// The program in path form, with the positivity rows `β ≥ 0` appended.
@@ -136,61 +156,60 @@ pub(crate) fn solve(
 impl<'a> PathProgram<'a> {
     fn new(form: &'a PathForm, program: &ConicProgram, a: &Csr) -> Option<Self> {
         let n = form.intervals.checked_sub(1)?;
-        if n == 0 || form.nonneg == 0 {
+        // u32 indices (and the u32 index of the variation bounds)
+        if n == 0 || form.nonneg == 0 || n + form.variation_count >= NONE as usize {
             return None;
         }
         let (u_start, n_u) = (form.variation_start, form.variation_count);
         let mut rows = Vec::with_capacity(form.nonneg + n);
+        // the coefficient of u in each row holding one (0 elsewhere), for the pairs
+        let mut a_u = Vec::with_capacity(form.nonneg);
         for r in 0..form.nonneg {
             let range = a.rowptr[r]..a.rowptr[r + 1];
-            let mut row = Row {
-                j: NONE,
-                len: 0,
-                a: [0.0; 3],
-                p: NONE,
-                a_u: 0.0,
-                h: program.b[r],
-            };
+            let (mut j, mut len, mut coef, mut p, mut a_ur) = (None, 0, [0.0; 3], NONE, 0.0);
             for (&col, &v) in a.colval[range.clone()].iter().zip(&a.nzval[range]) {
                 if col < n {
-                    if row.j == NONE {
-                        row.j = col;
-                    }
-                    let i = col.checked_sub(row.j)?;
+                    let first = *j.get_or_insert(col);
+                    let i = col.checked_sub(first)?;
                     if i >= 3 {
                         return None;
                     }
-                    row.a[i] = v;
-                    row.len = row.len.max(i + 1);
-                } else if col >= u_start && col < u_start + n_u && row.p == NONE {
-                    row.p = col - u_start;
-                    row.a_u = v;
+                    coef[i] = v;
+                    len = len.max(i + 1);
+                } else if col >= u_start && col < u_start + n_u && p == NONE {
+                    p = (col - u_start) as u32;
+                    a_ur = v;
                 } else {
                     return None;
                 }
             }
-            if row.j == NONE {
-                if row.p == NONE {
-                    // an empty row: not the program's shape
-                    return None;
-                }
-                // a variation bound of a joint whose torque does not move: u ≥ |constant|
-                row.j = 0;
-            }
-            if row.j + row.len > n {
+            // no β: a variation bound of a joint whose torque does not move (u ≥ |constant|)
+            // is fine, an empty row is not the program's shape
+            let j = match j {
+                Some(j) => j,
+                None if p != NONE => 0,
+                None => return None,
+            };
+            if j + len > n {
                 return None;
             }
-            rows.push(row);
+            rows.push(Row {
+                a: coef,
+                h: program.b[r],
+                j: j as u32,
+                p,
+                len: len as u8,
+            });
+            a_u.push(a_ur);
         }
-        let (pairs, paired) = Self::pairs(&rows, n_u)?;
+        let (pairs, paired) = Self::pairs(&rows, &a_u, n_u)?;
         // β ≥ 0, as s = β
         rows.extend((0..n).map(|j| Row {
-            j,
-            len: 1,
             a: [-1.0, 0.0, 0.0],
-            p: NONE,
-            a_u: 0.0,
             h: 0.0,
+            j: j as u32,
+            p: NONE,
+            len: 1,
         }));
         let mut paired = paired;
         paired.resize(rows.len(), false);
@@ -206,12 +225,12 @@ impl<'a> PathProgram<'a> {
     }
 
     /// Groups the rows holding each `u` into its pair; `None` unless every `u` is in exactly
-    /// two rows of the shape `u ∓ d(β)`.
-    fn pairs(rows: &[Row], n_u: usize) -> Option<(Vec<Pair>, Vec<bool>)> {
+    /// two rows of the shape `u ∓ d(β)` (`a_u` per row).
+    fn pairs(rows: &[Row], a_u: &[f64], n_u: usize) -> Option<(Vec<Pair>, Vec<bool>)> {
         let mut found: Vec<Vec<usize>> = vec![Vec::new(); n_u];
         for (r, row) in rows.iter().enumerate() {
             if row.p != NONE {
-                found[row.p].push(r);
+                found[row.p as usize].push(r);
             }
         }
         let mut paired = vec![false; rows.len()];
@@ -221,15 +240,18 @@ impl<'a> PathProgram<'a> {
             let (a, b) = (&rows[r1], &rows[r2]);
             let mirrored = a.j == b.j
                 && a.len == b.len
-                && a.a_u == b.a_u
-                && a.a_u < 0.0
+                && a_u[r1] == a_u[r2]
+                && a_u[r1] < 0.0
                 && (0..3).all(|i| a.a[i] == -b.a[i]);
             if !mirrored {
                 return None;
             }
             paired[r1] = true;
             paired[r2] = true;
-            pairs.push(Pair { rows: [r1, r2] });
+            pairs.push(Pair {
+                rows: [r1, r2],
+                a_u: a_u[r1],
+            });
         }
         Some((pairs, paired))
     }
@@ -237,9 +259,10 @@ impl<'a> PathProgram<'a> {
     /// `a·β` of a row (its `β` part).
     #[inline]
     fn row_beta(&self, r: &Row, x: &[f64]) -> f64 {
+        let j = r.j as usize;
         let mut v = 0.0;
-        for i in 0..r.len {
-            v += r.a[i] * x[r.j + i];
+        for i in 0..r.len as usize {
+            v += r.a[i] * x[j + i];
         }
         v
     }
@@ -251,18 +274,19 @@ impl<'a> PathProgram<'a> {
         if r.p == NONE {
             v
         } else {
-            v + r.a_u * x[self.n + r.p]
+            v + self.pairs[r.p as usize].a_u * x[self.n + r.p as usize]
         }
     }
 
     /// Adds `t·aᵀ` of a row to `out` (`[β; u]`-sized).
     #[inline]
     fn row_scatter(&self, r: &Row, t: f64, out: &mut [f64]) {
-        for i in 0..r.len {
-            out[r.j + i] += r.a[i] * t;
+        let j = r.j as usize;
+        for i in 0..r.len as usize {
+            out[j + i] += r.a[i] * t;
         }
         if r.p != NONE {
-            out[self.n + r.p] += r.a_u * t;
+            out[self.n + r.p as usize] += self.pairs[r.p as usize].a_u * t;
         }
     }
 
@@ -438,10 +462,10 @@ impl<'a> PathProgram<'a> {
             let need = pair
                 .rows
                 .iter()
-                .map(|&r| (self.row_beta(&self.rows[r], &x) - self.rows[r].h) / -row.a_u)
+                .map(|&r| (self.row_beta(&self.rows[r], &x) - self.rows[r].h) / -pair.a_u)
                 .fold(f64::NEG_INFINITY, f64::max);
             // the tighter row's slack s with s·z = μ₀ at z = γ₂/2
-            x[n + row.p] = need + 2.0 * mu0 / (cost * -row.a_u).max(f64::MIN_POSITIVE);
+            x[n + row.bound()] = need + 2.0 * mu0 / (cost * -pair.a_u).max(f64::MIN_POSITIVE);
         }
         let mut s: Vec<f64> = self
             .rows
@@ -454,7 +478,7 @@ impl<'a> PathProgram<'a> {
         for (pair, cost) in self.pairs.iter().zip(&self.u_cost) {
             for &r in &pair.rows {
                 s[r] = self.rows[r].h - self.row_value(&self.rows[r], &x);
-                z[r] = 0.5 * cost / -self.rows[r].a_u;
+                z[r] = 0.5 * cost / -pair.a_u;
             }
         }
         Some(State { x, s, z })
@@ -482,14 +506,14 @@ impl<'a> PathProgram<'a> {
             w.inv_s[r] = 1.0 / s;
             sz += s * z;
             if !self.paired[r] {
-                matrix.add_outer(row.j, &row.a[..row.len], z / s);
+                matrix.add_outer(row.first(), row.beta(), z / s);
             }
         }
         for pair in &self.pairs {
             let [r1, r2] = pair.rows;
             let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
             let row = &self.rows[r1];
-            matrix.add_outer(row.j, &row.a[..row.len], 4.0 * d1 * d2 / (d1 + d2));
+            matrix.add_outer(row.first(), row.beta(), 4.0 * d1 * d2 / (d1 + d2));
         }
         let dres = w.rd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         (pres, dres, sz, matrix)
@@ -585,10 +609,10 @@ impl<'a> PathProgram<'a> {
             let [r1, r2] = pair.rows;
             let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
             let row = &self.rows[r1];
-            let f = (d1 - d2) / (row.a_u * (d1 + d2));
-            let rhs_u = dx[n + row.p];
-            for i in 0..row.len {
-                dx[row.j + i] -= f * row.a[i] * rhs_u;
+            let f = (d1 - d2) / (pair.a_u * (d1 + d2));
+            let rhs_u = dx[n + row.bound()];
+            for (i, a) in row.beta().iter().enumerate() {
+                dx[row.first() + i] -= f * a * rhs_u;
             }
         }
         band.solve(&mut dx[..n]);
@@ -596,9 +620,10 @@ impl<'a> PathProgram<'a> {
             let [r1, r2] = pair.rows;
             let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
             let row = &self.rows[r1];
-            let a = row.a_u;
+            let a = pair.a_u;
             let g_dx = self.row_beta(row, dx);
-            dx[n + row.p] = (dx[n + row.p] - a * (d1 - d2) * g_dx) / (a * a * (d1 + d2));
+            dx[n + row.bound()] =
+                (dx[n + row.bound()] - a * (d1 - d2) * g_dx) / (a * a * (d1 + d2));
         }
         for (r, row) in self.rows.iter().enumerate() {
             let gdx = self.row_value(row, dx);
