@@ -243,6 +243,29 @@ pub trait Constraint: fmt::Debug + Send + Sync {
     }
 }
 
+/// Interval k's rows of a kind with `√b` terms: its [`Constraint::sqrt_sides`] at the
+/// midpoint, linearized about `reference`, for the components `keep` accepts.
+pub(crate) fn midpoint_sqrt_rows<C: Constraint + ?Sized>(
+    constraint: &C,
+    samples: &PathSamples,
+    k: usize,
+    reference: Option<&[f64]>,
+    keep: impl Fn(usize) -> bool,
+    out: &mut Vec<Row>,
+) {
+    let mut sides = Vec::with_capacity(2 * constraint.components());
+    constraint.sqrt_sides(
+        &crate::scp::PointModel::midpoint(samples, k),
+        0.0,
+        &mut sides,
+    );
+    for (i, side) in sides {
+        if keep(i) {
+            side.push_rows(constraint.kind(), i, k, reference, out);
+        }
+    }
+}
+
 /// How much of the range `[lo, hi]` the value uses (1 = on a bound, above 1 = outside):
 /// `v/hi` above zero and `v/lo` below when the range contains zero (so `|v|/limit` for
 /// symmetric limits), otherwise the distance from the range's centre relative to its half-width.

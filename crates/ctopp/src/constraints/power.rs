@@ -9,7 +9,7 @@
 //! at the largest `b̂` the other limits allow (joint velocity limits at the interval's ends,
 //! no-load speeds) the bound stays above the largest torque they allow.
 
-use super::{Constraint, Row, State, Tightening};
+use super::{midpoint_sqrt_rows, Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::Limits;
 use crate::samples::PathSamples;
@@ -100,13 +100,8 @@ impl Constraint for Power {
         }
         let dq = samples.mid_dq.at(k);
         let cap = self.b_cap(samples, k);
-        let mut sides = Vec::with_capacity(2 * self.max.len());
-        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
-        for (i, side) in sides {
-            if dq[i].abs() * cap.sqrt() * self.torque[i] > self.max[i] {
-                side.push_rows(LimitKind::Power, i, k, reference, out);
-            }
-        }
+        let can_reach = |i: usize| dq[i].abs() * cap.sqrt() * self.torque[i] > self.max[i];
+        midpoint_sqrt_rows(self, samples, k, reference, can_reach, out);
         Ok(())
     }
 

@@ -7,7 +7,7 @@
 //! `|q̇ᵢ| ≤ ωᵢ`. The limited value is `τ ± (Sᵢ/ωᵢ)|q̇ᵢ|` with the sign of `τ`, bounded by `±Sᵢ`
 //! (its ratio: the share of the line used). Without a reference: `|τᵢ| ≤ Sᵢ`.
 
-use super::{Constraint, Row, State, Tightening};
+use super::{midpoint_sqrt_rows, Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::TorqueSpeedLine;
 use crate::samples::PathSamples;
@@ -68,11 +68,7 @@ impl Constraint for TorqueSpeed {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) -> Result<()> {
-        let mut sides = Vec::with_capacity(2 * self.stall.len());
-        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
-        for (i, side) in sides {
-            side.push_rows(LimitKind::TorqueSpeed, i, k, reference, out);
-        }
+        midpoint_sqrt_rows(self, samples, k, reference, |_| true, out);
         Ok(())
     }
 

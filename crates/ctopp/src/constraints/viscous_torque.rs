@@ -6,7 +6,7 @@
 //! those of [`crate::scp`] about the reference; without one, the rows of [`super::JointTorque`]
 //! (the `√b` term dropped), whose optimum starts the sequential convex programming.
 
-use super::{Constraint, Row, State, Tightening};
+use super::{midpoint_sqrt_rows, Constraint, Row, State, Tightening};
 use crate::error::{LimitKind, Result};
 use crate::problem::Limits;
 use crate::samples::PathSamples;
@@ -53,11 +53,7 @@ impl Constraint for ViscousTorque {
         reference: Option<&[f64]>,
         out: &mut Vec<Row>,
     ) -> Result<()> {
-        let mut sides = Vec::with_capacity(2 * self.max.len());
-        self.sqrt_sides(&PointModel::midpoint(samples, k), 0.0, &mut sides);
-        for (i, side) in sides {
-            side.push_rows(LimitKind::Torque, i, k, reference, out);
-        }
+        midpoint_sqrt_rows(self, samples, k, reference, |_| true, out);
         Ok(())
     }
 

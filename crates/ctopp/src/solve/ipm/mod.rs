@@ -576,17 +576,14 @@ pub fn solve_profile(
         .then(|| solve_path_form(program, &IpmSettings::from(settings)))
         .flatten()
     {
-        let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
-        return Ok((
-            profile,
-            SolverReport {
-                solver: "socp",
-                status: SolveStatus::Optimal,
-                iterations: sol.iterations,
-                certificate: Some(sol.certificate),
-                solve_time: started.elapsed(),
-            },
-        ));
+        let report = SolverReport {
+            solver: "socp",
+            status: SolveStatus::Optimal,
+            iterations: sol.iterations,
+            certificate: Some(sol.certificate),
+            solve_time: started.elapsed(),
+        };
+        return Ok((profile_of(program, cons, &sol.x)?, report));
     }
     let sol = solve_program(program, &IpmSettings::from(settings))?;
     let solve_time = started.elapsed();
@@ -611,18 +608,19 @@ pub fn solve_profile(
             })
         }
     };
-    let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
-    let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
-    Ok((
-        profile,
-        SolverReport {
-            solver: "socp",
-            status,
-            iterations: sol.iterations,
-            certificate: Some(certificate),
-            solve_time,
-        },
-    ))
+    let report = SolverReport {
+        solver: "socp",
+        status,
+        iterations: sol.iterations,
+        certificate: Some(program.certificate(&sol.x, &sol.s, &sol.z)),
+        solve_time,
+    };
+    Ok((profile_of(program, cons, &sol.x)?, report))
+}
+
+/// The profile of the program's solution `x` on the constraints' grid.
+fn profile_of(program: &ConicProgram, cons: &Constraints, x: &[f64]) -> Result<Profile> {
+    Profile::from_b(cons.s().to_vec(), program.squared_speeds(x))
 }
 
 /// The SOCP of formulation §2 solved by ctopp's interior point, as a [`Solver`] (`solver = "socp"`):
