@@ -36,66 +36,58 @@ const REFINE_STEPS: usize = 3;
 const REFINE_TOLERANCE: f64 = 1e-13;
 /// Refinement starts once the relative gap is below this.
 const REFINE_BELOW_GAP: f64 = 1e-4;
-/// Stop when the complementarity gap, relative to `f`, is below this fraction of the
-/// requested tolerance (the conic certificate's gap then meets it).
+/// The iterate is certified once its complementarity gap, relative to `f`, and its
+/// residuals are below this fraction of the requested tolerance, the conic certificate's gap
+/// being close to it; if that fails, again below the second, safer fraction.
+/// Past these, each failed certification lowers the target 100-fold, up to
+/// `CERTIFY_ATTEMPTS` tries in all.
+const EARLY_MARGIN: f64 = 0.5;
 const GAP_MARGIN: f64 = 0.05;
+const CERTIFY_ATTEMPTS: u32 = 4;
+/// The start puts each variation bound this many times its centring slack above what its
+/// rows need.
+const PAIR_SLACK: f64 = 4.0;
 
-/// A row `s = h − (Σ_i a_i β_{j+i} + a_u u_p) ≥ 0` (`len` entries on `β`, `p` the variation
-/// bound it holds or `NONE`, `a_u` that bound's pair's). 48 bytes: the rows are streamed
-/// several times per iteration, so their size is the method's memory traffic.
+/// A row `s = h − a·β_{j..j+3} ≥ 0` (`a` zero-padded past the row's own entries). 40 bytes:
+/// the rows are streamed several times per iteration, so their size is the method's memory
+/// traffic.
 #[derive(Debug, Clone, Copy)]
 struct Row {
     a: [f64; 3],
     h: f64,
     j: u32,
-    p: u32,
-    len: u8,
 }
 
-/// No variation bound in the row.
-const NONE: u32 = u32::MAX;
-
-impl Row {
-    /// Index of its first `β`.
-    #[inline]
-    fn first(&self) -> usize {
-        self.j as usize
-    }
-    /// Its coefficients on `β`.
-    #[inline]
-    fn beta(&self) -> &[f64] {
-        &self.a[..self.len as usize]
-    }
-    /// The variation bound it holds (`p`, not `NONE`).
-    #[inline]
-    fn bound(&self) -> usize {
-        self.p as usize
-    }
-}
-
-/// The two rows `u_p ∓ d(β) ≥ 0` of a variation bound (second row's `β` part negated, the
-/// same `a_u < 0`).
+/// The two rows of a variation bound `u_p`: `s₁ = h₁ − (g·β + a_u u_p)` and
+/// `s₂ = h₂ − (−g·β + a_u u_p)` (`u_p ≥ ±d(β)`, `a_u < 0`), handled together: `u_p` is in no
+/// other row, so it is eliminated from each Newton step pair by pair.
 #[derive(Debug, Clone, Copy)]
 struct Pair {
-    rows: [usize; 2],
-    /// The coefficient of `u` in both rows (negative).
+    g: [f64; 3],
+    h: [f64; 2],
     a_u: f64,
+    j: u32,
 }
 
-/// The program in path form, with the positivity rows `β ≥ 0` appended.
+/// Marks a row of ours that is not one of the program's (`β ≥ 0`).
+const NONE: u32 = u32::MAX;
+
+/// The program in path form. Rows, slacks and multipliers are laid out as the single rows
+/// (with the positivity rows `β ≥ 0` last among them), then the pairs, two rows each; the
+/// `β` part of a vector is padded with two zeros so that every row reads three entries.
 struct PathProgram<'a> {
     form: &'a PathForm,
     rows: Vec<Row>,
-    /// Variation bounds, by `p`; their rows are not in the generic Newton assembly.
     pairs: Vec<Pair>,
-    paired: Vec<bool>,
+    /// The program's row of each of ours (`NONE` for `β ≥ 0`).
+    origin: Vec<u32>,
     /// Objective coefficient `γ₂` of each `u`.
     u_cost: Vec<f64>,
     /// `β` entries.
     n: usize,
 }
 
-/// Primal–dual iterate (`x = [β; u]`).
+/// Primal–dual iterate (`x = [β; 0, 0; u]`).
 #[derive(Clone)]
 struct State {
     x: Vec<f64>,
@@ -129,165 +121,189 @@ pub(crate) fn solve(
     let t0 = std::time::Instant::now();
     let path = PathProgram::new(form, program, rows)?;
     let t1 = t0.elapsed();
-    let (state, iterations) = path.iterate(tolerance, max_iterations, verbose)?;
-    let t2 = t0.elapsed();
-    let (x, s, z) = conic_pair(program, rows, form, &state)?;
-    let t3 = t0.elapsed();
-    let certificate = program.certificate(&x, &s, &z);
-    if verbose {
-        eprintln!("path ipm: {iterations} iterations, {certificate:?}");
-        eprintln!(
-            "path ipm: set-up {t1:?}, iterations {:?}, conic pair {:?}, certificate {:?}",
-            t2 - t1,
-            t3 - t2,
-            t0.elapsed() - t3
-        );
-    }
-    let ok = certificate.relative_gap <= tolerance
-        && certificate.primal_residual <= tolerance
-        && certificate.dual_residual <= tolerance;
-    ok.then_some(PathSolution {
-        x,
-        certificate,
-        iterations,
-    })
+    let certify = |state: &State, iterations: u32| {
+        let t2 = t0.elapsed();
+        let (x, s, z) = path.conic_pair(program, rows, state)?;
+        let certificate = program.certificate(&x, &s, &z);
+        if verbose {
+            eprintln!("path ipm: {iterations} iterations, {certificate:?}");
+            eprintln!(
+                "path ipm: set-up {t1:?}, iterations {:?}, certificate {:?}",
+                t2 - t1,
+                t0.elapsed() - t2
+            );
+        }
+        let ok = certificate.relative_gap <= tolerance
+            && certificate.primal_residual <= tolerance
+            && certificate.dual_residual <= tolerance;
+        ok.then_some(PathSolution {
+            x,
+            certificate,
+            iterations,
+        })
+    };
+    path.iterate(tolerance, max_iterations, verbose, certify)
+}
+
+/// A program row read for the path form: its `β` entries from `j`, and its variation bound
+/// `p` (with coefficient `a_u`) or `NONE`.
+struct ReadRow {
+    a: [f64; 3],
+    h: f64,
+    j: usize,
+    p: u32,
+    a_u: f64,
+}
+
+/// `a·x` on three consecutive entries.
+#[inline]
+fn dot3(a: &[f64; 3], x: &[f64]) -> f64 {
+    a[0] * x[0] + a[1] * x[1] + a[2] * x[2]
+}
+
+/// `out += t·a` on three consecutive entries.
+#[inline]
+fn axpy3(t: f64, a: &[f64; 3], out: &mut [f64]) {
+    out[0] += t * a[0];
+    out[1] += t * a[1];
+    out[2] += t * a[2];
 }
 
 impl<'a> PathProgram<'a> {
     fn new(form: &'a PathForm, program: &ConicProgram, a: &Csr) -> Option<Self> {
         let n = form.intervals.checked_sub(1)?;
-        // u32 indices (and the u32 index of the variation bounds)
-        if n == 0 || form.nonneg == 0 || n + form.variation_count >= NONE as usize {
+        // u32 indices
+        if n == 0 || form.nonneg == 0 || n + form.variation_count + 2 >= NONE as usize {
             return None;
         }
-        let (u_start, n_u) = (form.variation_start, form.variation_count);
+        let read: Vec<ReadRow> = (0..form.nonneg)
+            .map(|r| Self::read_row(form, program, a, r, n))
+            .collect::<Option<_>>()?;
         let mut rows = Vec::with_capacity(form.nonneg + n);
-        // the coefficient of u in each row holding one (0 elsewhere), for the pairs
-        let mut a_u = Vec::with_capacity(form.nonneg);
-        for r in 0..form.nonneg {
-            let range = a.rowptr[r]..a.rowptr[r + 1];
-            let (mut j, mut len, mut coef, mut p, mut a_ur) = (None, 0, [0.0; 3], NONE, 0.0);
-            for (&col, &v) in a.colval[range.clone()].iter().zip(&a.nzval[range]) {
-                if col < n {
-                    let first = *j.get_or_insert(col);
-                    let i = col.checked_sub(first)?;
-                    if i >= 3 {
-                        return None;
-                    }
-                    coef[i] = v;
-                    len = len.max(i + 1);
-                } else if col >= u_start && col < u_start + n_u && p == NONE {
-                    p = (col - u_start) as u32;
-                    a_ur = v;
-                } else {
-                    return None;
-                }
-            }
-            // no β: a variation bound of a joint whose torque does not move (u ≥ |constant|)
-            // is fine, an empty row is not the program's shape
-            let j = match j {
-                Some(j) => j,
-                None if p != NONE => 0,
-                None => return None,
-            };
-            if j + len > n {
-                return None;
-            }
+        let mut origin = Vec::with_capacity(form.nonneg + n);
+        for (r, row) in read.iter().enumerate().filter(|(_, row)| row.p == NONE) {
             rows.push(Row {
-                a: coef,
-                h: program.b[r],
-                j: j as u32,
-                p,
-                len: len as u8,
+                a: row.a,
+                h: row.h,
+                j: row.j as u32,
             });
-            a_u.push(a_ur);
+            origin.push(r as u32);
         }
-        let (pairs, paired) = Self::pairs(&rows, &a_u, n_u)?;
         // β ≥ 0, as s = β
-        rows.extend((0..n).map(|j| Row {
-            a: [-1.0, 0.0, 0.0],
-            h: 0.0,
-            j: j as u32,
-            p: NONE,
-            len: 1,
-        }));
-        let mut paired = paired;
-        paired.resize(rows.len(), false);
-        let u_cost = (0..n_u).map(|p| program.q[u_start + p]).collect();
+        for j in 0..n {
+            rows.push(Row {
+                a: [-1.0, 0.0, 0.0],
+                h: 0.0,
+                j: j as u32,
+            });
+            origin.push(NONE);
+        }
+        let pairs = Self::pairs(&read, form.variation_count, &mut origin)?;
+        let u_start = form.variation_start;
+        let u_cost = (0..form.variation_count)
+            .map(|p| program.q[u_start + p])
+            .collect();
         Some(PathProgram {
             form,
             rows,
             pairs,
-            paired,
+            origin,
             u_cost,
             n,
         })
     }
 
-    /// Groups the rows holding each `u` into its pair; `None` unless every `u` is in exactly
-    /// two rows of the shape `u ∓ d(β)` (`a_u` per row).
-    fn pairs(rows: &[Row], a_u: &[f64], n_u: usize) -> Option<(Vec<Pair>, Vec<bool>)> {
-        let mut found: Vec<Vec<usize>> = vec![Vec::new(); n_u];
-        for (r, row) in rows.iter().enumerate() {
-            if row.p != NONE {
-                found[row.p as usize].push(r);
+    /// Program row `r` as `β` entries (at most three consecutive) and at most one variation
+    /// bound; `None` when it has another shape.
+    fn read_row(
+        form: &PathForm,
+        program: &ConicProgram,
+        a: &Csr,
+        r: usize,
+        n: usize,
+    ) -> Option<ReadRow> {
+        let (u_start, n_u) = (form.variation_start, form.variation_count);
+        let range = a.rowptr[r]..a.rowptr[r + 1];
+        let (mut j, mut coef, mut p, mut a_u) = (None, [0.0; 3], NONE, 0.0);
+        let mut len = 0;
+        for (&col, &v) in a.colval[range.clone()].iter().zip(&a.nzval[range]) {
+            if col < n {
+                let first = *j.get_or_insert(col);
+                let i = col.checked_sub(first)?;
+                if i >= 3 {
+                    return None;
+                }
+                coef[i] = v;
+                len = len.max(i + 1);
+            } else if col >= u_start && col < u_start + n_u && p == NONE {
+                p = (col - u_start) as u32;
+                a_u = v;
+            } else {
+                return None;
             }
         }
-        let mut paired = vec![false; rows.len()];
+        // no β: a variation bound of a joint whose torque does not move (u ≥ |constant|)
+        // is fine, an empty row is not the program's shape
+        let j = match j {
+            Some(j) => j,
+            None if p != NONE => 0,
+            None => return None,
+        };
+        (j + len <= n).then_some(ReadRow {
+            a: coef,
+            h: program.b[r],
+            j,
+            p,
+            a_u,
+        })
+    }
+
+    /// Groups the rows holding each `u` into its pair, appending their program rows to
+    /// `origin`; `None` unless every `u` is in exactly two rows of the shape `u ∓ d(β)`.
+    fn pairs(read: &[ReadRow], n_u: usize, origin: &mut Vec<u32>) -> Option<Vec<Pair>> {
+        // the (at most two) rows of each u, and how many hold it
+        let mut found = vec![([0usize; 2], 0u8); n_u];
+        for (r, row) in read.iter().enumerate() {
+            if row.p != NONE {
+                let (rows, count) = &mut found[row.p as usize];
+                if *count >= 2 {
+                    return None;
+                }
+                rows[*count as usize] = r;
+                *count += 1;
+            }
+        }
         let mut pairs = Vec::with_capacity(n_u);
-        for f in found {
-            let [r1, r2] = f[..] else { return None };
-            let (a, b) = (&rows[r1], &rows[r2]);
-            let mirrored = a.j == b.j
-                && a.len == b.len
-                && a_u[r1] == a_u[r2]
-                && a_u[r1] < 0.0
-                && (0..3).all(|i| a.a[i] == -b.a[i]);
+        for (rows, count) in found {
+            if count != 2 {
+                return None;
+            }
+            let [r1, r2] = rows;
+            let (a, b) = (&read[r1], &read[r2]);
+            let mirrored =
+                a.j == b.j && a.a_u == b.a_u && a.a_u < 0.0 && (0..3).all(|i| a.a[i] == -b.a[i]);
             if !mirrored {
                 return None;
             }
-            paired[r1] = true;
-            paired[r2] = true;
+            origin.extend([r1 as u32, r2 as u32]);
             pairs.push(Pair {
-                rows: [r1, r2],
-                a_u: a_u[r1],
+                g: a.a,
+                h: [a.h, b.h],
+                a_u: a.a_u,
+                j: a.j as u32,
             });
         }
-        Some((pairs, paired))
+        Some(pairs)
     }
 
-    /// `a·β` of a row (its `β` part).
+    /// Index of the first pair row, of `u` in `x`.
     #[inline]
-    fn row_beta(&self, r: &Row, x: &[f64]) -> f64 {
-        let j = r.j as usize;
-        let mut v = 0.0;
-        for i in 0..r.len as usize {
-            v += r.a[i] * x[j + i];
-        }
-        v
+    fn first_pair_row(&self) -> usize {
+        self.rows.len()
     }
-
-    /// `a·β + a_u u` of a row, `x = [β; u]`.
     #[inline]
-    fn row_value(&self, r: &Row, x: &[f64]) -> f64 {
-        let v = self.row_beta(r, x);
-        if r.p == NONE {
-            v
-        } else {
-            v + self.pairs[r.p as usize].a_u * x[self.n + r.p as usize]
-        }
-    }
-
-    /// Adds `t·aᵀ` of a row to `out` (`[β; u]`-sized).
-    #[inline]
-    fn row_scatter(&self, r: &Row, t: f64, out: &mut [f64]) {
-        let j = r.j as usize;
-        for i in 0..r.len as usize {
-            out[j + i] += r.a[i] * t;
-        }
-        if r.p != NONE {
-            out[self.n + r.p as usize] += self.pairs[r.p as usize].a_u * t;
-        }
+    fn u_offset(&self) -> usize {
+        self.n + 2
     }
 
     /// `β_k` with the fixed ends (`β ≡ 1` there, its `σ` being the end value).
@@ -378,18 +394,33 @@ impl<'a> PathProgram<'a> {
         Some(total)
     }
 
-    /// The interior point; the final state and the iterations, or `None` without convergence.
-    fn iterate(&self, tol: f64, max_iterations: u32, verbose: bool) -> Option<(State, u32)> {
-        let (n, m) = (self.n, self.rows.len());
+    /// The interior point, until `certify` accepts an iterate (given with its iteration
+    /// count): first tried once the iterate meets `EARLY_MARGIN × tol`, then at
+    /// `GAP_MARGIN × tol` and below; `None` without convergence.
+    fn iterate<T>(
+        &self,
+        tol: f64,
+        max_iterations: u32,
+        verbose: bool,
+        certify: impl Fn(&State, u32) -> Option<T>,
+    ) -> Option<T> {
+        let (n, m) = (self.n, self.slots());
         let mut st = self.initial_point()?;
         let mut w = Work::new(n, self.u_cost.len(), m);
-        let norm_h = 1.0 + self.rows.iter().fold(0.0f64, |a, r| a.max(r.h.abs()));
-        let target = GAP_MARGIN * tol;
+        let norm_h = 1.0
+            + self
+                .rows
+                .iter()
+                .map(|r| r.h.abs())
+                .chain(self.pairs.iter().flat_map(|p| p.h.map(f64::abs)))
+                .fold(0.0f64, f64::max);
+        // the certification targets: EARLY_MARGIN, GAP_MARGIN, then 100× lower each time
+        let (mut target, mut attempts) = (EARLY_MARGIN * tol, 0);
         // the best iterate with the gap and the primal residual met, by dual residual
         let mut best: Option<(f64, State, u32)> = None;
         for iter in 0..=max_iterations {
             let fx = self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?
-                + dot(&self.u_cost, &st.x[n..]);
+                + dot(&self.u_cost, &st.x[self.u_offset()..]);
             // one pass: residuals, s∘z (the predictor's right-hand side), the Newton matrix
             let (pres, dres, sz, matrix) = self.residuals_and_matrix(&st, &mut w);
             let mu = sz / m as f64;
@@ -407,14 +438,23 @@ impl<'a> PathProgram<'a> {
             }
             if gap <= target && pres <= target {
                 if dres <= target {
-                    return Some((st, iter));
-                }
-                if best.as_ref().is_none_or(|b| dres < b.0) {
-                    best = Some((dres, st.clone(), iter));
-                }
-                // pushing the gap further only loses accuracy
-                if gap <= 1e-4 * target {
-                    break;
+                    if let Some(answer) = certify(&st, iter) {
+                        return Some(answer);
+                    }
+                    attempts += 1;
+                    if attempts == CERTIFY_ATTEMPTS {
+                        return None;
+                    }
+                    target = (GAP_MARGIN * tol).min(1e-2 * target);
+                    best = None;
+                } else {
+                    if best.as_ref().is_none_or(|b| dres < b.0) {
+                        best = Some((dres, st.clone(), iter));
+                    }
+                    // pushing the gap further only loses accuracy
+                    if gap <= 1e-4 * target {
+                        break;
+                    }
                 }
             }
             if iter == max_iterations {
@@ -424,13 +464,20 @@ impl<'a> PathProgram<'a> {
             // refinement costs passes over the rows; early iterations do not need it
             let refine = gap <= REFINE_BELOW_GAP;
             // predictor (r_c = s∘z, set above)
-            self.direction(&st, &band, refine, 0.0, &mut w);
+            self.direction(&st, &band, false, 0.0, &mut w);
             let alpha_aff = max_step(&st, &w, 1.0);
             // one pass: μ after the affine step, and the corrector's s∘z + Δs_a∘Δz_a
             let mut mu_aff = 0.0;
+            let (s, z, ds, dz, rc) = (
+                &st.s[..m],
+                &st.z[..m],
+                &w.ds[..m],
+                &w.dz[..m],
+                &mut w.rc[..m],
+            );
             for r in 0..m {
-                mu_aff += (st.s[r] + alpha_aff * w.ds[r]) * (st.z[r] + alpha_aff * w.dz[r]);
-                w.rc[r] = st.s[r] * st.z[r] + w.ds[r] * w.dz[r];
+                mu_aff += (s[r] + alpha_aff * ds[r]) * (z[r] + alpha_aff * dz[r]);
+                rc[r] = s[r] * z[r] + ds[r] * dz[r];
             }
             let sigma = (mu_aff / m as f64 / mu).clamp(0.0, 1.0).powi(3);
             // corrector: r_c − σμ
@@ -440,80 +487,111 @@ impl<'a> PathProgram<'a> {
             for (x, d) in st.x.iter_mut().zip(&w.dx) {
                 *x += alpha * d;
             }
-            for r in 0..m {
-                st.s[r] += alpha * w.ds[r];
-                st.z[r] += alpha * w.dz[r];
+            for (s, ds) in st.s.iter_mut().zip(&w.ds) {
+                *s += alpha * ds;
+            }
+            for (z, dz) in st.z.iter_mut().zip(&w.dz) {
+                *z += alpha * dz;
             }
         }
-        best.map(|(_, st, iter)| (st, iter))
+        best.and_then(|(_, st, iter)| certify(&st, iter))
+    }
+
+    /// Rows of the program counted as slacks: the single rows and two per pair.
+    fn slots(&self) -> usize {
+        self.rows.len() + 2 * self.pairs.len()
     }
 
     /// Infeasible start: `β = 0.9` (near the reference profile), slacks of at least 0.1,
     /// `z = μ₀/s` with `μ₀` making the gap equal to `f`; each `u` above what its rows need by
-    /// the slack that centres the tighter one at `z = γ₂/2`, its slacks exact.
+    /// `PAIR_SLACK` times the slack that centres the tighter one at `z = γ₂/2`, its slacks
+    /// exact.
     fn initial_point(&self) -> Option<State> {
-        let n = self.n;
-        let mut x = vec![0.9; n + self.u_cost.len()];
+        let (n, uo, first) = (self.n, self.u_offset(), self.first_pair_row());
+        let mut x = vec![0.9; uo + self.u_cost.len()];
+        x[n..uo].fill(0.0);
         let (mut g, mut d, mut o) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
         let fx = self.objective(&x, &mut g, &mut d, &mut o)?;
-        let mu0 = fx.abs().max(1e-6) / self.rows.len() as f64;
-        for (pair, cost) in self.pairs.iter().zip(&self.u_cost) {
-            let row = &self.rows[pair.rows[0]];
-            let need = pair
-                .rows
-                .iter()
-                .map(|&r| (self.row_beta(&self.rows[r], &x) - self.rows[r].h) / -pair.a_u)
-                .fold(f64::NEG_INFINITY, f64::max);
-            // the tighter row's slack s with s·z = μ₀ at z = γ₂/2
-            x[n + row.bound()] = need + 2.0 * mu0 / (cost * -pair.a_u).max(f64::MIN_POSITIVE);
+        let mu0 = fx.abs().max(1e-6) / self.slots() as f64;
+        let mut s = Vec::with_capacity(self.slots());
+        let mut z = Vec::with_capacity(self.slots());
+        for r in &self.rows {
+            let sr = (r.h - dot3(&r.a, &x[r.j as usize..])).max(0.1);
+            s.push(sr);
+            z.push(mu0 / sr);
         }
-        let mut s: Vec<f64> = self
-            .rows
-            .iter()
-            .map(|r| (r.h - self.row_value(r, &x)).max(0.1))
-            .collect();
-        let mut z: Vec<f64> = s.iter().map(|s| mu0 / s).collect();
+        debug_assert_eq!(s.len(), first);
         // a variation pair starts feasible at its own (small) scale, and dual feasible on u:
         // z₁ + z₂ = γ₂ (the slack floor above is in the speed rows' units, far too large here)
-        for (pair, cost) in self.pairs.iter().zip(&self.u_cost) {
-            for &r in &pair.rows {
-                s[r] = self.rows[r].h - self.row_value(&self.rows[r], &x);
-                z[r] = 0.5 * cost / -pair.a_u;
-            }
+        for (p, (pair, cost)) in self.pairs.iter().zip(&self.u_cost).enumerate() {
+            let alpha = -pair.a_u;
+            let gb = dot3(&pair.g, &x[pair.j as usize..]);
+            let need = ((gb - pair.h[0]) / alpha).max((-gb - pair.h[1]) / alpha);
+            let u = need + PAIR_SLACK * 2.0 * mu0 / (cost * alpha).max(f64::MIN_POSITIVE);
+            x[uo + p] = u;
+            s.push(pair.h[0] - gb + alpha * u);
+            s.push(pair.h[1] + gb + alpha * u);
+            z.extend([0.5 * cost / alpha; 2]);
         }
         Some(State { x, s, z })
     }
 
-    /// In one pass over the rows: `w.rp = Gx + s − h`, `w.rd = [∇f; γ₂] + Gᵀz` (from
-    /// `w.grad`), `w.rc = s∘z`, and the Newton matrix on `Δβ` — `∇²f + Σ D aaᵀ` over the
-    /// unpaired rows plus each variation pair with its `Δu` eliminated,
-    /// `4 D₁D₂/(D₁ + D₂) ∇d ∇dᵀ` (`D = z/s`). Returns the ∞-norms of `r_p`, `r_d`, `sᵀz` and
-    /// the matrix.
+    /// In one pass over the rows: `w.rp = Gx + s − h`, `w.rd = [∇f; 0; γ₂] + Gᵀz` (from
+    /// `w.grad`), `w.rc = s∘z`, `w.inv_s = 1/s`, and the Newton matrix on `Δβ` —
+    /// `∇²f + Σ D aaᵀ` over the single rows plus each pair with its `Δu` eliminated,
+    /// `4 D₁D₂/(D₁ + D₂) g gᵀ` (`D = z/s`). Returns the ∞-norms of `r_p`, `r_d`, `sᵀz` and the
+    /// matrix.
     fn residuals_and_matrix(&self, st: &State, w: &mut Work) -> (f64, f64, f64, Banded) {
-        let n = self.n;
-        w.rd[..n].copy_from_slice(&w.grad);
-        w.rd[n..].copy_from_slice(&self.u_cost);
-        let mut matrix = Banded::from_tridiagonal(&w.h_diag, &w.h_off);
-        let (mut pres, mut sz) = (0.0f64, 0.0);
-        for (r, row) in self.rows.iter().enumerate() {
-            let (s, z) = (st.s[r], st.z[r]);
-            // s = h − a·x: G = a in Gx + s = h
-            let rp = self.row_value(row, &st.x) + s - row.h;
-            w.rp[r] = rp;
-            pres = pres.max(rp.abs());
-            self.row_scatter(row, z, &mut w.rd);
-            w.rc[r] = s * z;
-            w.inv_s[r] = 1.0 / s;
-            sz += s * z;
-            if !self.paired[r] {
-                matrix.add_outer(row.first(), row.beta(), z / s);
-            }
+        let (n, uo, first, m) = (self.n, self.u_offset(), self.first_pair_row(), self.slots());
+        let (s, z) = (&st.s[..m], &st.z[..m]);
+        let (rc, inv_s, d, rp) = (
+            &mut w.rc[..m],
+            &mut w.inv_s[..m],
+            &mut w.d[..m],
+            &mut w.rp[..m],
+        );
+        let mut sz = 0.0;
+        for r in 0..m {
+            rc[r] = s[r] * z[r];
+            inv_s[r] = 1.0 / s[r];
+            d[r] = z[r] * inv_s[r];
+            sz += rc[r];
         }
-        for pair in &self.pairs {
-            let [r1, r2] = pair.rows;
-            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
-            let row = &self.rows[r1];
-            matrix.add_outer(row.first(), row.beta(), 4.0 * d1 * d2 / (d1 + d2));
+        let rd = &mut w.rd;
+        rd[..n].copy_from_slice(&w.grad);
+        rd[n..uo].fill(0.0);
+        rd[uo..].copy_from_slice(&self.u_cost);
+        let mut matrix = Banded::padded(&w.h_diag, &w.h_off);
+        let (x, u) = st.x.split_at(uo);
+        let mut pres = 0.0f64;
+        let rows = self.rows.iter().zip(&s[..first]).zip(&z[..first]);
+        for (((row, &s), &z), (rp, &d)) in rows.zip(rp.iter_mut().zip(&d[..first])) {
+            let j = row.j as usize;
+            // s = h − a·x: G = a in Gx + s = h
+            *rp = dot3(&row.a, &x[j..]) + s - row.h;
+            pres = pres.max(rp.abs());
+            axpy3(z, &row.a, &mut rd[j..]);
+            matrix.add_outer(j, &row.a, d);
+        }
+        let (rd_beta, rd_u) = rd.split_at_mut(uo);
+        let slots = s[first..]
+            .chunks_exact(2)
+            .zip(z[first..].chunks_exact(2))
+            .zip(
+                d[first..]
+                    .chunks_exact(2)
+                    .zip(rp[first..].chunks_exact_mut(2)),
+            );
+        let pairs = self.pairs.iter().zip(u).zip(rd_u);
+        for (((pair, &u), rd_u), ((s, z), (d, rp))) in pairs.zip(slots) {
+            let j = pair.j as usize;
+            let (gb, au) = (dot3(&pair.g, &x[j..]), pair.a_u * u);
+            rp[0] = gb + au + s[0] - pair.h[0];
+            rp[1] = -gb + au + s[1] - pair.h[1];
+            pres = pres.max(rp[0].abs()).max(rp[1].abs());
+            axpy3(z[0] - z[1], &pair.g, &mut rd_beta[j..]);
+            *rd_u += pair.a_u * (z[0] + z[1]);
+            matrix.add_outer(j, &pair.g, 4.0 * d[0] * d[1] / (d[0] + d[1]));
         }
         let dres = w.rd.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         (pres, dres, sz, matrix)
@@ -523,9 +601,11 @@ impl<'a> PathProgram<'a> {
     /// `w.rc − shift`; with `refine`, refined on the unreduced system (the reduction multiplies
     /// rounding by `z/s`, huge on active rows).
     fn direction(&self, st: &State, band: &Banded, refine: bool, shift: f64, w: &mut Work) {
-        let (n, m) = (self.n, self.rows.len());
+        let (n, uo, first) = (self.n, self.u_offset(), self.first_pair_row());
+        let m = self.slots();
+        let scaling = (&w.d[..], &w.inv_s[..]);
         self.newton(
-            st, band, &w.rd, &w.rp, &w.rc, shift, &w.inv_s, &mut w.dx, &mut w.ds, &mut w.dz,
+            band, &w.rd, &w.rp, &w.rc, shift, scaling, &mut w.dx, &mut w.ds, &mut w.dz,
         );
         if !refine {
             return;
@@ -536,20 +616,33 @@ impl<'a> PathProgram<'a> {
         for _ in 0..REFINE_STEPS {
             // −e = the system applied to the direction minus the right-hand sides
             let (ed, ep, ec) = (&mut w.ed, &mut w.ep, &mut w.ec);
+            let dx = &w.dx;
             for j in 0..n {
-                let mut hx = w.h_diag[j] * w.dx[j];
+                let mut hx = w.h_diag[j] * dx[j];
                 if j > 0 {
-                    hx += w.h_off[j - 1] * w.dx[j - 1];
+                    hx += w.h_off[j - 1] * dx[j - 1];
                 }
                 if j + 1 < n {
-                    hx += w.h_off[j] * w.dx[j + 1];
+                    hx += w.h_off[j] * dx[j + 1];
                 }
                 ed[j] = w.rd[j] + hx;
             }
             ed[n..].copy_from_slice(&w.rd[n..]);
             for (r, row) in self.rows.iter().enumerate() {
-                self.row_scatter(row, w.dz[r], ed);
-                ep[r] = w.rp[r] + self.row_value(row, &w.dx) + w.ds[r];
+                let j = row.j as usize;
+                axpy3(w.dz[r], &row.a, &mut ed[j..]);
+                ep[r] = w.rp[r] + dot3(&row.a, &dx[j..]) + w.ds[r];
+            }
+            for (p, pair) in self.pairs.iter().enumerate() {
+                let (r, j) = (first + 2 * p, pair.j as usize);
+                let (dz1, dz2) = (w.dz[r], w.dz[r + 1]);
+                axpy3(dz1 - dz2, &pair.g, &mut ed[j..]);
+                ed[uo + p] += pair.a_u * (dz1 + dz2);
+                let (gdx, au) = (dot3(&pair.g, &dx[j..]), pair.a_u * dx[uo + p]);
+                ep[r] = w.rp[r] + gdx + au + w.ds[r];
+                ep[r + 1] = w.rp[r + 1] - gdx + au + w.ds[r + 1];
+            }
+            for r in 0..m {
                 ec[r] = w.rc[r] - shift + st.z[r] * w.ds[r] + st.s[r] * w.dz[r];
             }
             let err = (inf(ed) / scale[0])
@@ -564,8 +657,9 @@ impl<'a> PathProgram<'a> {
                 std::mem::take(&mut w.cs),
                 std::mem::take(&mut w.cz),
             );
+            let scaling = (&w.d[..], &w.inv_s[..]);
             self.newton(
-                st, band, &w.ed, &w.ep, &w.ec, 0.0, &w.inv_s, &mut cx, &mut cs, &mut cz,
+                band, &w.ed, &w.ep, &w.ec, 0.0, scaling, &mut cx, &mut cs, &mut cz,
             );
             for (d, c) in w.dx.iter_mut().zip(&cx) {
                 *d += c;
@@ -578,83 +672,157 @@ impl<'a> PathProgram<'a> {
         }
     }
 
-    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −(r_c − shift)` (`H` = `∇²f` on `β`,
-    /// 0 on `u`; `G = a` per row, `D = z/s`, `t = (z r_p − r_c)/s`): the right-hand side
+    /// Solves `H Δx + GᵀΔz = −r_d`, `GΔx + Δs = −r_p`, `ZΔs + SΔz = −(r_c − shift)` (`H` = `∇²f`
+    /// on `β`, 0 on `u`; `G = a` per row, `D = z/s`, `t = D r_p − r_c/s`): the right-hand side
     /// `−r_d − Gᵀt`, each `Δu` eliminated from its pair, the banded solve for `Δβ`, then
-    /// `Δu`, `Δz = D(GΔx + r_p) − r_c/s`, `Δs = −r_p − GΔx`.
+    /// `Δu`, `Δz = D GΔx + t`, `Δs = −r_p − GΔx`.
     #[allow(clippy::too_many_arguments)]
     fn newton(
         &self,
-        st: &State,
         band: &Banded,
         rd: &[f64],
         rp: &[f64],
         rc: &[f64],
         shift: f64,
-        inv_s: &[f64],
+        scaling: (&[f64], &[f64]),
         dx: &mut [f64],
         ds: &mut [f64],
         dz: &mut [f64],
     ) {
-        let n = self.n;
+        let (uo, first, m) = (self.u_offset(), self.first_pair_row(), self.slots());
+        let (d, inv_s) = (&scaling.0[..m], &scaling.1[..m]);
+        let (rp, rc, ds, dz) = (&rp[..m], &rc[..m], &mut ds[..m], &mut dz[..m]);
         for (d, r) in dx.iter_mut().zip(rd) {
             *d = -r;
         }
-        for (r, row) in self.rows.iter().enumerate() {
-            let t = (st.z[r] * rp[r] - (rc[r] - shift)) * inv_s[r];
-            self.row_scatter(row, -t, dx);
+        // t, kept in dz until Δx is known
+        for r in 0..m {
+            dz[r] = d[r] * rp[r] - (rc[r] - shift) * inv_s[r];
         }
-        // pair (D₁, D₂), rows g and −g, a_u = α: M_uu = α²(D₁ + D₂), M_βu = α(D₁ − D₂) g
-        for pair in &self.pairs {
-            let [r1, r2] = pair.rows;
-            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
-            let row = &self.rows[r1];
-            let f = (d1 - d2) / (pair.a_u * (d1 + d2));
-            let rhs_u = dx[n + row.bound()];
-            for (i, a) in row.beta().iter().enumerate() {
-                dx[row.first() + i] -= f * a * rhs_u;
-            }
+        let rows = &self.rows[..first];
+        for (row, &t) in rows.iter().zip(&dz[..first]) {
+            axpy3(-t, &row.a, &mut dx[row.j as usize..]);
         }
-        band.solve(&mut dx[..n]);
-        for pair in &self.pairs {
-            let [r1, r2] = pair.rows;
-            let (d1, d2) = (st.z[r1] / st.s[r1], st.z[r2] / st.s[r2]);
-            let row = &self.rows[r1];
-            let a = pair.a_u;
-            let g_dx = self.row_beta(row, dx);
-            dx[n + row.bound()] =
-                (dx[n + row.bound()] - a * (d1 - d2) * g_dx) / (a * a * (d1 + d2));
+        // pair (D₁, D₂), rows (g, α) and (−g, α): M_uu = α²(D₁ + D₂), M_βu = α(D₁ − D₂) g;
+        // the right-hand side of Δu is complete once its pair is read, so it is eliminated
+        // in the same pass
+        let (t_pairs, d_pairs) = (&dz[first..], &d[first..]);
+        let pairs = self
+            .pairs
+            .iter()
+            .zip(t_pairs.chunks_exact(2).zip(d_pairs.chunks_exact(2)));
+        let (dx_beta, rhs_u) = dx.split_at_mut(uo);
+        for ((pair, (t, d)), rhs_u) in pairs.zip(rhs_u) {
+            *rhs_u -= pair.a_u * (t[0] + t[1]);
+            let f = (d[0] - d[1]) / (pair.a_u * (d[0] + d[1]));
+            axpy3(
+                -(t[0] - t[1]) - f * *rhs_u,
+                &pair.g,
+                &mut dx_beta[pair.j as usize..],
+            );
         }
-        for (r, row) in self.rows.iter().enumerate() {
-            let gdx = self.row_value(row, dx);
-            dz[r] = (st.z[r] * (gdx + rp[r]) - (rc[r] - shift)) * inv_s[r];
+        band.solve(&mut dx[..uo]);
+        for (r, row) in rows.iter().enumerate() {
+            let gdx = dot3(&row.a, &dx[row.j as usize..]);
+            dz[r] += d[r] * gdx;
             ds[r] = -rp[r] - gdx;
         }
+        let (dx_beta, du) = dx.split_at_mut(uo);
+        let slots = dz[first..]
+            .chunks_exact_mut(2)
+            .zip(ds[first..].chunks_exact_mut(2))
+            .zip(d[first..].chunks_exact(2).zip(rp[first..].chunks_exact(2)));
+        for ((pair, du), ((dz, ds), (d, rp))) in self.pairs.iter().zip(du).zip(slots) {
+            let a = pair.a_u;
+            let g_dx = dot3(&pair.g, &dx_beta[pair.j as usize..]);
+            *du = (*du - a * (d[0] - d[1]) * g_dx) / (a * a * (d[0] + d[1]));
+            let gdx = [g_dx + a * *du, -g_dx + a * *du];
+            for k in 0..2 {
+                dz[k] += d[k] * gdx[k];
+                ds[k] = -rp[k] - gdx[k];
+            }
+        }
+    }
+
+    /// The conic program's primal–dual pair from the path-form solution: `x` with the cones
+    /// tight, `s = b − Ax`, `z` = the row multipliers on the nonnegative block and, on each
+    /// cone, `θ J s` (complementary to its slack on the boundary) with `θ` from the
+    /// stationarity of the cone's own variables.
+    fn conic_pair(
+        &self,
+        program: &ConicProgram,
+        rows: &Csr,
+        st: &State,
+    ) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+        let form = self.form;
+        let nb = self.n;
+        let mut x = vec![0.0; program.n_vars];
+        x[..nb].copy_from_slice(&st.x[..nb]);
+        let u = form.variation_start..form.variation_start + form.variation_count;
+        x[u].copy_from_slice(&st.x[self.u_offset()..]);
+        for k in 1..form.intervals {
+            x[form.gamma(k)] = st.x[k - 1].max(0.0).sqrt();
+        }
+        let gamma = |k: usize| self.beta(&st.x, k).max(0.0).sqrt();
+        for k in 0..form.intervals {
+            let eps = (form.root[k] * gamma(k) + form.root[k + 1] * gamma(k + 1)) / form.e_ref[k];
+            let mut e = 1.0;
+            for t in &form.torque[k * form.dof..(k + 1) * form.dof] {
+                let tau = t[0] * self.beta(&st.x, k) + t[1] * self.beta(&st.x, k + 1) + t[2];
+                e += form.energy * tau * tau;
+            }
+            x[form.nu(k)] = e / eps;
+        }
+        let m = program.b.len();
+        let mut s = program.b.clone();
+        for r in 0..m {
+            for p in rows.rowptr[r]..rows.rowptr[r + 1] {
+                s[r] -= rows.nzval[p] * x[rows.colval[p]];
+            }
+        }
+        let mut z = vec![0.0; m];
+        for (&o, &zr) in self.origin.iter().zip(&st.z) {
+            if o != NONE {
+                z[o as usize] = zr;
+            }
+        }
+        cone_multipliers(program, rows, nb, &s, &mut z)?;
+        Some((x, s, z))
     }
 }
 
 /// Largest `α ≤ cap` keeping `s + αΔs ≥ 0` and `z + αΔz ≥ 0`.
 fn max_step(st: &State, w: &Work, cap: f64) -> f64 {
-    let mut alpha = cap;
-    for r in 0..st.s.len() {
-        if w.ds[r] < 0.0 {
-            alpha = alpha.min(-st.s[r] / w.ds[r]);
-        }
-        if w.dz[r] < 0.0 {
-            alpha = alpha.min(-st.z[r] / w.dz[r]);
-        }
-    }
-    alpha
+    step_to_boundary(&st.s, &st.z, &w.ds, &w.dz, cap)
 }
 
-/// Scratch of the iteration (`n` entries of `β`, `n_u` of `u`, `m` rows).
+/// Largest `α ≤ cap` keeping `s + αΔs ≥ 0` and `z + αΔz ≥ 0` (a division only where the
+/// step so far would cross zero).
+fn step_to_boundary(s: &[f64], z: &[f64], ds: &[f64], dz: &[f64], cap: f64) -> f64 {
+    let ratio = |alpha: f64, v: &[f64], dv: &[f64]| {
+        v.iter().zip(dv).fold(
+            alpha,
+            |a, (&v, &dv)| {
+                if v + a * dv < 0.0 {
+                    -v / dv
+                } else {
+                    a
+                }
+            },
+        )
+    };
+    ratio(ratio(cap, s, ds), z, dz)
+}
+
+/// Scratch of the iteration (`n` entries of `β` and two of padding, `n_u` of `u`, `m` rows).
 struct Work {
     /// `∇f` and `∇²f` (tridiagonal) on `β`.
     grad: Vec<f64>,
     h_diag: Vec<f64>,
     h_off: Vec<f64>,
-    /// `1/s` at the iterate.
+    /// `1/s` and `D = z/s` at the iterate.
     inv_s: Vec<f64>,
+    d: Vec<f64>,
     rd: Vec<f64>,
     rp: Vec<f64>,
     rc: Vec<f64>,
@@ -672,12 +840,13 @@ struct Work {
 
 impl Work {
     fn new(n: usize, n_u: usize, m: usize) -> Self {
-        let (vn, vx, vm) = (|| vec![0.0; n], || vec![0.0; n + n_u], || vec![0.0; m]);
+        let (vn, vx, vm) = (|| vec![0.0; n], || vec![0.0; n + 2 + n_u], || vec![0.0; m]);
         Work {
             grad: vn(),
             h_diag: vn(),
             h_off: vn(),
             inv_s: vm(),
+            d: vm(),
             rd: vx(),
             rp: vm(),
             rc: vm(),
@@ -707,14 +876,24 @@ impl Banded {
         }
     }
 
-    /// `A += w · a aᵀ` for `a` on the consecutive entries from `j` (at most 3).
+    /// The tridiagonal matrix with two rows of the identity appended (the padding of `β`).
+    fn padded(diag: &[f64], off: &[f64]) -> Self {
+        let mut m = Self::from_tridiagonal(diag, off);
+        m.band.extend([[1.0, 0.0, 0.0]; 2]);
+        m
+    }
+
+    /// `A += w · a aᵀ` for `a` on the three entries from `j`.
     #[inline]
-    fn add_outer(&mut self, j: usize, a: &[f64], w: f64) {
-        for p in 0..a.len() {
-            for q in p..a.len() {
-                self.band[j + p][q - p] += w * a[p] * a[q];
-            }
-        }
+    fn add_outer(&mut self, j: usize, a: &[f64; 3], w: f64) {
+        let (wa0, wa1, wa2) = (w * a[0], w * a[1], w * a[2]);
+        let b = &mut self.band[j..j + 3];
+        b[0][0] += wa0 * a[0];
+        b[0][1] += wa0 * a[1];
+        b[0][2] += wa0 * a[2];
+        b[1][0] += wa1 * a[1];
+        b[1][1] += wa1 * a[2];
+        b[2][0] += wa2 * a[2];
     }
 
     /// `LDLᵀ` in place, the diagonal regularized relative to each entry (one active row's huge
@@ -770,60 +949,6 @@ impl Banded {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// The conic program's primal–dual pair from the path-form solution: `x` with the cones
-/// tight, `s = b − Ax`, `z` = the row multipliers on the nonnegative block and, on each cone,
-/// `θ J s` (complementary to its slack on the boundary) with `θ` from the stationarity of the
-/// cone's own variables.
-fn conic_pair(
-    program: &ConicProgram,
-    rows: &Csr,
-    form: &PathForm,
-    st: &State,
-) -> Option<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let nb = form.intervals - 1;
-    let mut x = vec![0.0; program.n_vars];
-    x[..nb].copy_from_slice(&st.x[..nb]);
-    let u = form.variation_start..form.variation_start + form.variation_count;
-    x[u].copy_from_slice(&st.x[nb..]);
-    for k in 1..form.intervals {
-        x[form.gamma(k)] = st.x[k - 1].max(0.0).sqrt();
-    }
-    let gamma = |k: usize| {
-        if k == 0 || k == form.intervals {
-            1.0
-        } else {
-            st.x[k - 1].max(0.0).sqrt()
-        }
-    };
-    let beta = |k: usize| {
-        if k == 0 || k == form.intervals {
-            1.0
-        } else {
-            st.x[k - 1]
-        }
-    };
-    for k in 0..form.intervals {
-        let eps = (form.root[k] * gamma(k) + form.root[k + 1] * gamma(k + 1)) / form.e_ref[k];
-        let mut e = 1.0;
-        for t in &form.torque[k * form.dof..(k + 1) * form.dof] {
-            let tau = t[0] * beta(k) + t[1] * beta(k + 1) + t[2];
-            e += form.energy * tau * tau;
-        }
-        x[form.nu(k)] = e / eps;
-    }
-    let m = program.b.len();
-    let mut s = program.b.clone();
-    for r in 0..m {
-        for p in rows.rowptr[r]..rows.rowptr[r + 1] {
-            s[r] -= rows.nzval[p] * x[rows.colval[p]];
-        }
-    }
-    let mut z = vec![0.0; m];
-    z[..form.nonneg].copy_from_slice(&st.z[..form.nonneg]);
-    cone_multipliers(program, rows, nb, &s, &mut z)?;
-    Some((x, s, z))
 }
 
 /// Sets each second-order cone's `z = θ J s` so that `(Aᵀz + q)_j = 0` on the columns past
@@ -965,7 +1090,7 @@ mod tests {
             form: &form,
             rows: Vec::new(),
             pairs: Vec::new(),
-            paired: Vec::new(),
+            origin: Vec::new(),
             u_cost: Vec::new(),
             n: 4,
         };
