@@ -44,6 +44,9 @@ const REFINE_BELOW_GAP: f64 = 1e-4;
 const EARLY_MARGIN: f64 = 0.5;
 const GAP_MARGIN: f64 = 0.05;
 const CERTIFY_ATTEMPTS: u32 = 4;
+/// After the first failed certification, at most this many more iterations (an iterate
+/// whose dual residual has stalled above what the certificate needs does not recover).
+const RETRY_ITERATIONS: u32 = 10;
 /// The start puts each variation bound this many times its centring slack above what its
 /// rows need.
 const PAIR_SLACK: f64 = 4.0;
@@ -415,7 +418,7 @@ impl<'a> PathProgram<'a> {
                 .chain(self.pairs.iter().flat_map(|p| p.h.map(f64::abs)))
                 .fold(0.0f64, f64::max);
         // the certification targets: EARLY_MARGIN, GAP_MARGIN, then 100× lower each time
-        let (mut target, mut attempts) = (EARLY_MARGIN * tol, 0);
+        let (mut target, mut attempts, mut give_up) = (EARLY_MARGIN * tol, 0, max_iterations);
         // the best iterate with the gap and the primal residual met, by dual residual
         let mut best: Option<(f64, State, u32)> = None;
         for iter in 0..=max_iterations {
@@ -446,6 +449,7 @@ impl<'a> PathProgram<'a> {
                         return None;
                     }
                     target = (GAP_MARGIN * tol).min(1e-2 * target);
+                    give_up = give_up.min(iter + RETRY_ITERATIONS);
                     best = None;
                 } else {
                     if best.as_ref().is_none_or(|b| dres < b.0) {
@@ -457,7 +461,7 @@ impl<'a> PathProgram<'a> {
                     }
                 }
             }
-            if iter == max_iterations {
+            if iter >= give_up {
                 break;
             }
             let band = matrix.factor()?;
