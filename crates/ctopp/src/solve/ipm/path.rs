@@ -179,18 +179,23 @@ impl<'a> PathProgram<'a> {
         if n == 0 || form.nonneg == 0 || n + form.variation_count + 2 >= NONE as usize {
             return None;
         }
-        let read: Vec<ReadRow> = (0..form.nonneg)
-            .map(|r| Self::read_row(form, program, a, r, n))
-            .collect::<Option<_>>()?;
-        let mut rows = Vec::with_capacity(form.nonneg + n);
+        let paired_rows = 2 * form.variation_count;
+        let mut rows = Vec::with_capacity(form.nonneg - paired_rows.min(form.nonneg) + n);
         let mut origin = Vec::with_capacity(form.nonneg + n);
-        for (r, row) in read.iter().enumerate().filter(|(_, row)| row.p == NONE) {
-            rows.push(Row {
-                a: row.a,
-                h: row.h,
-                j: row.j as u32,
-            });
-            origin.push(r as u32);
+        // the rows holding a variation bound, with their program rows, for the pairs
+        let mut held = Vec::with_capacity(paired_rows);
+        for r in 0..form.nonneg {
+            let row = Self::read_row(form, program, a, r, n)?;
+            if row.p == NONE {
+                rows.push(Row {
+                    a: row.a,
+                    h: row.h,
+                    j: row.j as u32,
+                });
+                origin.push(r as u32);
+            } else {
+                held.push((r as u32, row));
+            }
         }
         // β ≥ 0, as s = β
         for j in 0..n {
@@ -201,7 +206,7 @@ impl<'a> PathProgram<'a> {
             });
             origin.push(NONE);
         }
-        let pairs = Self::pairs(&read, form.variation_count, &mut origin)?;
+        let pairs = Self::pairs(&held, form.variation_count, &mut origin)?;
         let u_start = form.variation_start;
         let u_cost = (0..form.variation_count)
             .map(|p| program.q[u_start + p])
@@ -261,34 +266,32 @@ impl<'a> PathProgram<'a> {
         })
     }
 
-    /// Groups the rows holding each `u` into its pair, appending their program rows to
-    /// `origin`; `None` unless every `u` is in exactly two rows of the shape `u ∓ d(β)`.
-    fn pairs(read: &[ReadRow], n_u: usize, origin: &mut Vec<u32>) -> Option<Vec<Pair>> {
+    /// Groups the rows holding each `u` (with their program rows) into its pair, appending
+    /// the program rows to `origin`; `None` unless every `u` is in exactly two rows of the
+    /// shape `u ∓ d(β)`.
+    fn pairs(held: &[(u32, ReadRow)], n_u: usize, origin: &mut Vec<u32>) -> Option<Vec<Pair>> {
         // the (at most two) rows of each u, and how many hold it
         let mut found = vec![([0usize; 2], 0u8); n_u];
-        for (r, row) in read.iter().enumerate() {
-            if row.p != NONE {
-                let (rows, count) = &mut found[row.p as usize];
-                if *count >= 2 {
-                    return None;
-                }
-                rows[*count as usize] = r;
-                *count += 1;
+        for (i, (_, row)) in held.iter().enumerate() {
+            let (rows, count) = &mut found[row.p as usize];
+            if *count >= 2 {
+                return None;
             }
+            rows[*count as usize] = i;
+            *count += 1;
         }
         let mut pairs = Vec::with_capacity(n_u);
         for (rows, count) in found {
             if count != 2 {
                 return None;
             }
-            let [r1, r2] = rows;
-            let (a, b) = (&read[r1], &read[r2]);
+            let [(r1, a), (r2, b)] = rows.map(|i| (held[i].0, &held[i].1));
             let mirrored =
                 a.j == b.j && a.a_u == b.a_u && a.a_u < 0.0 && (0..3).all(|i| a.a[i] == -b.a[i]);
             if !mirrored {
                 return None;
             }
-            origin.extend([r1 as u32, r2 as u32]);
+            origin.extend([r1, r2]);
             pairs.push(Pair {
                 g: a.a,
                 h: [a.h, b.h],
@@ -425,7 +428,7 @@ impl<'a> PathProgram<'a> {
             let fx = self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?
                 + dot(&self.u_cost, &st.x[self.u_offset()..]);
             // one pass: residuals, s∘z (the predictor's right-hand side), the Newton matrix
-            let (pres, dres, sz, matrix) = self.residuals_and_matrix(&st, &mut w);
+            let (pres, dres, sz, mut matrix) = self.residuals_and_matrix(&st, &mut w);
             let mu = sz / m as f64;
             let gap = mu * m as f64 / fx.abs().max(1e-12);
             let norm_g = 1.0
@@ -441,9 +444,15 @@ impl<'a> PathProgram<'a> {
             }
             if gap <= target && pres <= target {
                 if dres <= target {
+                    // the scratch is freed while certifying (the conic pair is as large), and
+                    // rebuilt at this iterate if the iterations go on
+                    w.release();
                     if let Some(answer) = certify(&st, iter) {
                         return Some(answer);
                     }
+                    w = Work::new(n, self.u_cost.len(), m);
+                    self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?;
+                    matrix = self.residuals_and_matrix(&st, &mut w).3;
                     attempts += 1;
                     if attempts == CERTIFY_ATTEMPTS {
                         return None;
@@ -498,6 +507,7 @@ impl<'a> PathProgram<'a> {
                 *z += alpha * dz;
             }
         }
+        drop(w);
         best.and_then(|(_, st, iter)| certify(&st, iter))
     }
 
@@ -843,6 +853,11 @@ struct Work {
 }
 
 impl Work {
+    /// Frees the vectors (they are all rewritten each iteration).
+    fn release(&mut self) {
+        *self = Work::new(0, 0, 0);
+    }
+
     fn new(n: usize, n_u: usize, m: usize) -> Self {
         let (vn, vx, vm) = (|| vec![0.0; n], || vec![0.0; n + 2 + n_u], || vec![0.0; m]);
         Work {
