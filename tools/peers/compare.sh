@@ -36,10 +36,12 @@ ctopp = []
 for line in open(os.path.join(out, "ctopp.txt")):
     cells = re.findall(r"([0-9.]+) (µs|ms|s)\b", line)
     m = re.match(r"\s*(\d+)\s", line)
-    if m and len(cells) >= 5:
-        names = ["path_eval", "build", "reachability", "socp_time", "socp_time_energy"]
+    # the columns of `ctopp bench`'s first table (its second, default vs plain, has fewer)
+    names = ["path_eval", "build", "reachability", "ipm_time_energy", "clarabel_time_energy",
+             "ipm_time_variation"]
+    if m and len(cells) >= len(names):
         ctopp.append({"points": int(m.group(1)),
-                      **{f"median_{n}_s": secs(*c) for n, c in zip(names, cells[:5])}})
+                      **{f"median_{n}_s": secs(*c) for n, c in zip(names, cells)}})
 toppra = []
 path = os.path.join(out, "toppra.txt")
 if os.path.exists(path):

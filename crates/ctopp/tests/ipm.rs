@@ -105,6 +105,37 @@ fn torque_variation_agrees_with_clarabel() {
     }
 }
 
+/// At 10 001 points, what `solver = "socp"` returns (the path form with energy, the conic
+/// method with torque variation) is Clarabel's optimum, and its status says how well it is
+/// certified: optimal only with gap and residuals ≤ 1e-8. (With torque variation the conic
+/// method's dual residual stalls near 2e-8 there, reported as near-optimal; Clarabel's own
+/// certificate on that program has a gap of 2e-7.)
+#[test]
+fn socp_solver_agrees_with_clarabel_at_10001_points() {
+    use ctopp::solve::{Clarabel, Ipm, SolveStatus, Solver};
+    for (energy, variation) in [(1.0, 0.0), (0.0, 0.01)] {
+        let discrete = demo(10001, energy, variation).discretize().unwrap();
+        let (_, ours) = Ipm::new(SolverSettings::default())
+            .solve(&discrete, None)
+            .unwrap();
+        let (_, theirs) = Clarabel::new(reference()).solve(&discrete, None).unwrap();
+        assert_eq!(ours.solver, "socp", "ctopp's interior point answered");
+        let (c, r) = (ours.certificate.unwrap(), theirs.certificate.unwrap());
+        let rel = (c.primal_objective - r.primal_objective).abs() / r.primal_objective.abs();
+        println!("{:?} {c:?}, Clarabel {r:?}, rel {rel:.2e}", ours.status);
+        assert!(rel <= 1e-7, "{c:?} vs Clarabel's {r:?}");
+        let worst = c.relative_gap.max(c.primal_residual).max(c.dual_residual);
+        match ours.status {
+            SolveStatus::Optimal => assert!(worst <= 1e-8, "optimal with {c:?}"),
+            SolveStatus::AlmostOptimal => assert!(worst <= 1e-7, "near-optimal with {c:?}"),
+            other => panic!("{other:?}"),
+        }
+        if energy > 0.0 {
+            assert_eq!(ours.status, SolveStatus::Optimal, "the path form certifies");
+        }
+    }
+}
+
 #[test]
 fn gravity_beyond_the_force_limit_is_detected_infeasible() {
     let mut problem = demo(201, 0.1, 0.0);

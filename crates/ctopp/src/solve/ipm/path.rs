@@ -810,22 +810,30 @@ fn max_step(st: &State, w: &Work, cap: f64) -> f64 {
     step_to_boundary(&st.s, &st.z, &w.ds, &w.dz, cap)
 }
 
-/// Largest `α ≤ cap` keeping `s + αΔs ≥ 0` and `z + αΔz ≥ 0` (a division only where the
-/// step so far would cross zero).
+/// Largest `α ≤ cap` keeping `s + αΔs ≥ 0` and `z + αΔz ≥ 0`: `1/max(−Δv/v)`, over four
+/// independent lanes (no loop-carried dependence between neighbouring entries).
 fn step_to_boundary(s: &[f64], z: &[f64], ds: &[f64], dz: &[f64], cap: f64) -> f64 {
-    let ratio = |alpha: f64, v: &[f64], dv: &[f64]| {
-        v.iter().zip(dv).fold(
-            alpha,
-            |a, (&v, &dv)| {
-                if v + a * dv < 0.0 {
-                    -v / dv
-                } else {
-                    a
+    fn worst(v: &[f64], dv: &[f64]) -> f64 {
+        let mut lanes = [0.0f64; 4];
+        let (vc, dc) = (v.chunks_exact(4), dv.chunks_exact(4));
+        let tail = vc.remainder().iter().zip(dc.remainder());
+        for (v, dv) in vc.zip(dc) {
+            for k in 0..4 {
+                let r = -dv[k] / v[k];
+                if r > lanes[k] {
+                    lanes[k] = r;
                 }
-            },
-        )
-    };
-    ratio(ratio(cap, s, ds), z, dz)
+            }
+        }
+        let tail = tail.fold(0.0f64, |m, (&v, &dv)| m.max(-dv / v));
+        lanes.iter().fold(tail, |m, &r| m.max(r))
+    }
+    let w = worst(s, ds).max(worst(z, dz));
+    if w > 0.0 {
+        (1.0 / w).min(cap)
+    } else {
+        cap
+    }
 }
 
 /// Scratch of the iteration (`n` entries of `β` and two of padding, `n_u` of `u`, `m` rows).
