@@ -61,6 +61,15 @@ struct Row {
     j: u32,
 }
 
+/// A two-sided row `lo ≤ g·β ≤ hi` (the program writes it as its two sides, one after the
+/// other, the second negated), read once: `s₁ = h₁ − g·β`, `s₂ = h₂ + g·β`.
+#[derive(Debug, Clone, Copy)]
+struct Range {
+    g: [f64; 3],
+    h: [f64; 2],
+    j: u32,
+}
+
 /// The two rows of a variation bound `u_p`: `s₁ = h₁ − (g·β + a_u u_p)` and
 /// `s₂ = h₂ − (−g·β + a_u u_p)` (`u_p ≥ ±d(β)`, `a_u < 0`), handled together: `u_p` is in no
 /// other row, so it is eliminated from each Newton step pair by pair.
@@ -76,11 +85,13 @@ struct Pair {
 const NONE: u32 = u32::MAX;
 
 /// The program in path form. Rows, slacks and multipliers are laid out as the single rows
-/// (with the positivity rows `β ≥ 0` last among them), then the pairs, two rows each; the
-/// `β` part of a vector is padded with two zeros so that every row reads three entries.
+/// (with the positivity rows `β ≥ 0` last among them), then the two-sided rows and the pairs,
+/// two slots each; the `β` part of a vector is padded with two zeros so that every row reads
+/// three entries.
 struct PathProgram<'a> {
     form: &'a PathForm,
     rows: Vec<Row>,
+    ranges: Vec<Range>,
     pairs: Vec<Pair>,
     /// The program's row of each of ours (`NONE` for `β ≥ 0`).
     origin: Vec<u32>,
@@ -180,21 +191,39 @@ impl<'a> PathProgram<'a> {
             return None;
         }
         let paired_rows = 2 * form.variation_count;
-        let mut rows = Vec::with_capacity(form.nonneg - paired_rows.min(form.nonneg) + n);
-        let mut origin = Vec::with_capacity(form.nonneg + n);
+        let (mut rows, mut origin) = (Vec::new(), Vec::new());
+        let (mut ranges, mut range_origin) = (Vec::new(), Vec::new());
         // the rows holding a variation bound, with their program rows, for the pairs
         let mut held = Vec::with_capacity(paired_rows);
         for r in 0..form.nonneg {
             let row = Self::read_row(form, program, a, r, n)?;
-            if row.p == NONE {
+            if row.p != NONE {
+                held.push((r as u32, row));
+                continue;
+            }
+            let r = r as u32;
+            // the lower side of the row just read: one two-sided row
+            let mirrored = r > 0
+                && origin.last() == Some(&(r - 1))
+                && rows.last().is_some_and(|upper: &Row| {
+                    upper.j as usize == row.j && (0..3).all(|i| upper.a[i] == -row.a[i])
+                });
+            if mirrored {
+                let upper = rows.pop()?;
+                origin.pop();
+                ranges.push(Range {
+                    g: upper.a,
+                    h: [upper.h, row.h],
+                    j: upper.j,
+                });
+                range_origin.extend([r - 1, r]);
+            } else {
                 rows.push(Row {
                     a: row.a,
                     h: row.h,
                     j: row.j as u32,
                 });
-                origin.push(r as u32);
-            } else {
-                held.push((r as u32, row));
+                origin.push(r);
             }
         }
         // β ≥ 0, as s = β
@@ -206,6 +235,7 @@ impl<'a> PathProgram<'a> {
             });
             origin.push(NONE);
         }
+        origin.extend(range_origin);
         let pairs = Self::pairs(&held, form.variation_count, &mut origin)?;
         let u_start = form.variation_start;
         let u_cost = (0..form.variation_count)
@@ -214,6 +244,7 @@ impl<'a> PathProgram<'a> {
         Some(PathProgram {
             form,
             rows,
+            ranges,
             pairs,
             origin,
             u_cost,
@@ -302,10 +333,14 @@ impl<'a> PathProgram<'a> {
         Some(pairs)
     }
 
-    /// Index of the first pair row, of `u` in `x`.
+    /// Index of the first two-sided row's slot, of the first pair's, of `u` in `x`.
+    #[inline]
+    fn first_range_row(&self) -> usize {
+        self.rows.len()
+    }
     #[inline]
     fn first_pair_row(&self) -> usize {
-        self.rows.len()
+        self.rows.len() + 2 * self.ranges.len()
     }
     #[inline]
     fn u_offset(&self) -> usize {
@@ -513,7 +548,7 @@ impl<'a> PathProgram<'a> {
 
     /// Rows of the program counted as slacks: the single rows and two per pair.
     fn slots(&self) -> usize {
-        self.rows.len() + 2 * self.pairs.len()
+        self.first_pair_row() + 2 * self.pairs.len()
     }
 
     /// Infeasible start: `β = 0.9` (near the reference profile), slacks of at least 0.1,
@@ -534,6 +569,14 @@ impl<'a> PathProgram<'a> {
             s.push(sr);
             z.push(mu0 / sr);
         }
+        for range in &self.ranges {
+            let gb = dot3(&range.g, &x[range.j as usize..]);
+            for sr in [range.h[0] - gb, range.h[1] + gb] {
+                let sr = sr.max(0.1);
+                s.push(sr);
+                z.push(mu0 / sr);
+            }
+        }
         debug_assert_eq!(s.len(), first);
         // a variation pair starts feasible at its own (small) scale, and dual feasible on u:
         // z₁ + z₂ = γ₂ (the slack floor above is in the speed rows' units, far too large here)
@@ -552,11 +595,13 @@ impl<'a> PathProgram<'a> {
 
     /// In one pass over the rows: `w.rp = Gx + s − h`, `w.rd = [∇f; 0; γ₂] + Gᵀz` (from
     /// `w.grad`), `w.rc = s∘z`, `w.inv_s = 1/s`, and the Newton matrix on `Δβ` —
-    /// `∇²f + Σ D aaᵀ` over the single rows plus each pair with its `Δu` eliminated,
+    /// `∇²f + Σ D aaᵀ` over the single rows, `(D₁ + D₂) g gᵀ` per two-sided row, and each
+    /// pair with its `Δu` eliminated,
     /// `4 D₁D₂/(D₁ + D₂) g gᵀ` (`D = z/s`). Returns the ∞-norms of `r_p`, `r_d`, `sᵀz` and the
     /// matrix.
     fn residuals_and_matrix(&self, st: &State, w: &mut Work) -> (f64, f64, f64, Banded) {
-        let (n, uo, first, m) = (self.n, self.u_offset(), self.first_pair_row(), self.slots());
+        let (n, uo, m) = (self.n, self.u_offset(), self.slots());
+        let (singles, first) = (self.first_range_row(), self.first_pair_row());
         let (s, z) = (&st.s[..m], &st.z[..m]);
         let (rc, inv_s, d, rp) = (
             &mut w.rc[..m],
@@ -578,14 +623,31 @@ impl<'a> PathProgram<'a> {
         let mut matrix = Banded::padded(&w.h_diag, &w.h_off);
         let (x, u) = st.x.split_at(uo);
         let mut pres = 0.0f64;
-        let rows = self.rows.iter().zip(&s[..first]).zip(&z[..first]);
-        for (((row, &s), &z), (rp, &d)) in rows.zip(rp.iter_mut().zip(&d[..first])) {
+        let rows = self.rows.iter().zip(&s[..singles]).zip(&z[..singles]);
+        for (((row, &s), &z), (rp, &d)) in rows.zip(rp.iter_mut().zip(&d[..singles])) {
             let j = row.j as usize;
             // s = h − a·x: G = a in Gx + s = h
             *rp = dot3(&row.a, &x[j..]) + s - row.h;
             pres = pres.max(rp.abs());
             axpy3(z, &row.a, &mut rd[j..]);
             matrix.add_outer(j, &row.a, d);
+        }
+        let slots = s[singles..first]
+            .chunks_exact(2)
+            .zip(z[singles..first].chunks_exact(2))
+            .zip(
+                d[singles..first]
+                    .chunks_exact(2)
+                    .zip(rp[singles..first].chunks_exact_mut(2)),
+            );
+        for (range, ((s, z), (d, rp))) in self.ranges.iter().zip(slots) {
+            let j = range.j as usize;
+            let gb = dot3(&range.g, &x[j..]);
+            rp[0] = gb + s[0] - range.h[0];
+            rp[1] = -gb + s[1] - range.h[1];
+            pres = pres.max(rp[0].abs()).max(rp[1].abs());
+            axpy3(z[0] - z[1], &range.g, &mut rd[j..]);
+            matrix.add_outer(j, &range.g, d[0] + d[1]);
         }
         let (rd_beta, rd_u) = rd.split_at_mut(uo);
         let slots = s[first..]
@@ -616,6 +678,7 @@ impl<'a> PathProgram<'a> {
     /// rounding by `z/s`, huge on active rows).
     fn direction(&self, st: &State, band: &Banded, refine: bool, shift: f64, w: &mut Work) {
         let (n, uo, first) = (self.n, self.u_offset(), self.first_pair_row());
+        let singles = self.first_range_row();
         let m = self.slots();
         let scaling = (&w.d[..], &w.inv_s[..]);
         self.newton(
@@ -646,6 +709,13 @@ impl<'a> PathProgram<'a> {
                 let j = row.j as usize;
                 axpy3(w.dz[r], &row.a, &mut ed[j..]);
                 ep[r] = w.rp[r] + dot3(&row.a, &dx[j..]) + w.ds[r];
+            }
+            for (q, range) in self.ranges.iter().enumerate() {
+                let (r, j) = (singles + 2 * q, range.j as usize);
+                axpy3(w.dz[r] - w.dz[r + 1], &range.g, &mut ed[j..]);
+                let gdx = dot3(&range.g, &dx[j..]);
+                ep[r] = w.rp[r] + gdx + w.ds[r];
+                ep[r + 1] = w.rp[r + 1] - gdx + w.ds[r + 1];
             }
             for (p, pair) in self.pairs.iter().enumerate() {
                 let (r, j) = (first + 2 * p, pair.j as usize);
@@ -704,6 +774,7 @@ impl<'a> PathProgram<'a> {
         dz: &mut [f64],
     ) {
         let (uo, first, m) = (self.u_offset(), self.first_pair_row(), self.slots());
+        let singles = self.first_range_row();
         let (d, inv_s) = (&scaling.0[..m], &scaling.1[..m]);
         let (rp, rc, ds, dz) = (&rp[..m], &rc[..m], &mut ds[..m], &mut dz[..m]);
         for (d, r) in dx.iter_mut().zip(rd) {
@@ -713,9 +784,13 @@ impl<'a> PathProgram<'a> {
         for r in 0..m {
             dz[r] = d[r] * rp[r] - (rc[r] - shift) * inv_s[r];
         }
-        let rows = &self.rows[..first];
-        for (row, &t) in rows.iter().zip(&dz[..first]) {
+        let rows = &self.rows[..singles];
+        for (row, &t) in rows.iter().zip(&dz[..singles]) {
             axpy3(-t, &row.a, &mut dx[row.j as usize..]);
+        }
+        // a two-sided row: rows g and −g
+        for (range, t) in self.ranges.iter().zip(dz[singles..first].chunks_exact(2)) {
+            axpy3(t[1] - t[0], &range.g, &mut dx[range.j as usize..]);
         }
         // pair (D₁, D₂), rows (g, α) and (−g, α): M_uu = α²(D₁ + D₂), M_βu = α(D₁ − D₂) g;
         // the right-hand side of Δu is complete once its pair is read, so it is eliminated
@@ -740,6 +815,21 @@ impl<'a> PathProgram<'a> {
             let gdx = dot3(&row.a, &dx[row.j as usize..]);
             dz[r] += d[r] * gdx;
             ds[r] = -rp[r] - gdx;
+        }
+        let slots = dz[singles..first]
+            .chunks_exact_mut(2)
+            .zip(ds[singles..first].chunks_exact_mut(2))
+            .zip(
+                d[singles..first]
+                    .chunks_exact(2)
+                    .zip(rp[singles..first].chunks_exact(2)),
+            );
+        for (range, ((dz, ds), (d, rp))) in self.ranges.iter().zip(slots) {
+            let gdx = dot3(&range.g, &dx[range.j as usize..]);
+            dz[0] += d[0] * gdx;
+            ds[0] = -rp[0] - gdx;
+            dz[1] -= d[1] * gdx;
+            ds[1] = -rp[1] + gdx;
         }
         let (dx_beta, du) = dx.split_at_mut(uo);
         let slots = dz[first..]
@@ -1116,6 +1206,7 @@ mod tests {
         let path = PathProgram {
             form: &form,
             rows: Vec::new(),
+            ranges: Vec::new(),
             pairs: Vec::new(),
             origin: Vec::new(),
             u_cost: Vec::new(),
