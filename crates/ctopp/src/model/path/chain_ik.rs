@@ -580,6 +580,10 @@ impl ChainIkPath {
 }
 
 impl JointPath for ChainIkPath {
+    fn kind_name(&self) -> &'static str {
+        "a URDF Cartesian path"
+    }
+
     fn dof(&self) -> usize {
         self.chain.dof()
     }

@@ -53,6 +53,10 @@ impl IkPath {
 }
 
 impl JointPath for IkPath {
+    fn kind_name(&self) -> &'static str {
+        "a SCARA tool path (position + yaw)"
+    }
+
     fn dof(&self) -> usize {
         4
     }

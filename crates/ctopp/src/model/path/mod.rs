@@ -23,9 +23,18 @@ pub use spline::JointSplinePath;
 pub use spline_fit::{chord_knots, SplineEnds};
 pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 
-/// A joint-space path with its first two derivatives in `s`.
+/// Which side of a point a one-sided derivative is taken on (they differ at a spline knot).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Side {
+    /// The limit from below (`s⁻`).
+    Before,
+    /// The limit from above (`s⁺`).
+    After,
+}
+
+/// A joint-space path with its first two derivatives in `s` (and a third where it has one).
 pub trait JointPath: Send + Sync {
     /// Number of joints.
     fn dof(&self) -> usize;
@@ -33,6 +42,22 @@ pub trait JointPath: Send + Sync {
     /// Writes `q(s)`, `q'(s)`, `q''(s)` into the three slices (each of length `dof`).
     /// Fails where the path is not defined at `s` (an unreachable or singular point).
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()>;
+
+    /// A short name of the path kind for messages ("a joint spline", "a SCARA tool path", ...).
+    fn kind_name(&self) -> &'static str {
+        "this path"
+    }
+
+    /// `q'''(s)` on `side` of `s` (at a point that is not a knot both sides agree). By default an
+    /// `Error::invalid("path", ...)` that names `kind_name()` and says jerk and torque-rate limits
+    /// need a path with a third derivative.
+    fn third_derivative(&self, s: f64, side: Side, dddq: &mut [f64]) -> Result<()> {
+        let _ = (s, side, dddq);
+        Err(no_third_derivative(
+            self.kind_name(),
+            "a joint spline (kind = \"waypoints\", cubic or quintic) or one of ctopp's tool paths",
+        ))
+    }
 
     /// Path parameters inside `(0, 1)` where the path is less smooth than elsewhere (a joint
     /// spline's knots, where `q'''` jumps and so the torque has a kink): the default mode puts
@@ -57,4 +82,13 @@ pub trait JointPath: Send + Sync {
     fn pose_path(&self) -> Option<&dyn PosePath> {
         None
     }
+}
+
+/// The error of a path kind without `q'''`: jerk and torque-rate limits need one; `instead`
+/// says which path to use.
+pub fn no_third_derivative(kind: &str, instead: &str) -> Error {
+    Error::invalid(
+        "path",
+        format!("{kind} has no third derivative q''', which jerk and torque-rate limits need: use {instead}, or drop the jerk and torque_rate limits"),
+    )
 }

@@ -8,7 +8,7 @@ use crate::model::path::features::{FeatureKind, PathFeature};
 use crate::model::path::position_limits::{LimitPolicy, PositionViolation, POSITION_TOLERANCE};
 use crate::model::path::spline_fit::{self, chord_knots, Cubic, SplineEnds};
 use crate::model::path::waypoints::{check_points, drop_repeats, normalize_knots, refuse_dwells};
-use crate::model::path::JointPath;
+use crate::model::path::{JointPath, Side};
 use crate::model::robot::JointInfo;
 use crate::series::JointSeries;
 
@@ -299,6 +299,20 @@ impl JointSplinePath {
         out
     }
 
+    /// The segment holding `s` (at a knot, the one on `side`; the end segments beyond `[0, 1]`)
+    /// and the local `t = s − s_seg`.
+    fn locate(&self, s: f64, side: Side) -> Result<(usize, f64)> {
+        if !s.is_finite() {
+            return Err(Error::invalid("s", format!("must be finite, got {s}")));
+        }
+        let after = match side {
+            Side::After => self.knots.partition_point(|u| *u <= s),
+            Side::Before => self.knots.partition_point(|u| *u < s),
+        };
+        let seg = after.saturating_sub(1).min(self.knots.len() - 2);
+        Ok((seg, s - self.knots[seg]))
+    }
+
     /// Joint `j`'s cubic on segment `seg` and the segment's width.
     fn cubic(&self, seg: usize, j: usize) -> (&Cubic, f64) {
         (
@@ -368,18 +382,22 @@ impl JointPath for JointSplinePath {
     }
 
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
-        if !s.is_finite() {
-            return Err(Error::invalid("s", format!("must be finite, got {s}")));
-        }
-        let last = self.knots.len() - 2;
-        let seg = self
-            .knots
-            .partition_point(|u| *u <= s)
-            .saturating_sub(1)
-            .min(last);
-        let t = s - self.knots[seg];
+        let (seg, t) = self.locate(s, Side::After)?;
         for j in 0..self.dof {
             (q[j], dq[j], ddq[j]) = spline_fit::eval_cubic(self.cubic(seg, j).0, t);
+        }
+        Ok(())
+    }
+
+    fn kind_name(&self) -> &'static str {
+        "a joint spline"
+    }
+
+    /// Exact: `6 c₃` of the segment on `side` of `s` (a cubic's `q'''` is constant per segment).
+    fn third_derivative(&self, s: f64, side: Side, dddq: &mut [f64]) -> Result<()> {
+        let (seg, _) = self.locate(s, side)?;
+        for (j, out) in dddq.iter_mut().enumerate().take(self.dof) {
+            *out = 6.0 * self.cubic(seg, j).0[3];
         }
         Ok(())
     }

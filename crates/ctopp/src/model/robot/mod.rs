@@ -9,6 +9,7 @@
 //! `d(s) ṡ` with `d = D q'`, kept apart from `m, c, g` (see [`viscous_path_coefficient`]).
 
 mod kinematic;
+pub mod rates;
 pub mod rnea;
 mod scara;
 mod urdf;
@@ -18,6 +19,8 @@ pub use scara::{Scara, ScaraParams};
 pub use urdf::{UrdfOptions, UrdfRobot};
 
 use nalgebra::{DMatrix, DVector, Matrix4, UnitQuaternion, Vector3, Vector4};
+
+use crate::model::robot::rates::{central_derivative, curve_scale, taylor};
 
 /// Whether a joint rotates (units rad, N·m) or slides (m, N).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -136,6 +139,69 @@ pub trait Robot: Send + Sync {
                 coeffs.c[i] -= viscous[i] * dq[i];
             }
         }
+    }
+
+    /// `m', c', g'`: the s-derivatives of the path coefficients of `path_coefficients` at a path
+    /// point where `q, q', q'', q'''` are given (formulation §8.1). Coulomb friction is constant
+    /// along a motion direction, so `g'` is gravity's alone.
+    ///
+    /// The default differentiates [`Robot::path_coefficients`] along the cubic Taylor polynomial
+    /// of the path (exact in principle: the rates depend on nothing beyond `q'''`) by an
+    /// eighth-order central difference ([`rates`]), with the Coulomb term taken out at every
+    /// stencil point, so a joint turning at the point (`q'ᵢ = 0`) adds no spurious jump. A robot
+    /// without dynamics ([`Robot::has_dynamics`] false) gets zeros: it has no torque rows.
+    fn path_coefficient_rates(
+        &self,
+        q: &[f64],
+        dq: &[f64],
+        ddq: &[f64],
+        dddq: &[f64],
+        rates: &mut PathCoefficients<'_>,
+    ) {
+        let n = self.dof();
+        let mut out = vec![0.0; 3 * n];
+        if self.has_dynamics() {
+            let (mut p, mut dp, mut ddp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            let friction = self.coulomb_friction();
+            let f = |sigma: f64, v: &mut [f64]| {
+                taylor(sigma, [q, dq, ddq, dddq], &mut p, &mut dp, &mut ddp);
+                let (m, rest) = v.split_at_mut(n);
+                let (c, g) = rest.split_at_mut(n);
+                self.path_coefficients(&p, &dp, &ddp, &mut PathCoefficients { m, c, g });
+                // `c` has no Coulomb term; `g`'s is constant along a motion direction
+                for (i, f) in friction.iter().flat_map(|f| f.iter()).enumerate() {
+                    g[i] -= f * sign(dp[i]);
+                }
+            };
+            central_derivative(curve_scale(dq, ddq, dddq), f, &mut out);
+        }
+        rates.m.copy_from_slice(&out[..n]);
+        rates.c.copy_from_slice(&out[n..2 * n]);
+        rates.g.copy_from_slice(&out[2 * n..]);
+    }
+
+    /// The torque rate `τ̇ = dτ/dt` of the inverse dynamics along a motion with joint positions,
+    /// velocities, accelerations and jerks `q, q̇, q̈, q⃛` (viscous friction's `D q̈` included).
+    ///
+    /// The default differentiates [`Robot::inverse_dynamics`] along the motion's cubic Taylor
+    /// polynomial in time as [`Robot::path_coefficient_rates`] does (Coulomb friction, constant
+    /// between reversals, taken out at each stencil point). Zeros for a robot without dynamics.
+    fn torque_rate(&self, q: &[f64], qd: &[f64], qdd: &[f64], qddd: &[f64], out: &mut [f64]) {
+        out.fill(0.0);
+        if !self.has_dynamics() {
+            return;
+        }
+        let n = self.dof();
+        let (mut p, mut dp, mut ddp) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let friction = self.coulomb_friction();
+        let f = |h: f64, tau: &mut [f64]| {
+            taylor(h, [q, qd, qdd, qddd], &mut p, &mut dp, &mut ddp);
+            self.inverse_dynamics(&p, &dp, &ddp, tau);
+            for (i, f) in friction.iter().flat_map(|f| f.iter()).enumerate() {
+                tau[i] -= f * sign(dp[i]);
+            }
+        };
+        central_derivative(curve_scale(qd, qdd, qddd), f, out);
     }
 
     /// Joint-space mass matrix `M(q)`, by default column by column from inverse dynamics.
