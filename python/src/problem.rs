@@ -47,10 +47,13 @@ enum Origin {
 /// - tool_speed (m/s), tool_angular_speed (rad/s), tool_acceleration (m/s²): norm bounds on
 ///   the tool's motion (robots with tool kinematics); torque_speed={"stall": [...],
 ///   "no_load_speed": [...]}: |τᵢ| ≤ stallᵢ (1 − |q̇ᵢ|/no_load_speedᵢ); power: |τᵢ q̇ᵢ| ≤ powerᵢ
-///   (W). Each is the problem file's `[limits]` key of that name, checked the same way.
+///   (W); jerk (rad/s³ or m/s³), torque_rate (N·m/s or N/s): third-order limits, which make
+///   s̈ continuous. Each is the problem file's `[limits]` key of that name, checked the same way.
 /// - energy, torque_variation: objective weights (time + energy·∫Σ τᵢ²/τ̄ᵢ² dt +
 ///   torque_variation·∫Σ |τ̇ᵢ|/τ̄ᵢ dt); torque_scale: τ̄ (default max(|τ_min|, |τ_max|)).
-/// - start_speed, end_speed: path speeds ṡ at the ends (default 0: start and stop at rest).
+/// - start_speed, end_speed: path speeds ṡ at the ends (default 0: start and stop at rest);
+///   start_acceleration, end_acceleration: s̈ at the ends with a third-order limit (default 0
+///   at rest, free otherwise).
 /// - grid_points: N + 1 points of the discretization.
 /// - solver: "auto" (reachability for time-only objectives, else the SOCP), "socp" (ctopp's
 ///   interior point), "clarabel" (the same program by Clarabel), "reachability".
@@ -74,7 +77,7 @@ pub struct PyProblem {
 #[pymethods]
 impl PyProblem {
     #[new]
-    #[pyo3(signature = (robot, path, *, torque=None, torque_min=None, torque_max=None, velocity=None, velocity_min=None, velocity_max=None, acceleration=None, acceleration_min=None, acceleration_max=None, tool_speed=None, tool_angular_speed=None, tool_acceleration=None, torque_speed=None, power=None, energy=0.0, torque_variation=0.0, torque_scale=None, start_speed=0.0, end_speed=0.0, grid_points=1001, solver="auto", guarantee=true, tolerance=1e-3, max_rounds=None, rate_hz=1000.0, position_limits=None))]
+    #[pyo3(signature = (robot, path, *, torque=None, torque_min=None, torque_max=None, velocity=None, velocity_min=None, velocity_max=None, acceleration=None, acceleration_min=None, acceleration_max=None, tool_speed=None, tool_angular_speed=None, tool_acceleration=None, torque_speed=None, power=None, jerk=None, torque_rate=None, energy=0.0, torque_variation=0.0, torque_scale=None, start_speed=0.0, end_speed=0.0, start_acceleration=None, end_acceleration=None, grid_points=1001, solver="auto", guarantee=true, tolerance=1e-3, max_rounds=None, rate_hz=1000.0, position_limits=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -94,11 +97,15 @@ impl PyProblem {
         tool_acceleration: Option<f64>,
         torque_speed: Option<Bound<'_, PyAny>>,
         power: Option<Bound<'_, PyAny>>,
+        jerk: Option<Bound<'_, PyAny>>,
+        torque_rate: Option<Bound<'_, PyAny>>,
         energy: f64,
         torque_variation: f64,
         torque_scale: Option<Bound<'_, PyAny>>,
         start_speed: f64,
         end_speed: f64,
+        start_acceleration: Option<f64>,
+        end_acceleration: Option<f64>,
         grid_points: i64,
         solver: &str,
         guarantee: bool,
@@ -141,6 +148,8 @@ impl PyProblem {
             tool_acceleration,
             torque_speed: torque_speed_arg(torque_speed.as_ref())?,
             power: optional_vector(power.as_ref(), "limits.power")?,
+            jerk: optional_vector(jerk.as_ref(), "limits.jerk")?,
+            torque_rate: optional_vector(torque_rate.as_ref(), "limits.torque_rate")?,
         };
         let model_label = if r.is_urdf() { "URDF" } else { "robot model" };
         let (limits, limit_sources) = ctopp_cli::problem_file::build_limits(
@@ -169,6 +178,8 @@ impl PyProblem {
             boundary: Boundary {
                 start_speed,
                 end_speed,
+                start_acceleration,
+                end_acceleration,
             },
             grid: Grid::uniform(points).map_err(|e| to_py(py, &e))?,
         };
@@ -207,11 +218,15 @@ impl PyProblem {
             kwargs.set_item("torque_speed", d)?;
         }
         kwargs.set_item("power", explicit.power)?;
+        kwargs.set_item("jerk", explicit.jerk)?;
+        kwargs.set_item("torque_rate", explicit.torque_rate)?;
         kwargs.set_item("energy", energy)?;
         kwargs.set_item("torque_variation", torque_variation)?;
         kwargs.set_item("torque_scale", torque_scale)?;
         kwargs.set_item("start_speed", start_speed)?;
         kwargs.set_item("end_speed", end_speed)?;
+        kwargs.set_item("start_acceleration", start_acceleration)?;
+        kwargs.set_item("end_acceleration", end_acceleration)?;
         kwargs.set_item("grid_points", grid_points)?;
         kwargs.set_item("solver", solver)?;
         kwargs.set_item("guarantee", guarantee)?;

@@ -291,8 +291,9 @@ fn grid_torque_ratios(problem: &Problem, solution: &Solution) -> Vec<f64> {
         .collect()
 }
 
-/// `t,s,sd,sdd,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun`, one row per sample; without the
-/// `tau` columns when `torques` is false (a robot without dynamics knows no torques).
+/// `t,s,sd,sdd,q1..qn,qd1..qdn,qdd1..qddn,tau1..taun,qddd1..qdddn,taud1..taudn` (jerk and
+/// torque rate last), one row per sample; without the `tau` and `taud` columns when `torques`
+/// is false (a robot without dynamics knows no torques).
 pub fn trajectory_csv(tr: &Trajectory, torques: bool) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     write_trajectory_csv(tr, torques, &mut bytes)?;
@@ -304,12 +305,16 @@ pub fn write_trajectory_csv(tr: &Trajectory, torques: bool, to: impl Write) -> R
     let n = tr.dof;
     let mut w = csv::Writer::from_writer(to);
     let mut header: Vec<String> = ["t", "s", "sd", "sdd"].map(String::from).to_vec();
-    let columns: &[&str] = if torques {
-        &["q", "qd", "qdd", "tau"]
-    } else {
-        &["q", "qd", "qdd"]
-    };
-    for prefix in columns {
+    let mut columns: Vec<(&str, &JointSeries)> =
+        vec![("q", &tr.q), ("qd", &tr.qd), ("qdd", &tr.qdd)];
+    if torques {
+        columns.push(("tau", &tr.tau));
+    }
+    columns.push(("qddd", &tr.qddd));
+    if torques {
+        columns.push(("taud", &tr.tau_rate));
+    }
+    for (prefix, _) in &columns {
         header.extend((1..=n).map(|i| format!("{prefix}{i}")));
     }
     w.write_record(&header)?;
@@ -321,7 +326,7 @@ pub fn write_trajectory_csv(tr: &Trajectory, torques: bool, to: impl Write) -> R
                 .iter()
                 .map(|v| v.to_string()),
         );
-        for values in [&tr.q, &tr.qd, &tr.qdd, &tr.tau].iter().take(columns.len()) {
+        for (_, values) in &columns {
             row.extend(values.at(j).iter().map(|v| v.to_string()));
         }
         w.write_record(&row)?;
@@ -706,10 +711,13 @@ fn thinned(tr: &Trajectory, max: usize) -> Cow<'_, Trajectory> {
         s: pick(&tr.s),
         sd: pick(&tr.sd),
         sdd: pick(&tr.sdd),
+        sddd: pick(&tr.sddd),
         q: rows(&tr.q),
         qd: rows(&tr.qd),
         qdd: rows(&tr.qdd),
+        qddd: rows(&tr.qddd),
         tau: rows(&tr.tau),
+        tau_rate: rows(&tr.tau_rate),
     })
 }
 

@@ -26,6 +26,10 @@ pub enum LimitKind {
     ToolAngularSpeed,
     /// `‖p̈‖` of the tool (tip origin).
     ToolAcceleration,
+    /// Joint jerk limits `|q⃛| ≤ J` (formulation §8).
+    Jerk,
+    /// Joint torque-rate limits `|τ̇| ≤ R` (formulation §8).
+    TorqueRate,
 }
 
 /// What a limit kind bounds: each joint, the tool, or the path speed itself.
@@ -54,6 +58,8 @@ impl LimitKind {
             LimitKind::ToolSpeed => "tool speed",
             LimitKind::ToolAngularSpeed => "tool angular speed",
             LimitKind::ToolAcceleration => "tool acceleration",
+            LimitKind::Jerk => "jerk",
+            LimitKind::TorqueRate => "torque rate",
         }
     }
 
@@ -64,7 +70,9 @@ impl LimitKind {
             | LimitKind::Velocity
             | LimitKind::Acceleration
             | LimitKind::TorqueSpeed
-            | LimitKind::Power => LimitScope::Joint,
+            | LimitKind::Power
+            | LimitKind::Jerk
+            | LimitKind::TorqueRate => LimitScope::Joint,
             LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed | LimitKind::ToolAcceleration => {
                 LimitScope::Tool
             }
@@ -89,6 +97,8 @@ impl LimitKind {
             LimitKind::ToolSpeed => "‖ṗ‖",
             LimitKind::ToolAngularSpeed => "‖ω‖",
             LimitKind::ToolAcceleration => "‖p̈‖",
+            LimitKind::Jerk => "|q⃛|",
+            LimitKind::TorqueRate => "|τ̇|",
         }
     }
 
@@ -107,6 +117,10 @@ impl LimitKind {
             (LimitKind::ToolSpeed, _) => "m/s",
             (LimitKind::ToolAngularSpeed, _) => "rad/s",
             (LimitKind::ToolAcceleration, _) => "m/s²",
+            (LimitKind::Jerk, false) => "rad/s³",
+            (LimitKind::Jerk, true) => "m/s³",
+            (LimitKind::TorqueRate, false) => "N·m/s",
+            (LimitKind::TorqueRate, true) => "N/s",
         }
     }
 
@@ -133,6 +147,8 @@ impl LimitKind {
             LimitKind::ToolSpeed => "limits.tool_speed",
             LimitKind::ToolAngularSpeed => "limits.tool_angular_speed",
             LimitKind::ToolAcceleration => "limits.tool_acceleration",
+            LimitKind::Jerk => "limits.jerk",
+            LimitKind::TorqueRate => "limits.torque_rate",
         }
     }
 

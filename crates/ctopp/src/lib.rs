@@ -39,7 +39,7 @@ pub use model::problem::{ToolLimits, TorqueSpeedLine};
 pub use model::robot::{KinematicRobot, Robot, Scara, ScaraParams};
 pub use model::robot::{UrdfOptions, UrdfRobot};
 pub use outcome::objective::ObjectiveTerms;
-pub use outcome::report::{GuaranteeReport, ScpReport};
+pub use outcome::report::{GuaranteeReport, ScpReport, ThirdOrderReport};
 pub use outcome::solution::Solution;
 pub use outcome::trajectory::{LimitRatios, Trajectory};
 pub use pipeline::{solve, SolveOptions};

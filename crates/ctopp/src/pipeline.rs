@@ -16,6 +16,7 @@ use crate::solver::check::{advice, check_resolution_at};
 use crate::solver::settings::SolverSettings;
 use crate::strategy::guarantee::{solve_within_limits, LimitGuarantee};
 use crate::strategy::scp::solve_discrete;
+use crate::strategy::third_order::solve_third_order;
 
 /// Highest output rate accepted (a controller rate of 1 MHz already is an extreme).
 pub const MAX_RATE_HZ: f64 = 1e6;
@@ -79,6 +80,18 @@ pub fn run(problem: &Problem, options: &SolveOptions) -> Result<Run> {
         None => problem.clone(), // the plain grid solution is the given grid's
     };
     check_problem_size(problem, &options.solver)?;
+    if problem.limits.has_third_order() {
+        let (solution, trajectory) = solve_third_order(
+            problem,
+            &options.solver,
+            options.guarantee.as_ref(),
+            options.rate_hz,
+        )?;
+        return Ok(Run {
+            solution,
+            trajectory,
+        });
+    }
     let discrete = Arc::new(DiscreteProblem::from_problem(problem)?);
     check_resolution_at(discrete.samples(), &problem.path.breakpoints())?;
     let solver = options.solver.solver();

@@ -265,6 +265,7 @@ pub fn random_problem(case: &Case, points: usize) -> Problem {
         boundary: Boundary {
             start_speed: case.start_speed,
             end_speed: 0.0,
+            ..Boundary::default()
         },
         grid: Grid::uniform(points).unwrap(),
     }

@@ -118,6 +118,7 @@ fn problem(case: &Case, limit_factor: f64, points: usize) -> Problem {
         boundary: Boundary {
             start_speed: case.start_speed,
             end_speed: 0.0,
+            ..Boundary::default()
         },
         grid: Grid::uniform(points).unwrap(),
     }

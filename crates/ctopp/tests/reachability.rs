@@ -207,6 +207,7 @@ fn random_problem(rng: &mut Rng, points: usize) -> Option<Problem> {
         Boundary {
             start_speed: rng.range(0.0, 0.5),
             end_speed: rng.range(0.0, 0.5),
+            ..Boundary::default()
         }
     } else {
         Boundary::default()
@@ -311,6 +312,7 @@ fn unbrakeable_start_speed_is_located() {
         Boundary {
             start_speed: 30.0,
             end_speed: 0.0,
+            ..Boundary::default()
         },
     );
     let (_, cons) = built(&problem);
@@ -331,6 +333,7 @@ fn unreachable_end_speed_is_located() {
         Boundary {
             start_speed: 0.0,
             end_speed: 30.0,
+            ..Boundary::default()
         },
     );
     let (_, cons) = built(&problem);

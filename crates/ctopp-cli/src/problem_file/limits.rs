@@ -74,6 +74,15 @@ pub fn build_limits(
         sources.push(("power".into(), given.into()));
     }
     limits.tool = tool_limits(l, given, &mut sources);
+    for (key, given_values, slot) in [
+        ("jerk", &l.jerk, &mut limits.jerk),
+        ("torque_rate", &l.torque_rate, &mut limits.torque_rate),
+    ] {
+        if let Some(v) = given_values {
+            *slot = Some(v.clone());
+            sources.push((key.into(), given.into()));
+        }
+    }
     Ok((limits, sources))
 }
 

@@ -176,6 +176,8 @@ pub(crate) fn build(file: ProblemFile, base: &Path) -> Result<LoadedProblem> {
         boundary: Boundary {
             start_speed: file.boundary.start_speed,
             end_speed: file.boundary.end_speed,
+            start_acceleration: file.boundary.start_acceleration,
+            end_acceleration: file.boundary.end_acceleration,
         },
         grid: Grid::uniform(points)?,
     };

@@ -151,6 +151,10 @@ pub struct LimitsSection {
     pub torque_speed: Option<TorqueSpeedSection>,
     /// Drive power limits `|τᵢ q̇ᵢ| ≤ Pᵢ` (W).
     pub power: Option<Vec<f64>>,
+    /// Joint jerk limits (rad/s³ or m/s³): `s̈` becomes continuous (formulation §8).
+    pub jerk: Option<Vec<f64>>,
+    /// Joint torque-rate limits (N·m/s or N/s).
+    pub torque_rate: Option<Vec<f64>>,
 }
 
 /// `[limits] torque_speed`: `|τᵢ| ≤ stallᵢ (1 − |q̇ᵢ|/no_load_speedᵢ)`.
@@ -178,6 +182,8 @@ pub(crate) struct BoundarySection {
     pub(crate) start_speed: f64,
     #[serde(default)]
     pub(crate) end_speed: f64,
+    pub(crate) start_acceleration: Option<f64>,
+    pub(crate) end_acceleration: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -4,3 +4,4 @@
 pub mod constraints;
 pub mod problem;
 pub mod samples;
+pub mod third_order;

@@ -37,6 +37,11 @@ pub struct Limits {
     pub power: Option<Vec<f64>>,
     /// Tool-space limits (robots with tool kinematics only).
     pub tool: ToolLimits,
+    /// Joint jerk limits `|q⃛ᵢ| ≤ Jᵢ` (rad/s³ or m/s³); with it `s̈` is continuous
+    /// (formulation §8).
+    pub jerk: Option<Vec<f64>>,
+    /// Joint torque-rate limits `|τ̇ᵢ| ≤ Rᵢ` (N·m/s or N/s; robots with dynamics only).
+    pub torque_rate: Option<Vec<f64>>,
 }
 
 /// A per-joint range `minᵢ ≤ xᵢ ≤ maxᵢ` containing 0 (a joint velocity or acceleration): `min`
@@ -247,6 +252,8 @@ impl Limits {
             torque_speed: None,
             power: None,
             tool: ToolLimits::default(),
+            jerk: None,
+            torque_rate: None,
         }
     }
 
@@ -254,6 +261,12 @@ impl Limits {
     /// ([`Robot::has_dynamics`]), to which joint velocity and acceleration limits are added.
     pub fn kinematic() -> Self {
         Self::symmetric(&[])
+    }
+
+    /// Whether a third-order limit (jerk or torque rate) is set: then `s̈` is continuous and the
+    /// problem is solved by [`crate::strategy::third_order`] (formulation §8).
+    pub fn has_third_order(&self) -> bool {
+        self.jerk.is_some() || self.torque_rate.is_some()
     }
 
     /// Whether torque limits are given (they are absent for a robot without dynamics).
@@ -327,6 +340,7 @@ impl Limits {
             ("limits.torque", self.has_torque()),
             ("limits.torque_speed", self.torque_speed.is_some()),
             ("limits.power", self.power.is_some()),
+            ("limits.torque_rate", self.torque_rate.is_some()),
         ];
         if let Some((field, _)) = torque_kinds.into_iter().find(|(_, set)| *set) {
             return Err(Error::invalid(field, NO_DYNAMICS));
@@ -341,6 +355,10 @@ impl Limits {
     }
 
     fn validate_joint_ranges(&self, dof: usize) -> Result<()> {
+        if let Some(j) = &self.jerk {
+            check_len("limits.jerk", j, dof)?;
+            check_positive("limits.jerk", j)?;
+        }
         if let Some(v) = &self.velocity {
             v.validate("limits.velocity", dof)?;
         }
@@ -382,6 +400,10 @@ impl Limits {
         if let Some(p) = &self.power {
             check_len("limits.power", p, dof)?;
             check_positive("limits.power", p)?;
+        }
+        if let Some(r) = &self.torque_rate {
+            check_len("limits.torque_rate", r, dof)?;
+            check_positive("limits.torque_rate", r)?;
         }
         for (field, v) in self.tool.named() {
             if let Some(v) = v {
@@ -458,6 +480,11 @@ pub struct Boundary {
     pub start_speed: f64,
     /// `ṡ` at `s = 1`.
     pub end_speed: f64,
+    /// `s̈` at `s = 0` with a third-order limit (formulation §8.2): `None` is 0 from rest and
+    /// free otherwise; a value needs `start_speed > 0`.
+    pub start_acceleration: Option<f64>,
+    /// `s̈` at `s = 1`, as `start_acceleration`.
+    pub end_acceleration: Option<f64>,
 }
 
 impl Boundary {
@@ -472,6 +499,31 @@ impl Boundary {
                     field,
                     format!("is a path speed ṡ and must be finite and ≥ 0, got {v}"),
                 ));
+            }
+        }
+        for (field, a, speed) in [
+            (
+                "boundary.start_acceleration",
+                self.start_acceleration,
+                self.start_speed,
+            ),
+            (
+                "boundary.end_acceleration",
+                self.end_acceleration,
+                self.end_speed,
+            ),
+        ] {
+            match a {
+                Some(a) if !a.is_finite() => {
+                    return Err(Error::invalid(field, format!("must be a finite s̈, got {a}")))
+                }
+                Some(a) if a != 0.0 && speed == 0.0 => {
+                    return Err(Error::invalid(
+                        field,
+                        format!("a motion at rest at this end moves off with s̈ = 0 under a jerk limit (an acceleration step is what a jerk limit forbids); give a non-zero boundary speed with it, or drop it (got {a})"),
+                    ))
+                }
+                _ => {}
             }
         }
         Ok(())
@@ -666,7 +718,25 @@ impl Problem {
         } else {
             self.validate_dynamic(dof)?;
         }
+        self.validate_boundary_accelerations()?;
         self.check_zero_bounds()
+    }
+
+    /// Boundary accelerations are a third-order setting: without a jerk or torque-rate limit
+    /// `s̈` is piecewise constant and the solver chooses it at the ends.
+    fn validate_boundary_accelerations(&self) -> Result<()> {
+        let b = &self.boundary;
+        let given = [
+            ("boundary.start_acceleration", b.start_acceleration),
+            ("boundary.end_acceleration", b.end_acceleration),
+        ];
+        match given.into_iter().find(|(_, a)| a.is_some()) {
+            Some((field, _)) if !self.limits.has_third_order() => Err(Error::invalid(
+                field,
+                "applies with a jerk or torque-rate limit (`limits.jerk`, `limits.torque_rate`), which make s̈ continuous; without one the solver picks s̈ at the ends",
+            )),
+            _ => Ok(()),
+        }
     }
 
     /// Refuses, before any solving, a zero velocity or acceleration bound that its joint moves

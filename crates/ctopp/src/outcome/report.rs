@@ -85,3 +85,45 @@ pub struct GuaranteeReport {
     #[serde(skip)]
     pub total_time: Duration,
 }
+
+/// What the third-order solve did (jerk and torque-rate limits, formulation §8): the
+/// sequential convex programming on each grid, and the limits on the samples.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ThirdOrderReport {
+    /// Programs solved and accepted over all rounds (the feasible start included).
+    pub iterations: usize,
+    /// Accepted iterates of each round (the first round's first is the feasible start).
+    pub iterations_per_round: Vec<usize>,
+    /// The program's objective at each accepted iterate of the last round (non-increasing).
+    pub objectives: Vec<f64>,
+    /// Relative change of the objective at the last iterate.
+    pub final_change: f64,
+    /// Whether the last round's change fell to the tolerance (1e-7).
+    pub converged: bool,
+    /// Why the last round stopped.
+    pub stop: String,
+    /// Duration of the second-order optimum on the first grid (no jerk or torque-rate limit):
+    /// what the third-order limits cost.
+    pub second_order_duration: f64,
+    /// Largest `|q⃛ᵢ|/Jᵢ` per joint over the samples and the checked points (empty without).
+    pub jerk_ratio: Vec<f64>,
+    /// Largest `|τ̇ᵢ|/Rᵢ` per joint (empty without).
+    pub torque_rate_ratio: Vec<f64>,
+    /// Largest use of the velocity, acceleration and jerk limits by the backward differences
+    /// of the sampled positions, as a position controller computes them.
+    pub differences: DifferenceUse,
+    /// Time of the whole third-order solve.
+    #[serde(skip)]
+    pub solve_time: Duration,
+}
+
+/// Per joint, the use (1 = on the limit) of each limit by the finite differences of positions.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct DifferenceUse {
+    /// `(q_j − q_{j−1})/h` against the velocity limit.
+    pub velocity: Vec<f64>,
+    /// The second difference against the acceleration limit.
+    pub acceleration: Vec<f64>,
+    /// The third difference against the jerk limit.
+    pub jerk: Vec<f64>,
+}

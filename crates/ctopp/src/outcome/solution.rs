@@ -10,7 +10,7 @@ use crate::discrete::samples::PathSamples;
 use crate::error::Result;
 use crate::model::problem::Problem;
 use crate::outcome::objective::{self, ObjectiveTerms};
-use crate::outcome::report::{GuaranteeReport, ScpReport};
+use crate::outcome::report::{GuaranteeReport, ScpReport, ThirdOrderReport};
 use crate::outcome::trajectory::{LimitRatios, Trajectory};
 use crate::solver::check;
 use crate::solver::interface::SolverReport;
@@ -25,6 +25,7 @@ pub struct Solution {
     terms: ObjectiveTerms,
     guarantee: Option<GuaranteeReport>,
     scp: Option<ScpReport>,
+    third_order: Option<ThirdOrderReport>,
 }
 
 impl Solution {
@@ -49,6 +50,7 @@ impl Solution {
             terms,
             guarantee: None,
             scp: None,
+            third_order: None,
         })
     }
 
@@ -67,6 +69,20 @@ impl Solution {
             scp: report,
             ..self
         }
+    }
+
+    /// The same solution with the third-order solve's report attached (jerk and torque-rate
+    /// limits).
+    pub fn with_third_order(self, report: ThirdOrderReport) -> Self {
+        Solution {
+            third_order: Some(report),
+            ..self
+        }
+    }
+
+    /// The third-order solve's report, when the problem has a jerk or torque-rate limit.
+    pub fn third_order(&self) -> Option<&ThirdOrderReport> {
+        self.third_order.as_ref()
     }
 
     /// The sequential convex programming run, for limits with `√b` terms (viscous friction,

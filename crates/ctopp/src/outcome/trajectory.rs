@@ -3,12 +3,12 @@
 
 use crate::discrete::constraints::{LimitSet, State};
 use crate::error::{Error, LimitKind, Result};
-use crate::model::path::JointPath;
+use crate::model::path::{JointPath, Side};
 use crate::model::robot::Robot;
 use crate::series::JointSeries;
 use crate::solver::profile::Profile;
 
-/// Samples `t, s, ṡ, s̈, q, q̇, q̈, τ` of a timed profile.
+/// Samples `t, s, ṡ, s̈, s⃛, q, q̇, q̈, q⃛, τ, τ̇` of a timed profile.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Trajectory {
     /// Number of joints.
@@ -21,15 +21,37 @@ pub struct Trajectory {
     pub sd: Vec<f64>,
     /// Path acceleration `s̈`.
     pub sdd: Vec<f64>,
+    /// Path jerk `s⃛` (0 inside the intervals of a piecewise-constant `s̈`).
+    pub sddd: Vec<f64>,
     /// Joint positions.
     pub q: JointSeries,
     /// Joint velocities.
     pub qd: JointSeries,
     /// Joint accelerations.
     pub qdd: JointSeries,
+    /// Joint jerks `q⃛ = q' s⃛ + 3 q'' ṡ s̈ + q''' ṡ³` (formulation §8.1); NaN for a path
+    /// without a third derivative.
+    pub qddd: JointSeries,
     /// Joint torques (forces) from the exact model; NaN for a robot without dynamics
     /// ([`Robot::has_dynamics`](crate::model::robot::Robot::has_dynamics)), which knows none.
     pub tau: JointSeries,
+    /// Torque rates `τ̇` from the exact model along the motion; NaN without dynamics or `q⃛`.
+    pub tau_rate: JointSeries,
+}
+
+/// The path's motion `(s, ṡ, s̈, s⃛)` at one time, and the side of `s` its interval is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathMotion {
+    /// Path parameter.
+    pub s: f64,
+    /// `ṡ`.
+    pub sd: f64,
+    /// `s̈`.
+    pub sdd: f64,
+    /// `s⃛`.
+    pub sddd: f64,
+    /// `Side::Before` at the end point of its interval, else `Side::After` (for `q'''` at knots).
+    pub side: Side,
 }
 
 /// The exact timing of a profile: `(s, ṡ, s̈)` at any time (formulation §2: within interval k,
@@ -77,12 +99,39 @@ impl<'a> Timing<'a> {
 
     /// `(s, ṡ, s̈)` at time `t` on interval k's motion (its `s̈` even at its end points).
     pub fn state_in(&self, k: usize, t: f64) -> (f64, f64, f64) {
+        let m = self.motion_in(k, t);
+        (m.s, m.sd, m.sdd)
+    }
+
+    /// The path's motion at time `t` (clamped to `[0, T]`).
+    pub fn motion(&self, t: f64) -> PathMotion {
+        self.motion_in(self.interval_at(t), t)
+    }
+
+    /// The path's motion at time `t` on interval k (its `s̈` even at its end points).
+    pub fn motion_in(&self, k: usize, t: f64) -> PathMotion {
         let p = self.profile;
         let elapsed = (t.min(self.duration()) - self.times[k]).max(0.0);
-        let (v0, a) = (p.b()[k].sqrt(), p.a()[k]);
-        let s = p.s()[k] + v0 * elapsed + 0.5 * a * elapsed * elapsed;
-        let sd = (v0 + a * elapsed).max(0.0);
-        (s.clamp(p.s()[k], p.s()[k + 1]), sd, a)
+        let ds = p.s()[k + 1] - p.s()[k];
+        let sigma = p.offset_after(k, elapsed);
+        let point = p.point_state(k, sigma);
+        let sd = if p.a_points().is_some() {
+            point.b.sqrt()
+        } else {
+            // exact in t for a constant s̈, without the round-off of √b near rest
+            (p.b()[k].sqrt() + p.a()[k] * elapsed).max(0.0)
+        };
+        PathMotion {
+            s: (p.s()[k] + sigma).clamp(p.s()[k], p.s()[k + 1]),
+            sd,
+            sdd: point.a,
+            sddd: sd * point.da,
+            side: if sigma >= ds {
+                Side::Before
+            } else {
+                Side::After
+            },
+        }
     }
 }
 
@@ -100,6 +149,32 @@ pub fn joint_state(
     for i in 0..n {
         qd[i] = dq[i] * sd;
         qdd[i] = dq[i] * sdd + ddq[i] * sd * sd;
+    }
+    Ok(())
+}
+
+/// Joint position, velocity, acceleration and jerk along `path` for the path's `motion`; the
+/// jerk is NaN where the path gives no third derivative.
+pub fn joint_motion(
+    path: &dyn JointPath,
+    motion: &PathMotion,
+    q: &mut [f64],
+    [qd, qdd, qddd]: [&mut [f64]; 3],
+) -> Result<()> {
+    let n = q.len();
+    let (mut dq, mut ddq, mut dddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    path.eval(motion.s, q, &mut dq, &mut ddq)?;
+    if path
+        .third_derivative(motion.s, motion.side, &mut dddq)
+        .is_err()
+    {
+        dddq.fill(f64::NAN);
+    }
+    let (sd, sdd, sddd) = (motion.sd, motion.sdd, motion.sddd);
+    for i in 0..n {
+        qd[i] = dq[i] * sd;
+        qdd[i] = dq[i] * sdd + ddq[i] * sd * sd;
+        qddd[i] = dq[i] * sddd + 3.0 * ddq[i] * sd * sdd + dddq[i] * sd * sd * sd;
     }
     Ok(())
 }
@@ -144,27 +219,44 @@ impl Trajectory {
             s: Vec::with_capacity(m),
             sd: Vec::with_capacity(m),
             sdd: Vec::with_capacity(m),
+            sddd: Vec::with_capacity(m),
             q: JointSeries::zeros(m, n),
             qd: JointSeries::zeros(m, n),
             qdd: JointSeries::zeros(m, n),
+            qddd: JointSeries::zeros(m, n),
             tau: JointSeries::zeros(m, n),
+            tau_rate: JointSeries::zeros(m, n),
         };
         for (j, &t) in sample_times.iter().enumerate() {
-            let state = timing.state(t);
-            joint_state(
-                path,
-                state,
-                out.q.at_mut(j),
-                out.qd.at_mut(j),
-                out.qdd.at_mut(j),
-            )?;
-            robot.inverse_dynamics(out.q.at(j), out.qd.at(j), out.qdd.at(j), out.tau.at_mut(j));
-            out.t.push(t);
-            out.s.push(state.0);
-            out.sd.push(state.1);
-            out.sdd.push(state.2);
+            out.push_motion(robot, path, j, t, &timing.motion(t))?;
         }
         Ok(out)
+    }
+
+    /// Fills sample `j` at time `t` from the path's `motion`, with the model's torque and rate.
+    fn push_motion(
+        &mut self,
+        robot: &dyn Robot,
+        path: &dyn JointPath,
+        j: usize,
+        t: f64,
+        motion: &PathMotion,
+    ) -> Result<()> {
+        let derivatives = [self.qd.at_mut(j), self.qdd.at_mut(j), self.qddd.at_mut(j)];
+        joint_motion(path, motion, self.q.at_mut(j), derivatives)?;
+        let (q, qd, qdd, qddd) = (self.q.at(j), self.qd.at(j), self.qdd.at(j), self.qddd.at(j));
+        robot.inverse_dynamics(q, qd, qdd, self.tau.at_mut(j));
+        if robot.has_dynamics() && qddd.iter().all(|x| x.is_finite()) {
+            robot.torque_rate(q, qd, qdd, qddd, self.tau_rate.at_mut(j));
+        } else {
+            self.tau_rate.at_mut(j).fill(f64::NAN);
+        }
+        self.t.push(t);
+        self.s.push(motion.s);
+        self.sd.push(motion.sd);
+        self.sdd.push(motion.sdd);
+        self.sddd.push(motion.sddd);
+        Ok(())
     }
 
     /// Number of samples.

@@ -125,7 +125,7 @@ pub fn solve_program(
 }
 
 /// Clarabel's status as the library's [`Termination`].
-fn termination(status: SolverStatus) -> Termination {
+pub(crate) fn termination(status: SolverStatus) -> Termination {
     match status {
         SolverStatus::PrimalInfeasible => Termination::PrimalInfeasible,
         SolverStatus::AlmostPrimalInfeasible => Termination::AlmostPrimalInfeasible,

@@ -10,9 +10,11 @@ pub mod fallback;
 pub mod interface;
 pub mod ipm;
 pub mod profile;
+pub mod quadrature;
 pub mod reach;
 pub mod settings;
 pub mod socp;
+pub mod third_order;
 
 pub use clarabel::Clarabel;
 pub use fallback::{Auto, Ipm, AUTO_MAX_GAP};

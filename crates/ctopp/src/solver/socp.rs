@@ -91,8 +91,16 @@ impl PathForm {
 }
 
 impl ConicProgram {
+    /// An empty program over `n_vars` variables (rows are pushed by the builder).
+    pub(crate) fn with_vars(n_vars: usize) -> Self {
+        ConicProgram {
+            n_vars,
+            ..ConicProgram::default()
+        }
+    }
+
     /// Appends one row meaning `s = constant + Σ coef·x` (so `A = −coef`, `b = constant`).
-    fn push(&mut self, terms: &[(usize, f64)], constant: f64) {
+    pub(crate) fn push(&mut self, terms: &[(usize, f64)], constant: f64) {
         let r = self.b.len();
         for &(j, v) in terms {
             if v != 0.0 {
@@ -104,7 +112,7 @@ impl ConicProgram {
         self.b.push(constant);
     }
 
-    fn push_cone(&mut self, cone: SupportedConeT<f64>, rows_before: usize) {
+    pub(crate) fn push_cone(&mut self, cone: SupportedConeT<f64>, rows_before: usize) {
         let dim = self.b.len() - rows_before;
         if dim > 0 {
             self.cones.push(match cone {

@@ -4,3 +4,4 @@
 pub mod guarantee;
 pub mod refine;
 pub mod scp;
+pub mod third_order;

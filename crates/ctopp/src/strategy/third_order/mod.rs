@@ -1,0 +1,255 @@
+//! Jerk and torque-rate limits (formulation §8): `s̈` continuous, the sequential convex
+//! programming of [`scp`] from a feasible start, and — in the default mode — halving the
+//! intervals where a sample or a quarter point exceeds a limit until every limit, the jerk and
+//! torque rate, and the controller's finite differences hold within the tolerance.
+
+pub mod checks;
+pub mod scp;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::discrete::constraints::LimitSet;
+use crate::discrete::problem::DiscreteProblem;
+use crate::discrete::third_order::{refuse_unsupported, CheckedPoints};
+use crate::error::{Attempt, Error, GuaranteeBudget, Result, SolverKind, TighteningOutcome};
+use crate::model::problem::{Grid, Objective, Problem};
+use crate::outcome::report::{GuaranteeReport, ThirdOrderReport, Worst};
+use crate::outcome::solution::Solution;
+use crate::outcome::trajectory::Trajectory;
+use crate::solver::profile::Profile;
+use crate::solver::settings::{SolverChoice, SolverSettings};
+use crate::strategy::guarantee::LimitGuarantee;
+use crate::strategy::scp::solve_discrete;
+use crate::strategy::third_order::checks::{check, Checked};
+use crate::strategy::third_order::scp::{iterate, Scp, Start};
+
+/// Solves a problem with a jerk or torque-rate limit (see the module doc); `guarantee`
+/// `None` gives the plain grid solution, whose limits hold at the checked points only.
+pub fn solve_third_order(
+    problem: &Problem,
+    settings: &SolverSettings,
+    guarantee: Option<&LimitGuarantee>,
+    rate_hz: f64,
+) -> Result<(Solution, Trajectory)> {
+    let started = Instant::now();
+    let limits = LimitSet::of_problem(problem);
+    refuse_unsupported(problem, &limits)?;
+    let second = second_order(problem)?;
+    let scale = second.b().iter().fold(f64::MIN_POSITIVE, |m, b| m.max(*b));
+    let mut s = problem.grid.points().to_vec();
+    let points = CheckedPoints::evaluate(problem, &limits, &s)?;
+    let caps: Vec<f64> = (points.points.iter())
+        .map(|p| second.point_state(p.interval, p.sigma).b)
+        .collect();
+    let mut scp = iterate(problem, &points, scale, Start::Caps(&caps), settings)?;
+    let mut run = Rounds {
+        per_round: vec![scp.objectives.len()],
+        durations: vec![scp.best.profile.duration()?],
+    };
+    loop {
+        let trajectory = Trajectory::sample(
+            problem.robot.as_ref(),
+            problem.path.as_ref(),
+            &scp.best.profile,
+            rate_hz,
+        )?;
+        let tolerance = guarantee.map_or(f64::INFINITY, |g| g.tolerance);
+        let checked = check(
+            problem,
+            &limits,
+            &scp.best.profile,
+            &trajectory,
+            rate_hz,
+            tolerance,
+        )?;
+        let Some(g) = guarantee.filter(|g| checked.max() > 1.0 + g.tolerance) else {
+            let summary = Summary {
+                second_order_duration: second.duration()?,
+                started,
+                initial_points: problem.grid.points().len(),
+            };
+            return finish(problem, &s, scp, &checked, &run, summary, guarantee)
+                .map(|solution| (solution, trajectory));
+        };
+        let ran_out = if run.per_round.len() >= g.max_rounds {
+            Some(GuaranteeBudget::Rounds {
+                max_rounds: g.max_rounds,
+                initial_points: problem.grid.points().len(),
+            })
+        } else if checked.exceeded.is_empty() || s.len() + checked.exceeded.len() > g.max_points {
+            Some(GuaranteeBudget::GridPoints {
+                points: s.len(),
+                max_points: g.max_points,
+            })
+        } else {
+            None
+        };
+        if let Some(ran_out) = ran_out {
+            return Err(Error::LimitsNotHeld {
+                worst: checked.worst,
+                tolerance: g.tolerance,
+                ran_out,
+                tightening: TighteningOutcome::NotTried,
+            });
+        }
+        s = halved(&s, &checked.exceeded);
+        let reference = resampled(&scp.best.profile, &s)?;
+        let points = CheckedPoints::evaluate(problem, &limits, &s)?;
+        scp = iterate(
+            problem,
+            &points,
+            scale,
+            Start::Reference(&reference),
+            settings,
+        )?;
+        run.per_round.push(scp.objectives.len());
+        run.durations.push(scp.best.profile.duration()?);
+    }
+}
+
+/// The iterates and durations of each grid.
+struct Rounds {
+    per_round: Vec<usize>,
+    durations: Vec<f64>,
+}
+
+/// What the report needs beyond the last round.
+struct Summary {
+    second_order_duration: f64,
+    started: Instant,
+    initial_points: usize,
+}
+
+/// The time-optimal second-order profile on the given grid (reachability, no third-order
+/// limit): the caps of the feasible start, the scale, and the cost of the jerk limits.
+fn second_order(problem: &Problem) -> Result<Profile> {
+    let mut plain = problem.clone();
+    plain.limits.jerk = None;
+    plain.limits.torque_rate = None;
+    plain.boundary.start_acceleration = None;
+    plain.boundary.end_acceleration = None;
+    plain.objective = Objective::default();
+    let discrete = Arc::new(DiscreteProblem::from_problem(&plain)?);
+    let settings = SolverSettings {
+        solver: SolverChoice::Reachability,
+        ..SolverSettings::default()
+    };
+    let solution = solve_discrete(discrete, settings.solver().as_ref(), None)?;
+    Ok(solution.profile().clone())
+}
+
+/// `s` with every interval of `split` halved.
+fn halved(s: &[f64], split: &[usize]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(s.len() + split.len());
+    let mut next = split.iter().peekable();
+    for k in 0..s.len() - 1 {
+        out.push(s[k]);
+        if next.peek() == Some(&&k) {
+            out.push(0.5 * (s[k] + s[k + 1]));
+            next.next();
+        }
+    }
+    out.push(s[s.len() - 1]);
+    out
+}
+
+/// `profile`'s `b` and `s̈` at the points `s` (a refinement of its grid).
+fn resampled(profile: &Profile, s: &[f64]) -> Result<Profile> {
+    let old = profile.s();
+    let (mut b, mut a) = (Vec::with_capacity(s.len()), Vec::with_capacity(s.len()));
+    for &x in s {
+        let k = old.partition_point(|&p| p <= x).clamp(1, old.len() - 1) - 1;
+        let state = profile.point_state(k, x - old[k]);
+        b.push(state.b);
+        a.push(state.a);
+    }
+    Profile::continuous(s.to_vec(), b, a)
+}
+
+fn finish(
+    problem: &Problem,
+    s: &[f64],
+    scp: Scp,
+    checked: &Checked,
+    run: &Rounds,
+    summary: Summary,
+    guarantee: Option<&LimitGuarantee>,
+) -> Result<Solution> {
+    let solved = Problem {
+        grid: Grid::from_points(s.to_vec())?,
+        ..problem.clone()
+    };
+    let discrete = Arc::new(DiscreteProblem::from_problem(&solved)?);
+    let mut report = scp.best.report.clone();
+    report.checked = true;
+    let third = ThirdOrderReport {
+        iterations: run.per_round.iter().sum(),
+        iterations_per_round: run.per_round.clone(),
+        objectives: scp.objectives.clone(),
+        final_change: scp.final_change,
+        converged: scp.converged,
+        stop: scp.stop.clone(),
+        second_order_duration: summary.second_order_duration,
+        jerk_ratio: checked.jerk.clone(),
+        torque_rate_ratio: checked.torque_rate.clone(),
+        differences: checked.differences.clone(),
+        solve_time: summary.started.elapsed(),
+    };
+    let solution =
+        Solution::of_profile(discrete, scp.best.profile, report)?.with_third_order(third);
+    let Some(g) = guarantee else {
+        return Ok(solution);
+    };
+    let rounds = run.per_round.len() - 1;
+    let last_change = match run.durations.as_slice() {
+        [.., before, last] => (before - last).abs() / last,
+        _ => 0.0,
+    };
+    let solves = (0..=rounds)
+        .map(|round| Attempt {
+            solver: SolverKind::Clarabel,
+            kept: round == rounds,
+            why: if round == rounds {
+                String::new()
+            } else {
+                "a limit was exceeded between the checked points: intervals halved".into()
+            },
+            round,
+        })
+        .collect();
+    let worst = checked.worst.as_ref().map(|w| Worst {
+        s: w.s,
+        limit: w.limit,
+        component: w.component,
+        name: w.name.clone(),
+        ratio: w.ratio,
+    });
+    Ok(solution.with_guarantee(GuaranteeReport {
+        tolerance: g.tolerance,
+        solves,
+        rounds,
+        initial_points: summary.initial_points,
+        grid_points: s.len(),
+        end_point_rows: 0,
+        tightened: false,
+        tightened_infeasible: false,
+        max_violation: checked.ratios.shifted(1.0),
+        worst,
+        last_change,
+        plain_time: std::time::Duration::ZERO,
+        total_time: summary.started.elapsed(),
+    }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn halving_keeps_every_point() {
+        let s = [0.0, 0.25, 0.5, 1.0];
+        assert_eq!(halved(&s, &[0, 2]), vec![0.0, 0.125, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(halved(&s, &[]), s.to_vec());
+    }
+}
