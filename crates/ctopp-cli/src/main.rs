@@ -395,6 +395,7 @@ fn print_summary(
     print_solve(w, what, s)?;
     print_ratios(w, s, tr, options)?;
     print_scp(w, s)?;
+    print_third_order(w, s)?;
     print_guarantee(w, s)?;
     print_simulations(w, s)?;
     writeln!(w, "  wrote         {}/ {}", out.display(), files.join(" "))?;
@@ -496,6 +497,51 @@ fn print_scp(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
             scp.final_change
         )?;
     }
+    Ok(())
+}
+
+/// The third-order solve: its iterates, what the limits cost, and their use on the samples
+/// and in the controller's finite differences.
+fn print_third_order(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
+    let Some(t) = &s.third_order else {
+        return Ok(());
+    };
+    let cost = (s.duration / t.second_order_duration - 1.0) * 100.0;
+    writeln!(
+        w,
+        "  third order   {} SCP iterates ({} per grid; {}, final change {:.1e}); {:+.1} % on the second-order optimum {:.6} s",
+        t.iterations,
+        t.iterations_per_round.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
+        t.stop,
+        t.final_change,
+        cost,
+        t.second_order_duration
+    )?;
+    let names = &s.joint_names;
+    let line = |label: &str, values: &[f64]| -> String {
+        let parts: Vec<String> = values
+            .iter()
+            .enumerate()
+            .map(|(i, r)| format!("{} {r:.4}", names.get(i).map_or("?", String::as_str)))
+            .collect();
+        format!("  {label:<13} {}", parts.join(", "))
+    };
+    if !t.jerk_ratio.is_empty() {
+        writeln!(w, "{}", line("max |q⃛|/limit", &t.jerk_ratio))?;
+    }
+    if !t.torque_rate_ratio.is_empty() {
+        writeln!(w, "{}", line("max |τ̇|/limit", &t.torque_rate_ratio))?;
+    }
+    let d = &t.differences;
+    let most = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(*x));
+    writeln!(
+        w,
+        "  differences   a {:.0} Hz controller's finite differences of q use at most {:.4} of the velocity, {:.4} of the acceleration, {:.4} of the jerk limits",
+        s.rate_hz,
+        most(&d.velocity),
+        most(&d.acceleration),
+        most(&d.jerk)
+    )?;
     Ok(())
 }
 

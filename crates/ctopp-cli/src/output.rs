@@ -61,6 +61,10 @@ pub struct Summary {
     /// torque–speed, power): iterations, duration per iteration, final relative change.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scp: Option<ctopp::outcome::report::ScpReport>,
+    /// The third-order solve (jerk and torque-rate limits): SCP iterates, the second-order
+    /// optimum, the jerk and torque-rate ratios and the finite differences' use of the limits.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub third_order: Option<ctopp::ThirdOrderReport>,
     /// Simulation checks (`ctopp verify`): open loop, then closed loop.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub simulation: Vec<SimulationSummary>,
@@ -246,13 +250,16 @@ impl Summary {
             max_velocity_ratio: of(LimitKind::Velocity),
             max_acceleration_ratio: of(LimitKind::Acceleration),
             max_torque_ratio_grid: grid_torque_ratios(problem, solution),
-            grid_check: ctopp::solver::check::check_solution(
-                solution.discrete(),
-                solution.profile(),
-                report,
-                ctopp::solver::check::ROW_TOLERANCE,
-            )
-            .ok(),
+            // the third-order program's rows sit at other points (its own checks report them)
+            grid_check: solution.third_order().is_none().then(|| {
+                ctopp::solver::check::check_solution(
+                    solution.discrete(),
+                    solution.profile(),
+                    report,
+                    ctopp::solver::check::ROW_TOLERANCE,
+                )
+                .ok()
+            }).flatten(),
             max_ratio: ratios,
             limits: LimitsUsed {
                 torque_min: l.torque_min.clone(),
@@ -266,6 +273,7 @@ impl Summary {
             },
             guarantee: None,
             scp: solution.scp().cloned(),
+            third_order: solution.third_order().cloned(),
             simulation: Vec::new(),
             warnings: Vec::new(),
         }
@@ -730,6 +738,9 @@ pub fn solver_reason(
     solution: &Solution,
 ) -> String {
     let ran = solution.report().solver;
+    if solution.third_order().is_some() {
+        return "jerk / torque-rate limits: Clarabel on the third-order program's convex iterates (formulation §8), whatever the choice".into();
+    }
     if choice != ctopp::SolverChoice::Auto {
         return format!("{ran}: chosen in the problem file");
     }

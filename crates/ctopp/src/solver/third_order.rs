@@ -26,6 +26,11 @@ use crate::solver::socp::ConicProgram;
 /// Floor on a reference `b₀` at a checked point, relative to `B` (keeps `λ₀ > 0`).
 const REFERENCE_FLOOR: f64 = 1e-12;
 
+/// A row whose reference value is below this fraction of its limit is written linearly,
+/// `|L| ≤ R/√(2b₀)` with `b ≤ 2b₀` (conservative, and the reference meets it below `1/√2`):
+/// far cheaper than a cone, and the cone's own `b ≤ 2b₀` bound is the same.
+const LINEAR_BELOW: f64 = 0.6;
+
 /// How the jerk and torque-rate rows are written.
 #[derive(Debug, Clone, Copy)]
 pub enum RateRows<'a> {
@@ -343,19 +348,37 @@ impl Builder<'_> {
                 self.arc_rows(p);
                 continue;
             }
-            for form in &p.rates {
-                let l = combine(
-                    &[(&e.da, form.u), (&e.a, form.v), (&e.b, form.w)],
-                    self.scale,
-                );
-                match rates {
-                    RateRows::Start(caps) => self.start_row(&e, &l, form, caps[index]),
-                    RateRows::About(reference) => {
-                        let b0 = reference.point_state(p.interval, p.sigma).b;
-                        self.cone_row(&e, &l, form, b0)
-                    }
+            self.rate_rows(p, &e, rates, index);
+        }
+    }
+
+    /// The jerk and torque-rate rows of an ordinary point: the start's linear rows, or about
+    /// the reference a cone for each row near its limit and a linear row with the trust
+    /// region `b ≤ 2b₀` for the others ([`LINEAR_BELOW`]).
+    fn rate_rows(&mut self, p: &CheckedPoint, e: &PointExpr, rates: RateRows<'_>, index: usize) {
+        let reference = match rates {
+            RateRows::Start(_) => None,
+            RateRows::About(r) => Some(r.point_state(p.interval, p.sigma)),
+        };
+        let mut trust_region = false;
+        for form in &p.rates {
+            let l = combine(&[(&e.da, form.u), (&e.a, form.v), (&e.b, form.w)], self.scale);
+            match (rates, reference) {
+                (RateRows::Start(caps), _) => self.start_row(e, &l, form, caps[index]),
+                (_, Some(r)) if form.value(r.da, r.a, r.b).abs() < LINEAR_BELOW * form.limit => {
+                    let b0 = r.b.max(REFERENCE_FLOOR * self.scale);
+                    let bound = form.limit / (2.0 * b0).sqrt();
+                    push_range(&mut self.rows.nonneg, &l, -bound - form.r, bound - form.r);
+                    trust_region = true;
                 }
+                (_, Some(r)) => self.cone_row(e, &l, form, r.b),
+                (_, None) => {}
             }
+        }
+        if let (true, Some(r)) = (trust_region, reference) {
+            let cap = 2.0 * r.b.max(REFERENCE_FLOOR * self.scale);
+            let expr: Expr = e.b.iter().map(|&(j, v)| (j, -v * self.scale / cap)).collect();
+            self.rows.nonneg.push((expr, 1.0));
         }
     }
 

@@ -33,6 +33,12 @@ pub fn solve_third_order(
     rate_hz: f64,
 ) -> Result<(Solution, Trajectory)> {
     let started = Instant::now();
+    if settings.solver == SolverChoice::Reachability {
+        return Err(Error::invalid(
+            "solver.name",
+            "reachability takes second-order limits only; jerk and torque-rate limits need a convex solver: use \"auto\" or \"clarabel\"",
+        ));
+    }
     let limits = LimitSet::of_problem(problem);
     refuse_unsupported(problem, &limits)?;
     let second = second_order(problem)?;
@@ -209,12 +215,8 @@ fn finish(
     let solves = (0..=rounds)
         .map(|round| Attempt {
             solver: SolverKind::Clarabel,
-            kept: round == rounds,
-            why: if round == rounds {
-                String::new()
-            } else {
-                "a limit was exceeded between the checked points: intervals halved".into()
-            },
+            kept: true,
+            why: String::new(),
             round,
         })
         .collect();
