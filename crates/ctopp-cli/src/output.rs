@@ -251,15 +251,19 @@ impl Summary {
             max_acceleration_ratio: of(LimitKind::Acceleration),
             max_torque_ratio_grid: grid_torque_ratios(problem, solution),
             // the third-order program's rows sit at other points (its own checks report them)
-            grid_check: solution.third_order().is_none().then(|| {
-                ctopp::solver::check::check_solution(
-                    solution.discrete(),
-                    solution.profile(),
-                    report,
-                    ctopp::solver::check::ROW_TOLERANCE,
-                )
-                .ok()
-            }).flatten(),
+            grid_check: solution
+                .third_order()
+                .is_none()
+                .then(|| {
+                    ctopp::solver::check::check_solution(
+                        solution.discrete(),
+                        solution.profile(),
+                        report,
+                        ctopp::solver::check::ROW_TOLERANCE,
+                    )
+                    .ok()
+                })
+                .flatten(),
             max_ratio: ratios,
             limits: LimitsUsed {
                 torque_min: l.torque_min.clone(),

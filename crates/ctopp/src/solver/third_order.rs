@@ -7,6 +7,7 @@
 //! Variables, scaled by `B` (the largest `b` of the second-order optimum): `b = B b̃`, `a = B ã`
 //! and `c = √B c̃ ≤ √b` at the grid points, and one cost `ν̃_k` per interval.
 
+use std::collections::HashSet;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
@@ -31,12 +32,29 @@ const REFERENCE_FLOOR: f64 = 1e-12;
 /// far cheaper than a cone, and the cone's own `b ≤ 2b₀` bound is the same.
 const LINEAR_BELOW: f64 = 0.6;
 
+/// About a reference, a second-order row or cap with more than this fraction of its range
+/// left, and a third-order row below this fraction of its limit, are left out (a working set):
+/// the answer is checked against every row and the broken ones are put back.
+const SCREEN: f64 = 0.8;
+/// Solves of one program at most while the working set grows; the last takes every row.
+const MAX_PASSES: usize = 12;
+/// A broken row is put back at this many checked points on either side too.
+const NEIGHBOURS: usize = 6;
+/// Relative slack of a row's check on an answer (the solver's accuracy).
+const CHECK_SLACK: f64 = 1e-7;
+/// A row of a checked point: its index among the point's second-order rows, [`CAP`], or
+/// [`RATE`] plus its index among the point's third-order forms.
+type RowId = (usize, usize);
+const CAP: usize = usize::MAX;
+const RATE: usize = 1 << 32;
+
 /// How the jerk and torque-rate rows are written.
 #[derive(Debug, Clone, Copy)]
 pub enum RateRows<'a> {
     /// The feasible start: `b ≤ B_p` and `|L| ≤ R/√B_p` at each checked point (`caps`, one
-    /// per point of [`CheckedPoints`]).
-    Start(&'a [f64]),
+    /// per point of [`CheckedPoints`]); the second-order rows are screened about the profile
+    /// given (the second-order optimum).
+    Start(&'a [f64], &'a Profile),
     /// The conservative cones about this reference profile.
     About(&'a Profile),
 }
@@ -137,6 +155,8 @@ struct Builder<'a> {
     scale: f64,
     energy: Option<(f64, Vec<f64>)>,
     rows: Rows,
+    /// Rows kept whatever the screening (`None`: every row).
+    working: Option<&'a HashSet<RowId>>,
 }
 
 /// Builds and solves one program of the iteration.
@@ -154,27 +174,86 @@ pub fn solve_iterate(
             problem.objective.scale(&problem.limits),
         )
     });
-    let mut builder = Builder {
-        points,
-        ends: Ends::of(problem),
-        layout: Layout { n },
-        scale,
-        energy,
-        rows: Rows::default(),
-    };
-    builder.relations();
-    builder.time_cones(problem);
-    builder.point_rows(rates);
-    let (program, cost) = builder.assemble();
-    solve(
-        &program,
-        &cost,
-        points,
-        builder.layout,
-        scale,
-        builder.ends,
-        settings,
-    )
+    let mut forced = HashSet::new();
+    for pass in 0..MAX_PASSES {
+        let screened = pass + 1 < MAX_PASSES;
+        let mut builder = Builder {
+            points,
+            ends: Ends::of(problem),
+            layout: Layout { n },
+            scale,
+            energy: energy.clone(),
+            rows: Rows::default(),
+            working: screened.then_some(&forced),
+        };
+        builder.relations();
+        builder.time_cones(problem);
+        builder.point_rows(rates);
+        let (program, cost) = builder.assemble();
+        let (layout, ends) = (builder.layout, builder.ends);
+        let iterate = solve(&program, &cost, points, layout, scale, ends, settings)?;
+        if !screened {
+            return Ok(iterate);
+        }
+        let broken = broken_rows(points, &iterate.profile);
+        let before = forced.len();
+        // breaks cluster: the same row at the neighbouring points goes in too
+        let last = points.points.len() - 1;
+        for (index, row) in broken {
+            let (lo, hi) = (
+                index.saturating_sub(NEIGHBOURS),
+                (index + NEIGHBOURS).min(last),
+            );
+            forced.extend((lo..=hi).map(|i| (i, row)));
+        }
+        if forced.len() == before {
+            return Ok(iterate);
+        }
+    }
+    unreachable!("the last pass takes every row")
+}
+
+/// The rows `profile` breaks at the checked points outside the end arcs (the true jerk and
+/// torque rate, not their convex rows).
+fn broken_rows(points: &CheckedPoints, profile: &Profile) -> Vec<RowId> {
+    let mut out = Vec::new();
+    for (index, p) in points.points.iter().enumerate() {
+        if profile.is_arc(p.interval) {
+            continue;
+        }
+        let st = profile.point_state(p.interval, p.sigma);
+        for (i, row) in p.rows.iter().enumerate() {
+            let v = row.alpha * st.a + row.beta * st.b;
+            let slack = CHECK_SLACK * range_norm(row.lo, row.hi);
+            if v > row.hi + slack || v < row.lo - slack {
+                out.push((index, i));
+            }
+        }
+        if st.b > p.cap * (1.0 + CHECK_SLACK) {
+            out.push((index, CAP));
+        }
+        for (j, form) in p.rates.iter().enumerate() {
+            if form.value(st.da, st.a, st.b).abs() > form.limit * (1.0 + CHECK_SLACK) {
+                out.push((index, RATE + j));
+            }
+        }
+    }
+    out
+}
+
+/// The largest finite `|bound|` of a row.
+fn range_norm(lo: f64, hi: f64) -> f64 {
+    [lo, hi]
+        .iter()
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, |m, v| m.max(v.abs()))
+}
+
+/// Whether a row's value `v` at the reference is within [`SCREEN`] of its range of a bound.
+fn near_bound(v: f64, lo: f64, hi: f64) -> bool {
+    let norm = range_norm(lo, hi);
+    (hi.is_finite() && v > hi - (1.0 - SCREEN) * norm)
+        || (lo.is_finite() && v < lo + (1.0 - SCREEN) * norm)
 }
 
 impl Builder<'_> {
@@ -335,11 +414,27 @@ impl Builder<'_> {
     fn point_rows(&mut self, rates: RateRows<'_>) {
         for (index, p) in self.points.points.iter().enumerate() {
             let e = self.point_expr(p);
-            for row in &p.rows {
+            let reference = match rates {
+                RateRows::About(r) | RateRows::Start(_, r) => {
+                    Some(r.point_state(p.interval, p.sigma))
+                }
+            };
+            let keep = |id: RowId, near: bool| match (self.working, reference) {
+                (Some(w), Some(_)) => near || w.contains(&id),
+                _ => true,
+            };
+            let arc = self.is_arc(p.interval);
+            for (i, row) in p.rows.iter().enumerate() {
+                let near = reference
+                    .is_none_or(|r| near_bound(row.alpha * r.a + row.beta * r.b, row.lo, row.hi));
+                if !(arc || keep((index, i), near)) {
+                    continue;
+                }
                 let expr = combine(&[(&e.a, row.alpha), (&e.b, row.beta)], self.scale);
                 push_range(&mut self.rows.nonneg, &expr, row.lo, row.hi);
             }
-            if p.cap.is_finite() {
+            let cap_near = reference.is_none_or(|r| r.b > SCREEN * p.cap);
+            if p.cap.is_finite() && (arc || keep((index, CAP), cap_near)) {
                 let norm = (p.cap / self.scale).max(1e-300);
                 let expr: Expr = e.b.iter().map(|&(j, v)| (j, -v / norm)).collect();
                 self.rows.nonneg.push((expr, p.cap / self.scale / norm));
@@ -357,14 +452,23 @@ impl Builder<'_> {
     /// region `b ≤ 2b₀` for the others ([`LINEAR_BELOW`]).
     fn rate_rows(&mut self, p: &CheckedPoint, e: &PointExpr, rates: RateRows<'_>, index: usize) {
         let reference = match rates {
-            RateRows::Start(_) => None,
+            RateRows::Start(..) => None,
             RateRows::About(r) => Some(r.point_state(p.interval, p.sigma)),
         };
         let mut trust_region = false;
-        for form in &p.rates {
-            let l = combine(&[(&e.da, form.u), (&e.a, form.v), (&e.b, form.w)], self.scale);
+        for (j, form) in p.rates.iter().enumerate() {
+            if let (Some(w), Some(r)) = (self.working, reference) {
+                let near = form.value(r.da, r.a, r.b).abs() >= SCREEN * form.limit;
+                if !near && !w.contains(&(index, RATE + j)) {
+                    continue;
+                }
+            }
+            let l = combine(
+                &[(&e.da, form.u), (&e.a, form.v), (&e.b, form.w)],
+                self.scale,
+            );
             match (rates, reference) {
-                (RateRows::Start(caps), _) => self.start_row(e, &l, form, caps[index]),
+                (RateRows::Start(caps, _), _) => self.start_row(e, &l, form, caps[index]),
                 (_, Some(r)) if form.value(r.da, r.a, r.b).abs() < LINEAR_BELOW * form.limit => {
                     let b0 = r.b.max(REFERENCE_FLOOR * self.scale);
                     let bound = form.limit / (2.0 * b0).sqrt();
@@ -377,7 +481,10 @@ impl Builder<'_> {
         }
         if let (true, Some(r)) = (trust_region, reference) {
             let cap = 2.0 * r.b.max(REFERENCE_FLOOR * self.scale);
-            let expr: Expr = e.b.iter().map(|&(j, v)| (j, -v * self.scale / cap)).collect();
+            let expr: Expr =
+                e.b.iter()
+                    .map(|&(j, v)| (j, -v * self.scale / cap))
+                    .collect();
             self.rows.nonneg.push((expr, 1.0));
         }
     }
@@ -534,9 +641,9 @@ fn solve(
     let clarabel_settings = DefaultSettingsBuilder::default()
         .verbose(settings.verbose)
         .max_iter(settings.max_iterations)
-        .tol_gap_abs(settings.tolerance * 1e-2)
-        .tol_gap_rel(settings.tolerance * 1e-2)
-        .tol_feas(settings.tolerance * 1e-2)
+        .tol_gap_abs(settings.tolerance * 1e-1)
+        .tol_gap_rel(settings.tolerance * 1e-1)
+        .tol_feas(settings.tolerance * 1e-1)
         .build()
         .map_err(|e| Error::Numerical {
             stage: Stage::ConicSetup,

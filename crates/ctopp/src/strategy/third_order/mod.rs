@@ -44,13 +44,9 @@ pub fn solve_third_order(
     let second = second_order(problem)?;
     let scale = second.b().iter().fold(f64::MIN_POSITIVE, |m, b| m.max(*b));
     let mut s = problem.grid.points().to_vec();
-    let points = CheckedPoints::evaluate(problem, &limits, &s)?;
-    let caps: Vec<f64> = (points.points.iter())
-        .map(|p| second.point_state(p.interval, p.sigma).b)
-        .collect();
-    let mut scp = iterate(problem, &points, scale, Start::Caps(&caps), settings)?;
+    let (mut scp, coarse_iterations) = first_grid(problem, &limits, &s, &second, scale, settings)?;
     let mut run = Rounds {
-        per_round: vec![scp.objectives.len()],
+        per_round: vec![scp.objectives.len() + coarse_iterations],
         durations: vec![scp.best.profile.duration()?],
     };
     loop {
@@ -112,6 +108,75 @@ pub fn solve_third_order(
         run.per_round.push(scp.objectives.len());
         run.durations.push(scp.best.profile.duration()?);
     }
+}
+
+/// Grids with more intervals than this are started from the solution on a coarser grid of
+/// about this many intervals (every m-th point): its iterates are cheap, and the fine grid then
+/// needs only a few.
+const COARSE_INTERVALS: usize = 100;
+
+/// The SCP on the given grid, from the feasible start — or, on a fine grid, from the solution
+/// on a coarse one (the feasible start again if that fails); with the coarse iterates' count.
+fn first_grid(
+    problem: &Problem,
+    limits: &LimitSet,
+    s: &[f64],
+    second: &Profile,
+    scale: f64,
+    settings: &SolverSettings,
+) -> Result<(Scp, usize)> {
+    let from_caps = |s: &[f64], second: &Profile| -> Result<Scp> {
+        let points = CheckedPoints::evaluate(problem, limits, s)?;
+        let caps: Vec<f64> = (points.points.iter())
+            .map(|p| second.point_state(p.interval, p.sigma).b)
+            .collect();
+        iterate(
+            problem,
+            &points,
+            scale,
+            Start::Caps(&caps, second),
+            settings,
+        )
+    };
+    let stride = (s.len() - 1) / COARSE_INTERVALS;
+    if stride < 2 {
+        return Ok((from_caps(s, second)?, 0));
+    }
+    let mut coarse: Vec<f64> = s.iter().step_by(stride).copied().collect();
+    if coarse.last() != s.last() {
+        coarse.pop();
+        coarse.push(s[s.len() - 1]);
+    }
+    let coarse_second = resampled_second(second, &coarse)?;
+    let warm = from_caps(&coarse, &coarse_second).and_then(|c| {
+        let reference = resampled(&c.best.profile, s)?;
+        let points = CheckedPoints::evaluate(problem, limits, s)?;
+        let fine = iterate(
+            problem,
+            &points,
+            scale,
+            Start::Reference(&reference),
+            settings,
+        )?;
+        Ok((fine, c.objectives.len()))
+    });
+    match warm {
+        Ok(found) => Ok(found),
+        Err(_) => Ok((from_caps(s, second)?, 0)),
+    }
+}
+
+/// The second-order profile's `b` at the points `s` (a subset of its grid), as a profile.
+fn resampled_second(second: &Profile, s: &[f64]) -> Result<Profile> {
+    let old = second.s();
+    let b = s
+        .iter()
+        .map(|&x| {
+            let k = old.partition_point(|&p| p <= x).clamp(1, old.len() - 1) - 1;
+            second.point_state(k, x - old[k]).b
+        })
+        .collect();
+    Profile::from_b(s.to_vec(), b)
 }
 
 /// The iterates and durations of each grid.

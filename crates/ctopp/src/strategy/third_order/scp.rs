@@ -34,8 +34,9 @@ pub struct Scp {
 
 /// Where the iteration starts.
 pub enum Start<'a> {
-    /// The linear program of §8.3 with these caps `B_p` (one per checked point).
-    Caps(&'a [f64]),
+    /// The linear program of §8.3 with these caps `B_p` (one per checked point), screened
+    /// about the second-order optimum given.
+    Caps(&'a [f64], &'a Profile),
     /// A reference profile (a coarser grid's solution): its cones are the first program.
     Reference(&'a Profile),
 }
@@ -49,9 +50,13 @@ pub fn iterate(
     settings: &SolverSettings,
 ) -> Result<Scp> {
     let first = match start {
-        Start::Caps(caps) => {
-            solve_iterate(problem, points, scale, RateRows::Start(caps), settings)?
-        }
+        Start::Caps(caps, second) => solve_iterate(
+            problem,
+            points,
+            scale,
+            RateRows::Start(caps, second),
+            settings,
+        )?,
         Start::Reference(r) => solve_iterate(problem, points, scale, RateRows::About(r), settings)?,
     };
     let mut out = Scp {
