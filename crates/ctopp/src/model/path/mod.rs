@@ -9,6 +9,7 @@ pub mod features;
 mod ik;
 mod pose;
 pub mod position_limits;
+pub mod quintic;
 mod spline;
 pub mod spline_fit;
 mod tool;
@@ -20,7 +21,7 @@ pub use ik::IkPath;
 pub use pose::{rotation_rpy, rpy_rotation, CartesianPath, PosePath, Slerp};
 pub use position_limits::{LimitPolicy, PositionViolation};
 pub use spline::JointSplinePath;
-pub use spline_fit::{chord_knots, SplineEnds};
+pub use spline_fit::{chord_knots, SplineEnds, SplineKind};
 pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
 
 use crate::error::{Error, Result};

@@ -1,16 +1,32 @@
 //! Joint-space paths through waypoints: a C² cubic spline per joint (natural, clamped or
-//! not-a-knot ends) or a C¹ cubic Hermite spline (given `q'` at each waypoint), on `s ∈ [0, 1]`
-//! with exact `q'` and `q''`. Knots default to the normalised cumulative chord length of the
+//! not-a-knot ends), a C⁴ quintic spline (natural or clamped ends, [`quintic`]) or a C¹ cubic
+//! Hermite spline (given `q'` at each waypoint), on `s ∈ [0, 1]`
+//! with exact `q'`, `q''` and `q'''`. Knots default to the normalised cumulative chord length of the
 //! waypoints; given knots may span any increasing range and are mapped onto `[0, 1]`.
 
 use crate::error::{check_finite, Error, Result};
 use crate::model::path::features::{FeatureKind, PathFeature};
 use crate::model::path::position_limits::{LimitPolicy, PositionViolation, POSITION_TOLERANCE};
-use crate::model::path::spline_fit::{self, chord_knots, Cubic, SplineEnds};
+use crate::model::path::quintic::{self, Quintic};
+use crate::model::path::spline_fit::{self, chord_knots, Cubic, SplineEnds, SplineKind};
 use crate::model::path::waypoints::{check_points, drop_repeats, normalize_knots, refuse_dwells};
 use crate::model::path::{JointPath, Side};
 use crate::model::robot::JointInfo;
 use crate::series::JointSeries;
+
+impl SplineKind {
+    /// Parses `"cubic"` or `"quintic"`.
+    pub fn parse(text: &str) -> Result<Self> {
+        match text {
+            "cubic" => Ok(SplineKind::Cubic),
+            "quintic" => Ok(SplineKind::Quintic),
+            other => Err(Error::invalid(
+                "path.spline",
+                format!("must be \"cubic\" or \"quintic\", got \"{other}\""),
+            )),
+        }
+    }
+}
 
 impl SplineEnds {
     /// Parses `"natural"`, `"clamped"` or `"not-a-knot"`.
@@ -27,15 +43,17 @@ impl SplineEnds {
     }
 }
 
-/// A cubic spline through joint-space points: one cubic per segment and joint.
+/// A cubic or quintic spline through joint-space points: one polynomial per segment and joint.
 #[derive(Debug, Clone)]
 pub struct JointSplinePath {
     dof: usize,
     knots: Vec<f64>,
     /// Point values at the knots.
     values: JointSeries,
-    /// `cubics[seg * dof + j]`: joint `j` on segment `seg`, in `t = s − knots[seg]`.
-    cubics: Vec<Cubic>,
+    /// `polys[seg * dof + j]`: joint `j` on segment `seg`, in `t = s − knots[seg]` (a cubic's
+    /// two highest coefficients are zero).
+    polys: Vec<Quintic>,
+    kind: SplineKind,
     /// Things the input cleaning did that the user should know (dropped repeated waypoints).
     notes: Vec<String>,
 }
@@ -48,7 +66,20 @@ impl JointSplinePath {
         knots: Option<&[f64]>,
         ends: SplineEnds,
     ) -> Result<Self> {
+        Self::through_kind(waypoints, knots, ends, SplineKind::Cubic)
+    }
+
+    /// The cubic (C²) or quintic (C⁴) spline through `waypoints`, as [`Self::through`].
+    pub fn through_kind(
+        waypoints: &[Vec<f64>],
+        knots: Option<&[f64]>,
+        ends: SplineEnds,
+        kind: SplineKind,
+    ) -> Result<Self> {
         let field = "path.waypoints";
+        if kind == SplineKind::Quintic {
+            quintic::check_ends(ends)?;
+        }
         let dof = check_points(field, waypoints)?;
         let (points, knots, notes) = match knots {
             Some(k) => {
@@ -62,9 +93,7 @@ impl JointSplinePath {
                 (points, knots, note.into_iter().collect())
             }
         };
-        let mut path = Self::fit(dof, knots, &points, |u, y, _| {
-            spline_fit::interpolating(u, y, ends)
-        });
+        let mut path = Self::interpolate(dof, knots, &points, ends, kind)?;
         path.notes = notes;
         Ok(path)
     }
@@ -103,13 +132,26 @@ impl JointSplinePath {
             check_finite(&format!("path.velocities[{k}] × the knots' range"), &scaled)?;
             slopes.push(&scaled);
         }
-        Ok(Self::fit(dof, unit, waypoints, |u, y, j| {
-            spline_fit::hermite(u, y, &slopes.joint(j))
-        }))
+        Self::fit(dof, unit, waypoints, SplineKind::Cubic, |u, y, j| {
+            Ok(pad(spline_fit::hermite(u, y, &slopes.joint(j))))
+        })
     }
 
     /// The spline through samples `(s_k, q_k)`; `s` strictly increasing, rescaled to `[0, 1]`.
     pub fn from_samples(s: &[f64], q: &[Vec<f64>], ends: SplineEnds) -> Result<Self> {
+        Self::from_samples_kind(s, q, ends, SplineKind::Cubic)
+    }
+
+    /// The cubic or quintic spline through samples `(s_k, q_k)`, as [`Self::from_samples`].
+    pub fn from_samples_kind(
+        s: &[f64],
+        q: &[Vec<f64>],
+        ends: SplineEnds,
+        kind: SplineKind,
+    ) -> Result<Self> {
+        if kind == SplineKind::Quintic {
+            quintic::check_ends(ends)?;
+        }
         let dof = check_points("path.samples", q)?;
         if s.len() != q.len() {
             return Err(Error::invalid(
@@ -126,13 +168,16 @@ impl JointSplinePath {
         }
         let (knots, _) = normalize_knots("path.samples.s", s, q.len())?;
         refuse_dwells("path.samples", q, s)?;
-        Ok(Self::fit(dof, knots, q, |u, y, _| {
-            spline_fit::interpolating(u, y, ends)
-        }))
+        Self::interpolate(dof, knots, q, ends, kind)
     }
 
     /// Parses CSV text of rows `s, q1, …, qn` (a header row and `#` comments allowed).
     pub fn from_csv_str(text: &str, ends: SplineEnds) -> Result<Self> {
+        Self::from_csv_str_kind(text, ends, SplineKind::Cubic)
+    }
+
+    /// The cubic or quintic spline through the rows of CSV text, as [`Self::from_csv_str`].
+    pub fn from_csv_str_kind(text: &str, ends: SplineEnds, kind: SplineKind) -> Result<Self> {
         let (mut s, mut q) = (Vec::new(), Vec::new());
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
@@ -189,7 +234,21 @@ impl JointSplinePath {
             s.push(row[0]);
             q.push(row[1..].to_vec());
         }
-        Self::from_samples(&s, &q, ends)
+        Self::from_samples_kind(&s, &q, ends, kind)
+    }
+
+    /// The interpolating spline of `kind` through `points` at `knots`.
+    fn interpolate(
+        dof: usize,
+        knots: Vec<f64>,
+        points: &[Vec<f64>],
+        ends: SplineEnds,
+        kind: SplineKind,
+    ) -> Result<Self> {
+        Self::fit(dof, knots, points, kind, |u, y, _| match kind {
+            SplineKind::Cubic => Ok(pad(spline_fit::interpolating(u, y, ends))),
+            SplineKind::Quintic => quintic::interpolating(u, y, ends),
+        })
     }
 
     /// Fits one joint at a time with `fit(knots, values, joint)`.
@@ -197,24 +256,31 @@ impl JointSplinePath {
         dof: usize,
         knots: Vec<f64>,
         points: &[Vec<f64>],
-        fit: impl Fn(&[f64], &[f64], usize) -> Vec<Cubic>,
-    ) -> Self {
+        kind: SplineKind,
+        fit: impl Fn(&[f64], &[f64], usize) -> Result<Vec<Quintic>>,
+    ) -> Result<Self> {
         let mut values = JointSeries::with_capacity(points.len(), dof);
         points.iter().for_each(|p| values.push(p));
         let segments = knots.len() - 1;
-        let mut cubics = vec![[0.0; 4]; segments * dof];
+        let mut polys = vec![[0.0; 6]; segments * dof];
         for j in 0..dof {
-            for (seg, c) in fit(&knots, &values.joint(j), j).into_iter().enumerate() {
-                cubics[seg * dof + j] = c;
+            for (seg, c) in fit(&knots, &values.joint(j), j)?.into_iter().enumerate() {
+                polys[seg * dof + j] = c;
             }
         }
-        JointSplinePath {
+        Ok(JointSplinePath {
             dof,
             knots,
             values,
-            cubics,
+            polys,
+            kind,
             notes: Vec::new(),
-        }
+        })
+    }
+
+    /// Cubic or quintic.
+    pub fn kind(&self) -> SplineKind {
+        self.kind
     }
 
     /// The knots `s_k` of the waypoints (on `[0, 1]`).
@@ -313,22 +379,35 @@ impl JointSplinePath {
         Ok((seg, s - self.knots[seg]))
     }
 
-    /// Joint `j`'s cubic on segment `seg` and the segment's width.
-    fn cubic(&self, seg: usize, j: usize) -> (&Cubic, f64) {
+    /// Joint `j`'s polynomial on segment `seg` and the segment's width.
+    fn poly(&self, seg: usize, j: usize) -> (&Quintic, f64) {
         (
-            &self.cubics[seg * self.dof + j],
+            &self.polys[seg * self.dof + j],
             self.knots[seg + 1] - self.knots[seg],
         )
     }
 
+    /// Where joint `j`'s `q'` changes sign strictly inside segment `seg` (local `t`, in order):
+    /// a cubic's closed form, a quintic's bisected quartic.
+    fn turning_points(&self, seg: usize, j: usize) -> Vec<f64> {
+        let (c, h) = self.poly(seg, j);
+        match self.kind {
+            SplineKind::Cubic => spline_fit::turning_points(&[c[0], c[1], c[2], c[3]], h),
+            SplineKind::Quintic => {
+                let derivative: Vec<f64> = (1..6).map(|i| c[i] * i as f64).collect();
+                quintic::sign_changes(&derivative, h)
+            }
+        }
+    }
+
     /// `(s_min, min, s_max, max)` of joint `j` on segment `seg`.
     fn segment_range(&self, seg: usize, j: usize) -> (f64, f64, f64, f64) {
-        let (c, h) = self.cubic(seg, j);
+        let (c, h) = self.poly(seg, j);
         let u0 = self.knots[seg];
         let mut best = (u0, c[0], u0, c[0]);
         let ends = [h];
-        for t in spline_fit::turning_points(c, h).iter().chain(&ends) {
-            let v = spline_fit::eval_cubic(c, *t).0;
+        for t in self.turning_points(seg, j).iter().chain(&ends) {
+            let v = quintic::eval(c, *t)[0];
             if v < best.1 {
                 (best.0, best.1) = (u0 + t, v);
             }
@@ -365,10 +444,10 @@ impl JointPath for JointSplinePath {
             }
             let mut turns = Vec::new();
             for j in 0..self.dof {
-                let (c, h) = self.cubic(seg, j);
+                let h = width(seg);
                 // a turn within 1e-9 of the segment from a knot is on the knot's grid point
                 let inside = |t: &f64| *t > 1e-9 * h && *t < (1.0 - 1e-9) * h;
-                let roots = spline_fit::turning_points(c, h).into_iter().filter(inside);
+                let roots = self.turning_points(seg, j).into_iter().filter(inside);
                 turns.extend(roots.map(|t| PathFeature {
                     s: self.knots[seg] + t,
                     kind: FeatureKind::TurningPoint { joint: j },
@@ -384,7 +463,7 @@ impl JointPath for JointSplinePath {
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
         let (seg, t) = self.locate(s, Side::After)?;
         for j in 0..self.dof {
-            (q[j], dq[j], ddq[j]) = spline_fit::eval_cubic(self.cubic(seg, j).0, t);
+            [q[j], dq[j], ddq[j], _] = quintic::eval(self.poly(seg, j).0, t);
         }
         Ok(())
     }
@@ -393,12 +472,21 @@ impl JointPath for JointSplinePath {
         "a joint spline"
     }
 
-    /// Exact: `6 c₃` of the segment on `side` of `s` (a cubic's `q'''` is constant per segment).
+    /// Exact, from the polynomial of the segment on `side` of `s` (a cubic's `q'''` is constant
+    /// per segment and jumps at knots; a quintic's is continuous).
     fn third_derivative(&self, s: f64, side: Side, dddq: &mut [f64]) -> Result<()> {
-        let (seg, _) = self.locate(s, side)?;
+        let (seg, t) = self.locate(s, side)?;
         for (j, out) in dddq.iter_mut().enumerate().take(self.dof) {
-            *out = 6.0 * self.cubic(seg, j).0[3];
+            *out = quintic::eval(self.poly(seg, j).0, t)[3];
         }
         Ok(())
     }
+}
+
+/// A cubic's coefficients as a quintic's (the two highest zero).
+fn pad(cubics: Vec<Cubic>) -> Vec<Quintic> {
+    cubics
+        .into_iter()
+        .map(|c| [c[0], c[1], c[2], c[3], 0.0, 0.0])
+        .collect()
 }

@@ -175,3 +175,14 @@ pub fn turning_points(c: &Cubic, h: f64) -> Vec<f64> {
     roots.sort_by(f64::total_cmp);
     roots
 }
+
+/// The interpolating spline's degree (`[path] spline`): the C² cubic, or the C⁴ quintic whose
+/// `q'''` is continuous, so the jerk does not jump at the knots.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SplineKind {
+    /// C² cubic pieces (`q'''` piecewise constant, jumping at knots).
+    #[default]
+    Cubic,
+    /// C⁴ quintic pieces ([`quintic`](crate::model::path::quintic)).
+    Quintic,
+}
