@@ -143,3 +143,173 @@ fn a_path_without_a_third_derivative_says_which_kind_and_what_to_use() {
     );
     assert!(matches!(e, ctopp::Error::InvalidInput { ref field, .. } if field == "path"));
 }
+
+/// Worst relative error over `s ∈ [0.01, 0.99]` of `q'''` against the central difference of
+/// `q''` (step `h`, Richardson-extrapolated to fourth order) of a smooth (IK) path.
+fn worst_smooth_error(path: &dyn JointPath) -> f64 {
+    let h = 2e-4;
+    let d = |s: f64, h: f64| differenced(path, s, Side::After, h, true);
+    let mut worst = 0.0_f64;
+    for k in 0..50 {
+        let s = 0.01 + 0.98 * k as f64 / 49.0;
+        let (coarse, fine) = (d(s, h), d(s, h / 2.0));
+        let fd: Vec<f64> = coarse
+            .iter()
+            .zip(&fine)
+            .map(|(c, f)| (4.0 * f - c) / 3.0)
+            .collect();
+        let scale = fd.iter().fold(1.0_f64, |m, x| m.max(x.abs()));
+        for side in [Side::Before, Side::After] {
+            let got = third(path, s, side);
+            let err = got
+                .iter()
+                .zip(&fd)
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+            worst = worst.max(err / scale);
+        }
+    }
+    worst
+}
+
+mod ik_paths {
+    use std::path::PathBuf;
+    use std::sync::Arc;
+
+    use ctopp::model::path::{
+        rpy_rotation, CartesianPath, ChainIkOptions, ChainIkPath, IkTask, PosePath, Slerp,
+    };
+    use ctopp::{EllipticArc, IkPath, JointPath, Line, Robot, Scara, UrdfOptions, UrdfRobot};
+
+    use super::worst_smooth_error;
+
+    fn load(name: &str, base: &str, tip: &str) -> UrdfRobot {
+        let options = UrdfOptions {
+            base_link: Some(base.into()),
+            tip_link: Some(tip.into()),
+            ..UrdfOptions::default()
+        };
+        let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+        UrdfRobot::from_file(repo.join(format!("examples/urdf/{name}.urdf")), &options).unwrap()
+    }
+
+    fn chain(
+        robot: &UrdfRobot,
+        pose: Arc<dyn PosePath>,
+        seed: &[f64],
+        task: Option<IkTask>,
+    ) -> ChainIkPath {
+        let mut options = ChainIkOptions::new(seed.to_vec());
+        options.task = task;
+        ChainIkPath::new(robot, pose, options).unwrap()
+    }
+
+    #[test]
+    fn the_scaras_tool_paths_give_the_exact_third_derivative() {
+        let robot: Arc<dyn Robot> = Arc::new(Scara::seed());
+        let ellipse =
+            EllipticArc::ellipse([0.0, 0.3, 0.2], [0.35, 0.0, 0.0], [0.0, 0.0, 0.1], 0.0).unwrap();
+        let arc = EllipticArc::circle_arc(
+            [0.0, 0.3, 0.2],
+            [0.1, 0.0, 0.0],
+            [0.0, 0.1, 0.0],
+            0.3,
+            2.5,
+            0.4,
+        )
+        .unwrap();
+        let line = Line::new([0.3, 0.2, 0.15], [-0.2, 0.4, 0.25], 0.0, 1.2).unwrap();
+        for (name, tool) in [
+            ("ellipse", Arc::new(ellipse) as Arc<dyn ctopp::ToolPath>),
+            ("arc", Arc::new(arc)),
+            ("line", Arc::new(line)),
+        ] {
+            let path = IkPath::new(robot.clone(), tool).unwrap();
+            assert_eq!(path.kind_name(), "a SCARA tool path (position + yaw)");
+            let e = worst_smooth_error(&path);
+            eprintln!("SCARA {name}: q''' within {e:.1e} of differences");
+            assert!(e < 1e-6, "{name}: {e:e}");
+        }
+    }
+
+    #[test]
+    fn urdf_pose_paths_give_the_third_derivative_square_and_redundant() {
+        let ur5 = load("ur5", "base_link", "tool0");
+        let seed = [0.0, -1.2, 1.4, -1.8, -1.57, 0.0];
+        let start = ur5.forward_kinematics(&seed);
+        let p = start.translation.vector;
+        let turning = CartesianPath::orientation_from_rpy(
+            [-3.1124, 0.0008, -std::f64::consts::FRAC_PI_2],
+            Some([-2.9, 0.2, -1.3]),
+        )
+        .unwrap();
+        let line: Arc<dyn PosePath> = Arc::new(CartesianPath::new(
+            Arc::new(Line::new(p.into(), [0.385, 0.459, 0.178], 0.0, 0.0).unwrap()),
+            Slerp::between(start.rotation, rpy_rotation([-2.9, 0.2, -1.3])),
+        ));
+        let circle: Arc<dyn PosePath> = Arc::new(CartesianPath::new(
+            Arc::new(
+                EllipticArc::ellipse(
+                    [p.x - 0.12, p.y, p.z],
+                    [0.12, 0.0, 0.0],
+                    [0.0, 0.096, 0.072],
+                    0.0,
+                )
+                .unwrap(),
+            ),
+            turning,
+        ));
+        let panda = load("panda", "panda_link0", "panda_hand_tcp");
+        let panda_seed = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+        let start = panda.forward_kinematics(&panda_seed);
+        let c = start.translation.vector;
+        let panda_circle: Arc<dyn PosePath> = Arc::new(CartesianPath::new(
+            Arc::new(
+                EllipticArc::ellipse([c.x, c.y, c.z - 0.1], [0.0, 0.0, 0.1], [0.0, 0.1, 0.0], 0.0)
+                    .unwrap(),
+            ),
+            Slerp::fixed(start.rotation),
+        ));
+        let scara = load("scara", "world", "tool0");
+        let scara_seed = [0.3, 1.2, 0.2, 0.05];
+        let s0 = scara.forward_kinematics(&scara_seed).translation.vector;
+        let scara_line: Arc<dyn PosePath> = Arc::new(CartesianPath::new(
+            Arc::new(
+                Line::new(
+                    s0.into(),
+                    [s0.x * 0.7 + 0.05, s0.y * 0.7, s0.z - 0.02],
+                    0.0,
+                    0.0,
+                )
+                .unwrap(),
+            ),
+            Slerp::yaw(0.4, 1.9),
+        ));
+        let cases = [
+            ("UR5 line, turning", chain(&ur5, line, &seed, None)),
+            ("UR5 ellipse, turning", chain(&ur5, circle, &seed, None)),
+            (
+                "Panda circle (redundant)",
+                chain(&panda, panda_circle, &panda_seed, None),
+            ),
+            (
+                "SCARA URDF position+yaw",
+                chain(
+                    &scara,
+                    scara_line.clone(),
+                    &scara_seed,
+                    Some(IkTask::PositionYaw),
+                ),
+            ),
+            (
+                "SCARA URDF position (redundant)",
+                chain(&scara, scara_line, &scara_seed, Some(IkTask::Position)),
+            ),
+        ];
+        for (name, path) in &cases {
+            assert_eq!(path.kind_name(), "a URDF Cartesian path");
+            let e = worst_smooth_error(path);
+            eprintln!("{name}: q''' within {e:.1e} of differences");
+            assert!(e < 1e-5, "{name}: {e:e}");
+        }
+    }
+}

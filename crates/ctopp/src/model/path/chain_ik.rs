@@ -15,8 +15,9 @@ use std::sync::Arc;
 use nalgebra::{DMatrix, DVector, Isometry3, Matrix6xX, UnitQuaternion, Vector3};
 
 use super::pose::{rotation_rpy, PosePath};
-use super::{JointPath, LimitPolicy};
+use super::{JointPath, LimitPolicy, Side};
 use crate::error::{check_finite, check_len, Error, IkFailure, Result};
+use crate::model::robot::rates::{central_derivative, curve_scale, taylor};
 use crate::model::robot::rnea::Chain;
 use crate::model::robot::PoseSample;
 use crate::model::robot::{JointInfo, Robot, UrdfRobot};
@@ -601,6 +602,36 @@ impl JointPath for ChainIkPath {
 
     fn pose_path(&self) -> Option<&dyn PosePath> {
         Some(self.pose.as_ref())
+    }
+
+    /// `q'''`: the s-derivative of the exact `q'' = H(s, q)` of the IK relation (square arms) or
+    /// of the minimum joint-speed ODE (redundant arms) — a function of `s` and `q` alone —
+    /// along `σ ↦ (s + σ, q + σq' + σ²q''/2)`, whose derivative at 0 is the path's (formulation
+    /// §8.1), by an eighth-order central difference. The pose paths are smooth: both sides agree.
+    fn third_derivative(&self, s: f64, _side: Side, dddq: &mut [f64]) -> Result<()> {
+        let s = s.clamp(0.0, 1.0);
+        let target = self.pose.sample(s);
+        let q = self.position_at(s, &target)?;
+        let (dq, ddq) = self.derivatives(&q, &target, s)?;
+        let zero = vec![0.0; q.len()];
+        let curve = [q.as_slice(), dq.as_slice(), ddq.as_slice(), &zero];
+        let (mut p, mut dp, mut ddp) = (zero.clone(), zero.clone(), zero.clone());
+        let mut failure = None;
+        let second = |sigma: f64, out: &mut [f64]| {
+            taylor(sigma, curve, &mut p, &mut dp, &mut ddp);
+            let t = s + sigma;
+            match self.derivatives(&DVector::from_column_slice(&p), &self.pose.sample(t), t) {
+                Ok((_, h)) => out.copy_from_slice(h.as_slice()),
+                Err(e) => {
+                    out.fill(f64::NAN);
+                    failure.get_or_insert(e);
+                }
+            }
+        };
+        // the pose path moves on the scale of s itself, the joints on that of q', q''
+        let scale = curve_scale(curve[1], curve[2], &zero).max(1.0);
+        central_derivative(scale, second, dddq);
+        failure.map_or(Ok(()), Err)
     }
 }
 

@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use nalgebra::Vector4;
 
-use super::{JointPath, ToolPath};
+use super::{no_third_derivative, JointPath, Side, ToolPath};
 use crate::error::{Error, Result};
 use crate::model::robot::{Robot, ToolKinematics};
 
@@ -44,6 +44,27 @@ impl IkPath {
         })
     }
 
+    /// `(q, q', q'')` at `s` on the reference branch, refusing unreachable and singular points.
+    fn point(&self, s: f64) -> Result<(Vector4<f64>, Vector4<f64>, Vector4<f64>)> {
+        let kin = kinematics(self.robot.as_ref())?;
+        let x = self.tool.sample(s);
+        let mut q = ik(kin, &x.pose, s)?;
+        unwrap_towards(&mut q, &self.reference_at(s), kin.periodic_joints());
+        check_singular(kin, &q, s, &x.pose)?;
+        let (dq, ddq) = kin
+            .joint_derivatives(&q, &x.d, &x.dd)
+            .ok_or_else(|| self.singular(s))?;
+        Ok((q, dq, ddq))
+    }
+
+    fn singular(&self, s: f64) -> Error {
+        Error::Singular {
+            s,
+            point: self.tool.sample(s).pose.into(),
+            why: "the Jacobian cannot be inverted".into(),
+        }
+    }
+
     fn reference_at(&self, s: f64) -> Vector4<f64> {
         let x = s.clamp(0.0, 1.0) * BRANCH_REFERENCE_POINTS as f64;
         let i = (x.floor() as usize).min(BRANCH_REFERENCE_POINTS - 1);
@@ -62,21 +83,25 @@ impl JointPath for IkPath {
     }
 
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
-        let kin = kinematics(self.robot.as_ref())?;
-        let x = self.tool.sample(s);
-        let mut qv = ik(kin, &x.pose, s)?;
-        unwrap_towards(&mut qv, &self.reference_at(s), kin.periodic_joints());
-        check_singular(kin, &qv, s, &x.pose)?;
-        let (dqv, ddqv) =
-            kin.joint_derivatives(&qv, &x.d, &x.dd)
-                .ok_or_else(|| Error::Singular {
-                    s,
-                    point: x.pose.into(),
-                    why: "the Jacobian cannot be inverted".into(),
-                })?;
+        let (qv, dqv, ddqv) = self.point(s)?;
         q.copy_from_slice(qv.as_slice());
         dq.copy_from_slice(dqv.as_slice());
         ddq.copy_from_slice(ddqv.as_slice());
+        Ok(())
+    }
+
+    /// Exact: `q''' = J⁻¹ (x''' − 2 J̇ q'' − J̈ q')` with the tool path's `x'''` (formulation
+    /// §8.1); the tool paths are smooth, so both sides agree.
+    fn third_derivative(&self, s: f64, _side: Side, dddq: &mut [f64]) -> Result<()> {
+        let kin = kinematics(self.robot.as_ref())?;
+        let (q, dq, ddq) = self.point(s)?;
+        let ddd = self.tool.third_derivative(s).ok_or_else(|| {
+            no_third_derivative("this tool path", "a line, circle arc or ellipse")
+        })?;
+        let out = kin
+            .joint_third_derivative(&q, &dq, &ddq, &ddd)
+            .ok_or_else(|| self.singular(s))?;
+        dddq.copy_from_slice(out.as_slice());
         Ok(())
     }
 

@@ -21,6 +21,13 @@ pub struct ToolSample {
 pub trait ToolPath: Send + Sync {
     /// Pose and derivatives at `s`.
     fn sample(&self, s: f64) -> ToolSample;
+
+    /// `d³ pose / ds³` at `s`, for jerk and torque-rate limits; `None` (the default) for a
+    /// tool path that does not give it.
+    fn third_derivative(&self, s: f64) -> Option<Vector4<f64>> {
+        let _ = s;
+        None
+    }
 }
 
 /// `p(θ) = center + u cos θ + v sin θ`, `θ = θ₀ + (θ₁ − θ₀) s`, at constant yaw: a full ellipse
@@ -121,6 +128,14 @@ impl ToolPath for EllipticArc {
             dd: Vector4::new(ddp.x, ddp.y, ddp.z, 0.0),
         }
     }
+
+    /// `p''' = (u sin θ − v cos θ) (θ₁ − θ₀)³` at constant yaw.
+    fn third_derivative(&self, s: f64) -> Option<Vector4<f64>> {
+        let span = self.end_angle - self.start_angle;
+        let (sin, cos) = (self.start_angle + span * s).sin_cos();
+        let p = (self.u * sin - self.v * cos) * span.powi(3);
+        Some(Vector4::new(p.x, p.y, p.z, 0.0))
+    }
 }
 
 /// A straight segment between two poses, position and yaw linear in `s`.
@@ -156,5 +171,9 @@ impl ToolPath for Line {
             d,
             dd: Vector4::zeros(),
         }
+    }
+
+    fn third_derivative(&self, _s: f64) -> Option<Vector4<f64>> {
+        Some(Vector4::zeros())
     }
 }

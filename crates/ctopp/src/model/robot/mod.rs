@@ -323,6 +323,45 @@ pub trait ToolKinematics: Send + Sync {
         let ddq = lu.solve(&(dd - self.jacobian_dot_qdot(q, &dq)))?;
         Some((dq, ddq))
     }
+
+    /// `x''' − J q'''` along a joint curve through `q` with `q'`, `q''`: the terms
+    /// `2 J̇ q'' + J̈ q'` of the tool path's third derivative that do not involve `q'''`
+    /// (formulation §8.1: one more s-derivative of `x'' = J q'' + J̇ q'`). The default is the
+    /// third derivative at 0 of the forward kinematics along `p(σ) = q + σq' + σ²q''/2` (whose
+    /// `q'''` is 0), an eighth-order central difference of its exact second derivative
+    /// `J(p) p'' + J̇(p, p') p'`; models may override it with a closed form.
+    fn jacobian_third_terms(
+        &self,
+        q: &Vector4<f64>,
+        dq: &Vector4<f64>,
+        ddq: &Vector4<f64>,
+    ) -> Vector4<f64> {
+        let zero = [0.0; 4];
+        let (mut p, mut dp, mut ddp) = ([0.0; 4], [0.0; 4], [0.0; 4]);
+        let curve = [q.as_slice(), dq.as_slice(), ddq.as_slice(), &zero];
+        let second = |sigma: f64, out: &mut [f64]| {
+            taylor(sigma, curve, &mut p, &mut dp, &mut ddp);
+            let (p, dp, ddp) = (Vector4::from(p), Vector4::from(dp), Vector4::from(ddp));
+            let x2 = self.jacobian(&p) * ddp + self.jacobian_dot_qdot(&p, &dp);
+            out.copy_from_slice(x2.as_slice());
+        };
+        let mut out = [0.0; 4];
+        central_derivative(curve_scale(curve[1], curve[2], &zero), second, &mut out);
+        Vector4::from(out)
+    }
+
+    /// `q''' = J⁻¹ (x''' − (2 J̇ q'' + J̈ q'))` along a tool path through `q` with `q'`, `q''`
+    /// and tool-pose third derivative `x'''`; `None` where `J` cannot be inverted.
+    fn joint_third_derivative(
+        &self,
+        q: &Vector4<f64>,
+        dq: &Vector4<f64>,
+        ddq: &Vector4<f64>,
+        ddd: &Vector4<f64>,
+    ) -> Option<Vector4<f64>> {
+        let rest = ddd - self.jacobian_third_terms(q, dq, ddq);
+        self.jacobian(q).lu().solve(&rest)
+    }
 }
 
 /// The viscous path coefficient `d = D q'` of `τ = m s̈ + c ṡ² + g + d ṡ`, written into `d`;

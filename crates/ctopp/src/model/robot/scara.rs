@@ -385,6 +385,30 @@ impl ToolKinematics for Scara {
         let ddq = solve(dd[0] - jx, dd[1] - jy, dd[2], dd[3]);
         Some((dq, ddq))
     }
+
+    /// Closed form: `x = −L₁ sin θ₁ − L₂ sin θ₁₂`, `y = L₁ cos θ₁ + L₂ cos θ₁₂` differentiated
+    /// three times (`ω = θ'`, `α = θ''`); `z` and the yaw are linear in `q`, so they add nothing.
+    fn jacobian_third_terms(
+        &self,
+        q: &Vector4<f64>,
+        dq: &Vector4<f64>,
+        ddq: &Vector4<f64>,
+    ) -> Vector4<f64> {
+        let [l1, l2] = self.p.lengths;
+        let (s1, c1) = q[0].sin_cos();
+        let (s12, c12) = (q[0] + q[1]).sin_cos();
+        let (w1, w12) = (dq[0], dq[0] + dq[1]);
+        let (a1, a12) = (ddq[0], ddq[0] + ddq[1]);
+        let cube = |l: f64, s: f64, c: f64, w: f64, a: f64| {
+            (
+                l * (c * w * w * w + 3.0 * s * w * a),
+                l * (s * w * w * w - 3.0 * c * w * a),
+            )
+        };
+        let (x1, y1) = cube(l1, s1, c1, w1, a1);
+        let (x2, y2) = cube(l2, s12, c12, w12, a12);
+        Vector4::new(x1 + x2, y1 + y2, 0.0, 0.0)
+    }
 }
 
 #[cfg(test)]
@@ -482,6 +506,27 @@ mod tests {
             for k in 0..3 {
                 assert!(close(&a[k], &b[k], 1e-12), "{k}: {:?} vs {:?}", a[k], b[k]);
             }
+        }
+    }
+
+    /// The closed-form `2 J̇ q'' + J̈ q'` against the trait's default (differences of the exact
+    /// `J p'' + J̇ p'` along the Taylor curve): agreement to 1e-9 of the scale.
+    #[test]
+    fn closed_form_third_terms_equal_the_differenced_default() {
+        let (scara, generic) = (Scara::seed(), Generic(Scara::seed()));
+        let mut rng = StdRng::seed_from_u64(12);
+        for _ in 0..200 {
+            let (q, dq, ddq) = (
+                Vector4::from_vec(uniform(&mut rng, 4, 3.0)),
+                Vector4::from_vec(uniform(&mut rng, 4, 3.0)),
+                Vector4::from_vec(uniform(&mut rng, 4, 20.0)),
+            );
+            let (a, b) = (
+                scara.jacobian_third_terms(&q, &dq, &ddq),
+                generic.jacobian_third_terms(&q, &dq, &ddq),
+            );
+            let scale = b.amax().max(1.0);
+            assert!((a - b).amax() <= 1e-9 * scale, "{a} vs {b}");
         }
     }
 
