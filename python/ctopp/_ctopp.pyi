@@ -92,7 +92,8 @@ class Robot:
 
 @final
 class JointSpline:
-    """A C² cubic (or C¹ Hermite) spline in joint space through (k, dof) waypoints, s ∈ [0, 1]."""
+    """A C² cubic, C⁴ quintic (spline="quintic") or C¹ Hermite spline in joint space through
+    (k, dof) waypoints, s ∈ [0, 1]; a quintic takes ends "natural" or "clamped" only."""
     def __new__(
         cls,
         waypoints: _ArrayLike,
@@ -100,6 +101,8 @@ class JointSpline:
         ends: Literal["natural", "clamped", "not-a-knot"] | None = None,
         velocities: _ArrayLike | None = None,
         position_limits: Literal["error", "warn"] | None = None,
+        *,
+        spline: Literal["cubic", "quintic"] | None = None,
     ) -> JointSpline: ...
     @staticmethod
     def from_csv(
@@ -107,6 +110,7 @@ class JointSpline:
         *,
         ends: Literal["natural", "clamped", "not-a-knot"] | None = None,
         position_limits: Literal["error", "warn"] | None = None,
+        spline: Literal["cubic", "quintic"] | None = None,
     ) -> JointSpline: ...
     @property
     def dof(self) -> int: ...

@@ -15,12 +15,14 @@ use crate::convert::{array1, fixed, optional_vector, rows};
 use crate::errors::{anyhow_to_py, invalid, to_py};
 
 /// A joint-space path (the problem file's `kind = "waypoints"`): a C² cubic spline through
-/// `waypoints` (a (k, dof) array), or a C¹ cubic Hermite spline with `velocities`, with exact
-/// first and second derivatives in s.
+/// `waypoints` (a (k, dof) array), a C⁴ quintic with `spline="quintic"` (its jerk does not jump
+/// at the knots), or a C¹ cubic Hermite spline with `velocities`, with exact first, second and
+/// third derivatives in s.
 ///
 /// `knots` (k strictly increasing values, any range, mapped onto [0, 1]) default to the
 /// normalised cumulative chord length (repeated waypoints are then dropped, with a warning);
-/// `ends` is "natural" (the default), "clamped" or "not-a-knot"; `velocities` (k rows of
+/// `ends` is "natural" (the default), "clamped" or "not-a-knot" (cubic only; a quintic's natural
+/// ends are q''' = q'''' = 0, its clamped ones q' = q'' = 0); `velocities` (k rows of
 /// dq/dknot) need `knots` and take no `ends`; `position_limits` is "error" (the default) or
 /// "warn" for waypoints outside the robot's position limits.
 #[pyclass(module = "ctopp", name = "JointSpline", frozen)]
@@ -32,7 +34,7 @@ pub struct PyJointSpline {
 #[pymethods]
 impl PyJointSpline {
     #[new]
-    #[pyo3(signature = (waypoints, knots=None, ends=None, velocities=None, position_limits=None))]
+    #[pyo3(signature = (waypoints, knots=None, ends=None, velocities=None, position_limits=None, *, spline=None))]
     fn new(
         py: Python<'_>,
         waypoints: Bound<'_, PyAny>,
@@ -40,6 +42,7 @@ impl PyJointSpline {
         ends: Option<String>,
         velocities: Option<Bound<'_, PyAny>>,
         position_limits: Option<String>,
+        spline: Option<String>,
     ) -> PyResult<Self> {
         let velocities = match velocities.filter(|v| !v.is_none()) {
             Some(v) => Some(rows(&v, "path.velocities")?),
@@ -53,6 +56,7 @@ impl PyJointSpline {
                 knots: optional_vector(knots.as_ref(), "path.knots")?,
                 velocities,
                 ends,
+                spline,
                 position_limits,
                 ..PathSection::default()
             },
@@ -62,12 +66,13 @@ impl PyJointSpline {
     /// The spline through the samples of a path CSV (the problem file's `file`): a header,
     /// then rows `s, q1, …, qn` with s strictly increasing.
     #[staticmethod]
-    #[pyo3(signature = (file, *, ends=None, position_limits=None))]
+    #[pyo3(signature = (file, *, ends=None, position_limits=None, spline=None))]
     fn from_csv(
         py: Python<'_>,
         file: PathBuf,
         ends: Option<String>,
         position_limits: Option<String>,
+        spline: Option<String>,
     ) -> PyResult<Self> {
         let name = file
             .to_str()
@@ -78,6 +83,7 @@ impl PyJointSpline {
                 kind: "waypoints".into(),
                 file: Some(name.to_string()),
                 ends,
+                spline,
                 position_limits,
                 ..PathSection::default()
             },
@@ -122,7 +128,8 @@ impl PyJointSpline {
             "Hermite".to_string()
         } else {
             format!(
-                "ends={:?}",
+                "{}, ends={:?}",
+                self.section.spline.as_deref().unwrap_or("cubic"),
                 self.section.ends.as_deref().unwrap_or("natural")
             )
         };
@@ -201,6 +208,7 @@ fn section_state<'py>(py: Python<'py>, p: &PathSection) -> PyResult<Bound<'py, P
     }
     let words = [
         ("ends", &p.ends),
+        ("spline", &p.spline),
         ("position_limits", &p.position_limits),
         ("task", &p.task),
         ("file", &p.file),

@@ -2,6 +2,7 @@
 
 #[allow(unused_imports)]
 use super::*;
+use ctopp::model::path::SplineKind;
 
 /// A joint-space spline through `waypoints`, or through the samples of a CSV `file`, checked
 /// against the robot ([`check_spline`]).
@@ -17,7 +18,8 @@ pub(crate) fn build_spline(
 }
 
 /// The spline of a `kind = "waypoints"` section, before any robot is known: `waypoints` (with
-/// `knots`, `ends` or Hermite `velocities`) or a CSV `file` relative to `base`.
+/// `knots`, `ends`, `spline` or Hermite `velocities`) or a CSV `file` relative to `base`.
+/// `spline = "quintic"` gives the C⁴ quintic through the same points (natural or clamped ends).
 pub fn spline_from_section(p: &PathSection, base: &Path) -> Result<JointSplinePath> {
     refuse_keys_of_other_kinds(
         p,
@@ -26,14 +28,16 @@ pub fn spline_from_section(p: &PathSection, base: &Path) -> Result<JointSplinePa
             "knots",
             "velocities",
             "ends",
+            "spline",
             "file",
             "position_limits",
         ],
     )?;
     let ends = SplineEnds::parse(p.ends.as_deref().unwrap_or("natural"))?;
+    let kind = SplineKind::parse(p.spline.as_deref().unwrap_or("cubic"))?;
     position_policy(p)?;
     let spline = match (&p.waypoints, &p.file, &p.velocities) {
-        (Some(w), None, None) => JointSplinePath::through(w, p.knots.as_deref(), ends)?,
+        (Some(w), None, None) => JointSplinePath::through_kind(w, p.knots.as_deref(), ends, kind)?,
         (Some(w), None, Some(v)) => hermite_spline(p, w, v)?,
         (None, Some(_), Some(_)) => bail!(ctopp::Error::invalid(
             "path.velocities",
@@ -49,7 +53,7 @@ pub fn spline_from_section(p: &PathSection, base: &Path) -> Result<JointSplinePa
             let path = base.join(file);
             let text = ctopp::input::read_text(&path, MAX_PATH_CSV_BYTES)
                 .map_err(|e| anyhow!("cannot read the path file {}: {e}", path.display()))?;
-            JointSplinePath::from_csv_str(&text, ends)
+            JointSplinePath::from_csv_str_kind(&text, ends, kind)
                 .with_context(|| format!("in path file {}", path.display()))?
         }
         _ => bail!(ctopp::Error::invalid(
@@ -96,6 +100,12 @@ pub(crate) fn hermite_spline(
     w: &[Vec<f64>],
     v: &[Vec<f64>],
 ) -> Result<JointSplinePath> {
+    if p.spline.as_deref().is_some_and(|s| s != "cubic") {
+        bail!(ctopp::Error::invalid(
+            "path.spline",
+            "does not apply to a Hermite path (`velocities` given), which is a cubic: drop `velocities` for a quintic through the waypoints"
+        ));
+    }
     if p.ends.is_some() {
         bail!(ctopp::Error::invalid(
             "path.ends",
@@ -289,6 +299,7 @@ pub(crate) fn refuse_keys_of_other_kinds(p: &PathSection, allowed: &[&str]) -> R
         ("knots", p.knots.is_some()),
         ("velocities", p.velocities.is_some()),
         ("ends", p.ends.is_some()),
+        ("spline", p.spline.is_some()),
         ("file", p.file.is_some()),
         ("position_limits", p.position_limits.is_some()),
         ("rpy", p.rpy.is_some()),

@@ -118,6 +118,9 @@ pub struct PathSection {
     /// `q'` at each waypoint (`dq/dknot`): a cubic Hermite path; needs `knots`.
     pub velocities: Option<Vec<Vec<f64>>>,
     pub ends: Option<String>,
+    /// `"cubic"` (the default, C²) or `"quintic"` (C⁴: `q'''` continuous, so the jerk does not
+    /// jump at the knots); not with Hermite `velocities`.
+    pub spline: Option<String>,
     pub file: Option<String>,
     pub position_limits: Option<String>,
     /// URDF Cartesian paths (see [`build_pose_path`]).
