@@ -83,6 +83,23 @@ def test_joint_spline_interpolates_and_differentiates():
         assert np.allclose(ddq, finite_difference(lambda x: path.eval(x)[1], s), atol=1e-5)
 
 
+def test_quintic_joint_spline_is_smoother_and_refuses_not_a_knot():
+    w = np.array([[0.0, 0.0], [1.0, 0.5], [1.5, -0.5], [2.0, 0.0]])
+    path = ctopp.JointSpline(w, spline="quintic")
+    assert "quintic" in repr(path)
+    for k, s in enumerate(path.knots):
+        assert np.allclose(path.eval(s)[0], w[k], atol=1e-12)
+    # q'' is C²: its difference quotients agree from both sides of a knot
+    s, h = path.knots[1], 1e-4
+    left = (path.eval(s)[2] - path.eval(s - h)[2]) / h
+    right = (path.eval(s + h)[2] - path.eval(s)[2]) / h
+    assert np.allclose(left, right, rtol=1e-2, atol=1e-2)
+    with pytest.raises(ctopp.Error, match="path.ends"):
+        ctopp.JointSpline(w, spline="quintic", ends="not-a-knot")
+    with pytest.raises(ctopp.Error, match="path.spline"):
+        ctopp.JointSpline(w, spline="septic")
+
+
 def test_joint_spline_accepts_lists_and_refuses_bad_waypoints():
     assert ctopp.JointSpline([[0, 0], [1, 1]]).dof == 2
     # A repeated waypoint is dropped with the problem file's warning; a dwell at given knots

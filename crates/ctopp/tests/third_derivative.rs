@@ -231,6 +231,27 @@ mod ik_paths {
         }
     }
 
+    /// A tool path that gives no `x'''` (a user's own `ToolPath`): the IK path's error says so.
+    #[test]
+    fn a_tool_path_without_a_third_derivative_is_named() {
+        struct Still;
+        impl ctopp::ToolPath for Still {
+            fn sample(&self, s: f64) -> ctopp::model::path::ToolSample {
+                let line = Line::new([0.3, 0.2, 0.15], [-0.2, 0.4, 0.25], 0.0, 1.2).unwrap();
+                ctopp::ToolPath::sample(&line, s)
+            }
+        }
+        let path = IkPath::new(Arc::new(Scara::seed()), Arc::new(Still)).unwrap();
+        let e = path
+            .third_derivative(0.5, ctopp::model::path::Side::After, &mut [0.0; 4])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("this tool path") && e.contains("line, circle arc or ellipse"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn urdf_pose_paths_give_the_third_derivative_square_and_redundant() {
         let ur5 = load("ur5", "base_link", "tool0");

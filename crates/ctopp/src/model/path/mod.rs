@@ -1,4 +1,5 @@
-//! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` for `s ∈ [0, 1]`.
+//! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` (and `q'''(s)` on either [`Side`]) for
+//! `s ∈ [0, 1]`.
 //!
 //! A [`JointPath`] is what the solver consumes. A tool path ([`ToolPath`]: position and yaw)
 //! becomes a joint path through the robot's inverse kinematics ([`IkPath`]); a tool pose path
