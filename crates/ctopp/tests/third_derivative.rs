@@ -2,7 +2,7 @@
 //! that `eval` gives (exact to round-off on a cubic's segments, where `q''` is linear), and the
 //! default error of a path kind without one.
 
-use ctopp::model::path::{Side, SplineEnds};
+use ctopp::model::path::{Side, SplineEnds, SplineKind};
 use ctopp::{JointPath, JointSplinePath};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -89,6 +89,47 @@ fn cubic_splines_give_their_piecewise_constant_third_derivative_on_each_side_of_
         if knots.len() > 3 && ends == SplineEnds::Natural {
             let s = knots[1];
             assert_ne!(third(&path, s, Side::Before), third(&path, s, Side::After));
+        }
+    }
+}
+
+/// Random quintic splines (C⁴: `q''` is a cubic per segment): `q'''` against second-order
+/// differences of `q''`, central inside segments and one-sided at the knots.
+#[test]
+fn quintic_splines_give_their_third_derivative_on_both_sides_of_a_knot() {
+    let mut rng = StdRng::seed_from_u64(22);
+    for trial in 0..12 {
+        let k = rng.random_range(3..9);
+        let w = random_waypoints(&mut rng, k, 3);
+        let ends = [SplineEnds::Natural, SplineEnds::Clamped][trial % 2];
+        let path = JointSplinePath::through_kind(&w, None, ends, SplineKind::Quintic).unwrap();
+        let knots = path.knots().to_vec();
+        let one_sided = |s: f64, side: Side, h: f64| {
+            let sign = if side == Side::After { 1.0 } else { -1.0 };
+            let (a, b, c) = (
+                second(&path, s),
+                second(&path, s + sign * h),
+                second(&path, s + 2.0 * sign * h),
+            );
+            (0..3)
+                .map(|j| sign * (-3.0 * a[j] + 4.0 * b[j] - c[j]) / (2.0 * h))
+                .collect::<Vec<f64>>()
+        };
+        for seg in 0..knots.len() - 1 {
+            let (a, b) = (knots[seg], knots[seg + 1]);
+            let h = 1e-5 * (b - a);
+            let inside = a + rng.random_range(0.1..0.9) * (b - a);
+            let expect = differenced(&path, inside, Side::After, h, true);
+            assert_close(&third(&path, inside, Side::After), &expect, 1e-6, "inside");
+            let after = one_sided(a, Side::After, h);
+            assert_close(&third(&path, a, Side::After), &after, 1e-6, "after a knot");
+            let before = one_sided(b, Side::Before, h);
+            assert_close(
+                &third(&path, b, Side::Before),
+                &before,
+                1e-6,
+                "before a knot",
+            );
         }
     }
 }
