@@ -79,7 +79,7 @@ pub fn interpolating(u: &[f64], y: &[f64], ends: SplineEnds) -> Result<Vec<Quint
             "the quintic spline's system is singular for these knots: space the knots more evenly or use the cubic spline",
         )
     })?;
-    Ok((0..n - 1)
+    let pieces: Vec<Quintic> = (0..n - 1)
         .map(|k| {
             hermite(
                 h[k],
@@ -88,7 +88,47 @@ pub fn interpolating(u: &[f64], y: &[f64], ends: SplineEnds) -> Result<Vec<Quint
                 [x[2 * k], x[2 * k + 1], x[2 * k + 2], x[2 * k + 3]],
             )
         })
-        .collect())
+        .collect();
+    check_continuity(&pieces, &h, y)?;
+    Ok(pieces)
+}
+
+/// Relative size of a `q'''` or `q''''` jump at a knot that round-off explains.
+const CONTINUITY_TOLERANCE: f64 = 1e-6;
+
+/// Checks that `q'''` and `q''''` are continuous at every interior knot to round-off (the
+/// scale: the two sides' values and the data's `range / hᵏ`), so badly conditioned knots give
+/// an error instead of a spline whose jerk silently jumps.
+fn check_continuity(pieces: &[Quintic], h: &[f64], y: &[f64]) -> Result<()> {
+    let range = y
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+        .max(f64::MIN_POSITIVE);
+    for k in 1..pieces.len() {
+        let (left, right) = (
+            eval_high(&pieces[k - 1], h[k - 1]),
+            eval_high(&pieces[k], 0.0),
+        );
+        let hm = h[k - 1].min(h[k]);
+        for order in 0..2 {
+            let scale = left[order].abs() + right[order].abs() + range / hm.powi(3 + order as i32);
+            if (left[order] - right[order]).abs() > CONTINUITY_TOLERANCE * scale {
+                return Err(Error::invalid(
+                    format!("path.knots[{k}]"),
+                    format!("the quintic spline cannot be fitted accurately here (its derivative of order {} jumps by {:.2e}): the knots are too unevenly spaced; space them more evenly or use the cubic spline", order + 3, (left[order] - right[order]).abs()),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `(q''', q'''')` of a quintic at local `t`.
+fn eval_high(c: &Quintic, t: f64) -> [f64; 2] {
+    [
+        6.0 * c[3] + t * (24.0 * c[4] + 60.0 * c[5] * t),
+        24.0 * c[4] + 120.0 * c[5] * t,
+    ]
 }
 
 /// The quintic Hermite interpolant on `[0, h]` of values `y0, y1` and `d = (q'₀, q''₀, q'₁, q''₁)`.
@@ -286,6 +326,27 @@ mod tests {
         // x1 = 2, x0 + 2 + 2x2 = 9, 2 + 3x2 = 11 → x2 = 3, x0 = 1
         for (a, b) in x.iter().zip([1.0, 2.0, 3.0]) {
             assert!((a - b).abs() < 1e-12, "{x:?}");
+        }
+    }
+
+    /// Knots spaced from 1e-3 to 1 of their range still fit to round-off; the check exists
+    /// for worse (it would report `path.knots[k]`).
+    #[test]
+    fn uneven_knots_fit_or_are_refused_never_silently_wrong() {
+        let u = [0.0, 0.001, 0.002, 0.5, 0.9, 1.0];
+        let y = [0.0, 0.3, -0.2, 1.0, 0.4, 0.8];
+        for ends in [SplineEnds::Natural, SplineEnds::Clamped] {
+            let pieces = interpolating(&u, &y, ends).unwrap();
+            for (k, c) in pieces.iter().enumerate() {
+                let h = u[k + 1] - u[k];
+                assert!((eval(c, h)[0] - y[k + 1]).abs() < 1e-9, "{k}");
+            }
+        }
+        let tiny = [0.0, 1e-8, 2e-8, 0.5, 1.0];
+        let y = [0.0, 1.0, -1.0, 0.5, 0.2];
+        match interpolating(&tiny, &y, SplineEnds::Natural) {
+            Ok(pieces) => check_continuity(&pieces, &[1e-8, 1e-8, 0.5 - 2e-8, 0.5], &y).unwrap(),
+            Err(e) => assert!(e.to_string().contains("path.knots"), "{e}"),
         }
     }
 
