@@ -1,4 +1,5 @@
-//! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` for `s ∈ [0, 1]`.
+//! Paths: the geometry `q(s)`, `q'(s)`, `q''(s)` (and `q'''(s)` on either [`Side`]) for
+//! `s ∈ [0, 1]`.
 //!
 //! A [`JointPath`] is what the solver consumes. A tool path ([`ToolPath`]: position and yaw)
 //! becomes a joint path through the robot's inverse kinematics ([`IkPath`]); a tool pose path
@@ -9,6 +10,7 @@ pub mod features;
 mod ik;
 mod pose;
 pub mod position_limits;
+pub mod quintic;
 mod spline;
 pub mod spline_fit;
 mod tool;
@@ -20,7 +22,7 @@ pub use ik::IkPath;
 pub use pose::{rotation_rpy, rpy_rotation, CartesianPath, PosePath, Slerp};
 pub use position_limits::{LimitPolicy, PositionViolation};
 pub use spline::JointSplinePath;
-pub use spline_fit::{chord_knots, SplineEnds};
+pub use spline_fit::{chord_knots, SplineEnds, SplineKind};
 pub use tool::{EllipticArc, Line, ToolPath, ToolSample};
 
 use crate::error::{Error, Result};
