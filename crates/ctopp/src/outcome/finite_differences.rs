@@ -77,9 +77,8 @@ pub fn difference_ratios_with(
     let mut out = [vec![0.0f64; n], vec![0.0; n], vec![0.0; n]];
     for (order, (range, max)) in (1..=3).zip(ranges.iter().zip(out.iter_mut())) {
         let Some(range) = range else { continue };
-        each_difference(q, h, order, history, |_, i, value| {
-            let r = difference_ratio(value, range.min[i], range.max[i], q, h, order);
-            max[i] = max[i].max(r);
+        each_ratio(q, h, order, history, range, |_, i, r| {
+            max[i] = max[i].max(r)
         });
     }
     let [velocity, acceleration, jerk] = out;
@@ -88,6 +87,22 @@ pub fn difference_ratios_with(
         acceleration,
         jerk,
     }
+}
+
+/// Calls `f(j, i, r)` with the use `r` of `range` by every difference of [`each_difference`].
+pub fn each_ratio(
+    q: &JointSeries,
+    h: f64,
+    order: usize,
+    history: History,
+    range: &JointRange,
+    mut f: impl FnMut(usize, usize, f64),
+) {
+    let size = q.as_slice().iter().fold(1.0f64, |m, x| m.max(x.abs()));
+    let noise = 8.0 * f64::EPSILON * size / h.powi(order as i32);
+    each_difference(q, h, order, history, |j, i, d| {
+        f(j, i, difference_ratio(d, range.min[i], range.max[i], noise))
+    });
 }
 
 /// Calls `f(j, i, d)` with the backward difference `d` of `order` (1 … 3) of joint `i` whose
@@ -129,9 +144,7 @@ pub fn each_difference(
 /// `value/max` above zero and `value/min` below; a difference within the round-off of the
 /// positions uses none of the range (so a still joint with a zero bound is within), and one
 /// beyond a zero bound is infinitely far out.
-fn difference_ratio(value: f64, lo: f64, hi: f64, q: &JointSeries, h: f64, order: usize) -> f64 {
-    let size = q.as_slice().iter().fold(1.0f64, |m, x| m.max(x.abs()));
-    let noise = 8.0 * f64::EPSILON * size / h.powi(order as i32);
+fn difference_ratio(value: f64, lo: f64, hi: f64, noise: f64) -> f64 {
     if value.abs() <= noise {
         0.0
     } else if value > 0.0 {

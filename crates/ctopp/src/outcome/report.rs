@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use crate::error::{Attempt, LimitKind};
+use crate::outcome::finite_differences::DifferenceRatios;
 use crate::outcome::trajectory::LimitRatios;
 
 /// What the SCP did.
@@ -73,6 +74,10 @@ pub struct GuaranteeReport {
     /// Largest `value/limit − 1` per limit and component over grid points and samples
     /// (≤ 0: within).
     pub max_violation: LimitRatios,
+    /// Per joint, the largest use of the velocity and acceleration limits by the backward
+    /// differences of the output samples' positions (what a position controller computes;
+    /// 1 = on the limit; windows reaching past an end with a non-zero speed left out).
+    pub differences: DifferenceRatios,
     /// The largest checked value.
     pub worst: Option<Worst>,
     /// Relative change of the duration in the last round: an estimate of the distance to the

@@ -125,6 +125,7 @@ impl<'a> Run<'a> {
             rows: Vec::new(),
             splits: Vec::new(),
             end_excess: vec![0.0; intervals],
+            differences: DifferenceRatios::default(),
         };
         let rows_kind: Vec<bool> = set.iter().map(|c| c.has_rows()).collect();
         let mut motion = Motion::new(self.samples.dof);
@@ -198,6 +199,19 @@ impl<'a> Run<'a> {
             .enumerate()
             .filter(|(_, e)| *e > trigger)
             .collect();
+    }
+    /// Every check past the grid's: the output samples (and midpoints), every interval's
+    /// interior between its checked points, and the controller's differences of the samples.
+    pub(super) fn check_all(
+        &mut self,
+        sol: &Solution,
+        tr: &Trajectory,
+        found: &mut Findings,
+    ) -> Result<()> {
+        self.check_samples(sol, tr, found);
+        self.check_interiors(sol, found)?;
+        self.check_differences(sol, tr, found);
+        Ok(())
     }
     /// Adds the rows `found` asks for; returns how many are new.
     pub(super) fn add_rows(&mut self, found: &mut Findings) -> usize {

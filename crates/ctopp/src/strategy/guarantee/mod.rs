@@ -36,6 +36,7 @@ use crate::discrete::problem::DiscreteProblem;
 use crate::discrete::samples::PathSamples;
 use crate::error::{Attempt, Error, Result};
 use crate::model::problem::{Grid, Problem};
+use crate::outcome::finite_differences::DifferenceRatios;
 use crate::outcome::report::{GuaranteeReport, Worst};
 use crate::outcome::solution::Solution;
 use crate::outcome::trajectory::{LimitRatios, Trajectory};
@@ -44,6 +45,8 @@ use crate::solver::profile::Profile;
 use crate::strategy::refine::{self, at_rest, End, GridCoefficients, Marks, Motion};
 
 mod checks;
+mod differences;
+mod interior;
 mod regrid;
 mod run;
 mod tighten;
@@ -124,7 +127,7 @@ pub fn solve_within_limits(
         let last = run.durations.len() >= refine_rounds(guarantee);
         let trajectory = if grid_holds || last {
             let tr = solution.trajectory(run.rate_hz)?;
-            run.check_samples(&solution, &tr, &mut found);
+            run.check_all(&solution, &tr, &mut found)?;
             Some(tr)
         } else {
             None
@@ -182,6 +185,7 @@ fn finish(
         tightened,
         tightened_infeasible: run.tightened_infeasible,
         max_violation: findings.ratios.shifted(1.0),
+        differences: findings.differences,
         worst: findings.worst,
         last_change: relative_change(&run.durations),
         plain_time: first_time.unwrap_or_default(),
@@ -205,7 +209,7 @@ pub fn solve_by_tightening(
     run.record(&solution);
     let trajectory = solution.trajectory(run.rate_hz)?;
     let mut found = run.check_grid(solution.profile());
-    run.check_samples(&solution, &trajectory, &mut found);
+    run.check_all(&solution, &trajectory, &mut found)?;
     let first_time = Some(started.elapsed());
     let (solution, trajectory, found) = run.tighten(solution, trajectory, found, solver)?;
     let tightened = run.durations.len() > 1;
@@ -295,6 +299,8 @@ struct Run<'a> {
     rest_ends: (bool, bool),
     /// The first round's saw-tooth splits, for a second, calibrated pass.
     saw: Option<SawPlan>,
+    /// The path and model at the current grid's quarter points (for [`Run::check_interiors`]).
+    quarters: Option<interior::Quarters>,
 }
 
 /// The saw-tooth splits planned on the first round's solution: its grid, per interval the time,
@@ -323,6 +329,8 @@ struct Findings {
     splits: Vec<(usize, f64)>,
     /// Per interval, the largest excess at its two ends.
     end_excess: Vec<f64>,
+    /// The backward differences of the output samples' positions against the limits.
+    differences: DifferenceRatios,
 }
 
 /// Reusable buffers for the ratios of every constraint of a set at one state.

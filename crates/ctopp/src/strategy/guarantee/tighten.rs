@@ -52,7 +52,7 @@ impl<'a> Run<'a> {
                 None => next.with_scp(scp.clone()),
             };
             found = self.check_grid(solution.profile());
-            self.check_samples(&solution, &trajectory, &mut found);
+            self.check_all(&solution, &trajectory, &mut found)?;
         }
         Ok((solution, trajectory, found))
     }
