@@ -203,7 +203,7 @@ impl<'a> Run<'a> {
     /// Every check past the grid's: the output samples (and midpoints), every interval's
     /// interior between its checked points, and the controller's differences of the samples.
     pub(super) fn check_all(
-        &mut self,
+        &self,
         sol: &Solution,
         tr: &Trajectory,
         found: &mut Findings,

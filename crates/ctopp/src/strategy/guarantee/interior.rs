@@ -1,139 +1,69 @@
 //! Limits between the checked points (formulation §5.1): every interval's exact values at its
-//! two ends, its quarter points and its midpoint, and a bound on what hides between them from
-//! their second and third differences.
+//! two ends and at three interior points equally spaced in time, and a bound on what hides
+//! between them from their second and third differences.
 
 use super::checks::{midpoint_state, observe};
 #[allow(unused_imports)]
 use super::*;
 use crate::model::path::JointPath;
-use crate::model::robot::{PathCoefficients, Robot};
-use crate::series::JointSeries;
+use crate::model::robot::Robot;
 
-/// Checked points per interval: both ends, the quarter points and the midpoint, equally
-/// spaced in `s` (`δ = Δs/4`).
+/// Checked points per interval: both ends and three interior points, equally spaced in time
+/// (`δ = Δt/4`). In time every value is smooth inside an interval (`s(t)` quadratic, `ṡ(t)`
+/// linear), even where `b` starts from 0 and `√b` is not smooth in `s`.
 const POINTS: usize = 5;
 
-/// The path and the model at the quarter points of every interval of one grid (rows `2k`
-/// and `2k + 1`: `s_k + Δs/4` and `s_k + 3Δs/4`); they do not depend on the profile.
-pub(super) struct Quarters {
-    /// The grid they were evaluated on.
-    grid: Vec<f64>,
-    s: Vec<f64>,
-    q: JointSeries,
-    dq: JointSeries,
-    ddq: JointSeries,
-    m: JointSeries,
-    c: JointSeries,
-    g: JointSeries,
+/// An interval whose ends and midpoint, with their curvature, keep every limit below
+/// `1 −` this is not sampled further (formulation §5.1).
+const SCREEN_MARGIN: f64 = 0.05;
+
+/// Scratch for the exact state at one point inside an interval.
+struct Probe {
+    q: Vec<f64>,
+    dq: Vec<f64>,
+    ddq: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
+    tau: Vec<f64>,
 }
 
-impl Quarters {
-    /// Evaluates the quarter points of `grid`, copying those of `old`'s intervals that `grid`
-    /// keeps (a refined grid keeps most of them).
-    fn evaluate(
-        grid: &[f64],
-        robot: &dyn Robot,
-        path: &dyn JointPath,
-        old: Option<&Quarters>,
-    ) -> Result<Self> {
-        let n = robot.dof();
-        let rows = 2 * (grid.len() - 1);
-        let mut out = Quarters {
-            grid: grid.to_vec(),
-            s: Vec::with_capacity(rows),
-            q: JointSeries::zeros(rows, n),
-            dq: JointSeries::zeros(rows, n),
-            ddq: JointSeries::zeros(rows, n),
-            m: JointSeries::zeros(rows, n),
-            c: JointSeries::zeros(rows, n),
-            g: JointSeries::zeros(rows, n),
-        };
-        let mut j = 0;
-        for k in 0..grid.len() - 1 {
-            let (lo, hi) = (grid[k], grid[k + 1]);
-            let kept = old.and_then(|o| {
-                while j + 1 < o.grid.len() && o.grid[j + 1] <= lo {
-                    j += 1;
-                }
-                (o.grid[j] == lo && o.grid.get(j + 1) == Some(&hi)).then_some((o, j))
-            });
-            for (r, x) in [
-                (2 * k, 0.75 * lo + 0.25 * hi),
-                (2 * k + 1, 0.25 * lo + 0.75 * hi),
-            ] {
-                out.s.push(x);
-                match kept {
-                    Some((o, j)) => out.copy_row(o, 2 * j + r - 2 * k, r),
-                    None => out.evaluate_row(robot, path, r, x)?,
-                }
-            }
-        }
-        Ok(out)
-    }
-
-    fn copy_row(&mut self, from: &Quarters, src: usize, dst: usize) {
-        for (to, from) in [
-            (&mut self.q, &from.q),
-            (&mut self.dq, &from.dq),
-            (&mut self.ddq, &from.ddq),
-            (&mut self.m, &from.m),
-            (&mut self.c, &from.c),
-            (&mut self.g, &from.g),
-        ] {
-            to.at_mut(dst).copy_from_slice(from.at(src));
+impl Probe {
+    fn new(dof: usize) -> Self {
+        let zeros = || vec![0.0; dof];
+        Probe {
+            q: zeros(),
+            dq: zeros(),
+            ddq: zeros(),
+            qd: zeros(),
+            qdd: zeros(),
+            tau: zeros(),
         }
     }
 
-    fn evaluate_row(
+    /// The exact state at path state `(s, ṡ, s̈)`, as the trajectory's samples have it
+    /// (inverse dynamics with the full model).
+    fn state(
         &mut self,
         robot: &dyn Robot,
         path: &dyn JointPath,
-        r: usize,
-        s: f64,
-    ) -> Result<()> {
-        path.eval(s, self.q.at_mut(r), self.dq.at_mut(r), self.ddq.at_mut(r))?;
-        robot.path_coefficients(
-            self.q.at(r),
-            self.dq.at(r),
-            self.ddq.at(r),
-            &mut PathCoefficients {
-                m: self.m.at_mut(r),
-                c: self.c.at_mut(r),
-                g: self.g.at_mut(r),
-            },
-        );
-        Ok(())
-    }
-
-    /// The exact state at quarter row `r` for the interval's `a` and the `b` there.
-    fn state<'a>(
-        &'a self,
-        r: usize,
-        (a, b): (f64, f64),
-        viscous: Option<&[f64]>,
-        motion: &'a mut Motion,
-    ) -> State<'a> {
-        let v = b.max(0.0).sqrt();
-        let (dq, ddq) = (self.dq.at(r), self.ddq.at(r));
-        let (m, c, g) = (self.m.at(r), self.c.at(r), self.g.at(r));
-        for i in 0..dq.len() {
-            motion.qd[i] = dq[i] * v;
-            motion.qdd[i] = dq[i] * a + ddq[i] * b;
-            motion.tau[i] = m[i] * a + c[i] * b + g[i];
-            if let Some(d) = viscous {
-                motion.tau[i] += d[i] * motion.qd[i];
-            }
+        (s, sd, sdd): (f64, f64, f64),
+    ) -> Result<State<'_>> {
+        path.eval(s, &mut self.q, &mut self.dq, &mut self.ddq)?;
+        for i in 0..self.q.len() {
+            self.qd[i] = self.dq[i] * sd;
+            self.qdd[i] = self.dq[i] * sdd + self.ddq[i] * sd * sd;
         }
-        State {
-            s: self.s[r],
-            b,
-            sd: v,
-            sdd: a,
-            q: self.q.at(r),
-            qd: &motion.qd,
-            qdd: &motion.qdd,
-            tau: &motion.tau,
-        }
+        robot.inverse_dynamics(&self.q, &self.qd, &self.qdd, &mut self.tau);
+        Ok(State {
+            s,
+            b: sd * sd,
+            sd,
+            sdd,
+            q: &self.q,
+            qd: &self.qd,
+            qdd: &self.qdd,
+            tau: &self.tau,
+        })
     }
 }
 
@@ -205,69 +135,61 @@ impl IntervalValues {
 }
 
 impl<'a> Run<'a> {
-    /// The quarter points of the current grid, evaluated once per grid.
-    fn update_quarters(&mut self) -> Result<()> {
-        if self
-            .quarters
-            .as_ref()
-            .is_some_and(|q| q.grid == self.samples.s)
-        {
-            return Ok(());
-        }
-        let p = self.base.problem();
-        let old = self.quarters.take();
-        let quarters = Quarters::evaluate(
-            &self.samples.s,
-            p.robot.as_ref(),
-            p.path.as_ref(),
-            old.as_ref(),
-        )?;
-        self.quarters = Some(quarters);
-        Ok(())
-    }
-
-    /// Bounds every limit on every interval of `sol` from its five checked points
-    /// ([`interval_bound`]); an interval whose bound exceeds the split trigger is split
-    /// (merged into `found.splits`), and the bounds count as checked values.
-    pub(super) fn check_interiors(&mut self, sol: &Solution, found: &mut Findings) -> Result<()> {
-        self.update_quarters()?;
-        let Some(quarters) = self.quarters.as_ref() else {
-            return Ok(());
-        };
+    /// Bounds every limit on every interval of `sol` ([`interval_bound`]) from its two ends and
+    /// three interior points equally spaced in time; intervals whose ends and midpoint are
+    /// clearly within ([`screened`]) are not sampled. An interval whose bound exceeds the
+    /// split trigger is split (merged into `found.splits`); the bounds count as checked values.
+    pub(super) fn check_interiors(&self, sol: &Solution, found: &mut Findings) -> Result<()> {
         let set = self.base.limits();
+        let problem = self.base.problem();
+        let (robot, path) = (problem.robot.as_ref(), problem.path.as_ref());
         let p = sol.profile();
-        let viscous = self.base.problem().robot.viscous_friction();
+        let dt = p.interval_times()?;
         let mut motion = Motion::new(self.samples.dof);
+        let mut probe = Probe::new(self.samples.dof);
         let mut values = IntervalValues::new(set);
         let mut bounds: Vec<Vec<f64>> = set.iter().map(|c| vec![0.0; c.components()]).collect();
         let trigger = SPLIT_AT * self.guarantee.tolerance;
         let mut splits = Vec::new();
         for k in 0..p.intervals() {
-            let (a, s) = (p.a()[k], p.s());
-            let b_at = |x: f64| (p.b()[k] + 2.0 * a * (x - s[k])).max(0.0);
+            let a = p.a()[k];
             let mut where_ = [0.0; POINTS];
             for (point, end) in [(0, k), (POINTS - 1, k + 1)] {
                 let b = p.b()[end];
                 self.coefficients
                     .motion(&self.samples, end, a, b, &mut motion);
                 values.record(set, point, &motion.state(&self.samples, end, a, b));
-                where_[point] = s[end];
-            }
-            for (point, r) in [(1, 2 * k), (3, 2 * k + 1)] {
-                let b = b_at(quarters.s[r]);
-                let state = quarters.state(r, (a, b), viscous, &mut motion);
-                values.record(set, point, &state);
-                where_[point] = quarters.s[r];
+                where_[point] = p.s()[end];
             }
             let mid = midpoint_state(&self.samples, k, a, p.b_mid(k), &mut motion);
-            where_[2] = mid.s;
             values.record(set, 2, &mid);
+            if screened(set, &values.values) {
+                // the checked values alone (the ends and the midpoint)
+                for ((c, vals), out) in set.iter().zip(&values.values).zip(&mut bounds) {
+                    for (i, (v, o)) in vals.iter().zip(out.iter_mut()).enumerate() {
+                        *o = [v[0], v[2], v[4]]
+                            .iter()
+                            .fold(0.0f64, |m, x| m.max(c.ratio(*x, i)));
+                    }
+                }
+                let target = (&mut found.ratios, &mut found.worst);
+                observe(target, set, self.samples.s_mid[k], &bounds, |_, _, _| {});
+                continue;
+            }
+            let (v0, s0) = (p.b()[k].max(0.0).sqrt(), p.s()[k]);
+            for point in 1..POINTS - 1 {
+                let t = dt[k] * point as f64 / (POINTS - 1) as f64;
+                let x = (s0 + v0 * t + 0.5 * a * t * t).clamp(s0, p.s()[k + 1]);
+                let state = probe.state(robot, path, (x, (v0 + a * t).max(0.0), a))?;
+                values.record(set, point, &state);
+                where_[point] = x;
+            }
             let mut worst = (f64::NEG_INFINITY, where_[2]);
             for ((c, vals), out) in set.iter().zip(&values.values).zip(&mut bounds) {
                 for (i, (v, o)) in vals.iter().zip(out.iter_mut()).enumerate() {
                     let range = c.bounds(i);
-                    let (bound, at) =
-                        interval_bound(&v.map(|x| c.ratio(x, i)), &v.map(|x| side(x, range)));
+                    let ratios = v.map(|x| c.ratio(x, i));
+                    let (bound, at) = interval_bound(&ratios, &v.map(|x| side(x, range)));
                     *o = bound;
                     if bound > worst.0 {
                         worst = (bound, where_[at]);
@@ -283,6 +205,19 @@ impl<'a> Run<'a> {
         merge_splits(&mut found.splits, splits);
         Ok(())
     }
+}
+
+/// Whether an interval needs no interior points: at its ends and midpoint (points 0, 2, 4 of
+/// `values`) every ratio plus its curvature `|Δ²r|` there stays below `1 −` [`SCREEN_MARGIN`]
+/// (with `δ = Δs/2`, a smooth bulge between is below `|Δ²r|/8`; the margin covers the rest).
+fn screened(set: &LimitSet, values: &[Vec<[f64; POINTS]>]) -> bool {
+    set.iter().zip(values).all(|(c, vals)| {
+        vals.iter().enumerate().all(|(i, v)| {
+            let r = [v[0], v[2], v[4]].map(|x| c.ratio(x, i));
+            let top = r.iter().fold(0.0f64, |m, x| m.max(*x));
+            top + (r[0] - 2.0 * r[1] + r[2]).abs() <= 1.0 - SCREEN_MARGIN
+        })
+    })
 }
 
 /// Adds `more` to the sorted `splits`, keeping per interval the largest excess.

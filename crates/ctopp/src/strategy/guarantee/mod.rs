@@ -299,8 +299,6 @@ struct Run<'a> {
     rest_ends: (bool, bool),
     /// The first round's saw-tooth splits, for a second, calibrated pass.
     saw: Option<SawPlan>,
-    /// The path and model at the current grid's quarter points (for [`Run::check_interiors`]).
-    quarters: Option<interior::Quarters>,
 }
 
 /// The saw-tooth splits planned on the first round's solution: its grid, per interval the time,

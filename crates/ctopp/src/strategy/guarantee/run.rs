@@ -40,7 +40,6 @@ impl<'a> Run<'a> {
             tightened_infeasible: false,
             rest_ends: (false, false),
             saw: None,
-            quarters: None,
         };
         let last = run.samples.s.len() - 1;
         run.rest_ends = (at_rest(&run.samples, 0), at_rest(&run.samples, last));
