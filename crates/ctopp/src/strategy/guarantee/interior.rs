@@ -151,7 +151,7 @@ impl<'a> Run<'a> {
         let mut bounds: Vec<Vec<f64>> = set.iter().map(|c| vec![0.0; c.components()]).collect();
         let trigger = SPLIT_AT * self.guarantee.tolerance;
         let mut splits = Vec::new();
-        for k in 0..p.intervals() {
+        for (k, &span) in dt.iter().enumerate() {
             let a = p.a()[k];
             let mut where_ = [0.0; POINTS];
             for (point, end) in [(0, k), (POINTS - 1, k + 1)] {
@@ -177,12 +177,12 @@ impl<'a> Run<'a> {
                 continue;
             }
             let (v0, s0) = (p.b()[k].max(0.0).sqrt(), p.s()[k]);
-            for point in 1..POINTS - 1 {
-                let t = dt[k] * point as f64 / (POINTS - 1) as f64;
+            for (point, at) in where_.iter_mut().enumerate().take(POINTS - 1).skip(1) {
+                let t = span * point as f64 / (POINTS - 1) as f64;
                 let x = (s0 + v0 * t + 0.5 * a * t * t).clamp(s0, p.s()[k + 1]);
                 let state = probe.state(robot, path, (x, (v0 + a * t).max(0.0), a))?;
                 values.record(set, point, &state);
-                where_[point] = x;
+                *at = x;
             }
             let mut worst = (f64::NEG_INFINITY, where_[2]);
             for ((c, vals), out) in set.iter().zip(&values.values).zip(&mut bounds) {
