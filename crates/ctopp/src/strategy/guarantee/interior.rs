@@ -1,6 +1,6 @@
 //! Limits between the checked points (formulation §5.1): every interval's exact values at its
-//! two ends and at three interior points equally spaced in time, and a bound on what hides
-//! between them from their second and third differences.
+//! ends and midpoint and, where `b` is small against its change (near a stop), at three points
+//! equally spaced in time, and a bound on what hides between them from their differences.
 
 use super::checks::{midpoint_state, observe};
 #[allow(unused_imports)]
@@ -12,6 +12,11 @@ use crate::model::robot::Robot;
 /// (`δ = Δt/4`). In time every value is smooth inside an interval (`s(t)` quadratic, `ṡ(t)`
 /// linear), even where `b` starts from 0 and `√b` is not smooth in `s`.
 const POINTS: usize = 5;
+
+/// An interval is regular when `b` changes by at most `1/REGULAR` of its smaller end value on
+/// it: then `√b` is smooth at the interval's scale and its values are checked in `s`, at the
+/// ends and the midpoint (formulation §5.1).
+const REGULAR: f64 = 10.0;
 
 /// An interval whose ends and midpoint, with their curvature, keep every limit below
 /// `1 −` this is not sampled further (formulation §5.1).
@@ -135,10 +140,11 @@ impl IntervalValues {
 }
 
 impl<'a> Run<'a> {
-    /// Bounds every limit on every interval of `sol` ([`interval_bound`]) from its two ends and
-    /// three interior points equally spaced in time; intervals whose ends and midpoint are
-    /// clearly within ([`screened`]) are not sampled. An interval whose bound exceeds the
-    /// split trigger is split (merged into `found.splits`); the bounds count as checked values.
+    /// Bounds every limit on every interval of `sol`: a regular one ([`REGULAR`]) from its ends
+    /// and midpoint ([`three_point_bound`]), an irregular one from its ends and three interior
+    /// points equally spaced in time ([`interval_bound`]) unless it is clearly within
+    /// ([`screened`]). An interval whose bound exceeds the split trigger is split (merged into
+    /// `found.splits`); the bounds count as checked values.
     pub(super) fn check_interiors(&self, sol: &Solution, found: &mut Findings) -> Result<()> {
         let set = self.base.limits();
         let problem = self.base.problem();
@@ -163,17 +169,24 @@ impl<'a> Run<'a> {
             }
             let mid = midpoint_state(&self.samples, k, a, p.b_mid(k), &mut motion);
             values.record(set, 2, &mid);
-            if screened(set, &values.values) {
-                // the checked values alone (the ends and the midpoint)
+            let (b0, b1) = (p.b()[k], p.b()[k + 1]);
+            let regular = REGULAR * (b1 - b0).abs() <= b0.min(b1);
+            if regular || screened(set, &values.values) {
+                // the three points in s: bounded between them if b is regular, else clearly
+                // within at them
+                let at = [p.s()[k], self.samples.s_mid[k], p.s()[k + 1]];
+                let mut worst = (f64::NEG_INFINITY, at[1]);
                 for ((c, vals), out) in set.iter().zip(&values.values).zip(&mut bounds) {
                     for (i, (v, o)) in vals.iter().zip(out.iter_mut()).enumerate() {
-                        *o = [v[0], v[2], v[4]]
-                            .iter()
-                            .fold(0.0f64, |m, x| m.max(c.ratio(*x, i)));
+                        let r = [v[0], v[2], v[4]].map(|x| c.ratio(x, i));
+                        let (bound, j) = three_point_bound(&r, regular);
+                        *o = bound;
+                        if bound > worst.0 {
+                            worst = (bound, at[j]);
+                        }
                     }
                 }
-                let target = (&mut found.ratios, &mut found.worst);
-                observe(target, set, self.samples.s_mid[k], &bounds, |_, _, _| {});
+                conclude((k, worst), set, &bounds, found, (&mut splits, trigger));
                 continue;
             }
             let (v0, s0) = (p.b()[k].max(0.0).sqrt(), p.s()[k]);
@@ -196,15 +209,43 @@ impl<'a> Run<'a> {
                     }
                 }
             }
-            let target = (&mut found.ratios, &mut found.worst);
-            observe(target, set, worst.1, &bounds, |_, _, _| {});
-            if worst.0 - 1.0 > trigger {
-                splits.push((k, worst.0 - 1.0));
-            }
+            conclude((k, worst), set, &bounds, found, (&mut splits, trigger));
         }
         merge_splits(&mut found.splits, splits);
         Ok(())
     }
+}
+
+/// Records interval k's `bounds` (its largest at `worst.1`) as checked values, and the
+/// interval as one to split if its worst bound exceeds the trigger.
+fn conclude(
+    (k, worst): (usize, (f64, f64)),
+    set: &LimitSet,
+    bounds: &[Vec<f64>],
+    found: &mut Findings,
+    (splits, trigger): (&mut Vec<(usize, f64)>, f64),
+) {
+    let target = (&mut found.ratios, &mut found.worst);
+    observe(target, set, worst.1, bounds, |_, _, _| {});
+    if worst.0 - 1.0 > trigger {
+        splits.push((k, worst.0 - 1.0));
+    }
+}
+
+/// The largest of the ratios at an interval's ends and midpoint (`r`, `δ = Δs/2`), plus, if
+/// `between`, the bulge `max(0, −Δ²r)/8` a smooth function can have between them (as in
+/// [`interval_bound`]); and the index of the largest ratio.
+fn three_point_bound(r: &[f64; 3], between: bool) -> (f64, usize) {
+    let (mut top, mut at) = (r[0], 0);
+    for (j, &x) in r.iter().enumerate() {
+        if x > top {
+            (top, at) = (x, j);
+        }
+    }
+    if !between || !top.is_finite() {
+        return (top, at);
+    }
+    (top + (-(r[0] - 2.0 * r[1] + r[2])).max(0.0) / 8.0, at)
 }
 
 /// Whether an interval needs no interior points: at its ends and midpoint (points 0, 2, 4 of
@@ -291,6 +332,23 @@ mod tests {
                 "level {level}: {added} after {last}"
             );
             last = added;
+        }
+    }
+
+    #[test]
+    fn three_points_bound_a_parabola_between_them() {
+        // r = 1 − c (x − x₀)² on [0, 1] peaks between the points; the bound is exact for a
+        // parabola whose peak is midway between two of them, and above the peak elsewhere
+        for (c, x0) in [(0.2, 0.25), (0.05, 0.4), (0.3, 0.9), (0.1, 0.5)] {
+            let f = |x: f64| 1.0 - c * (x - x0) * (x - x0);
+            let r = [f(0.0), f(0.5), f(1.0)];
+            let (bound, _) = three_point_bound(&r, true);
+            assert!(bound >= 1.0 - 1e-12, "{c} {x0}: {bound}");
+            assert!(bound <= 1.0 + c / 16.0 + 1e-12, "{c} {x0}: {bound}");
+            assert_eq!(
+                three_point_bound(&r, false).0,
+                r.iter().fold(f64::MIN, |m, x| m.max(*x))
+            );
         }
     }
 
