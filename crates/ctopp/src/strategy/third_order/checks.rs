@@ -7,8 +7,7 @@ use crate::discrete::constraints::LimitSet;
 use crate::error::{Excess, LimitKind, Result};
 use crate::model::path::Side;
 use crate::model::problem::Problem;
-use crate::outcome::finite_differences::difference_ratios;
-use crate::outcome::report::DifferenceUse;
+use crate::outcome::finite_differences::{difference_ratios_with, DifferenceRatios, History};
 use crate::outcome::trajectory::{joint_motion, LimitRatios, PathMotion, Trajectory};
 use crate::series::JointSeries;
 use crate::solver::profile::Profile;
@@ -23,7 +22,7 @@ pub struct Checked {
     /// `|τ̇ᵢ|/Rᵢ` per joint (empty without a torque-rate limit).
     pub torque_rate: Vec<f64>,
     /// The finite differences of the sampled positions.
-    pub differences: DifferenceUse,
+    pub differences: DifferenceRatios,
     /// Intervals with a value beyond `1 + tolerance` (sorted, unique).
     pub exceeded: Vec<usize>,
     /// The largest value found.
@@ -38,14 +37,7 @@ impl Checked {
             .iter()
             .chain(&self.torque_rate)
             .fold(0.0f64, |m, v| m.max(*v));
-        let d = &self.differences;
-        let fd = d
-            .velocity
-            .iter()
-            .chain(&d.acceleration)
-            .chain(&d.jerk)
-            .fold(0.0f64, |m, v| m.max(*v));
-        self.ratios.max().max(third).max(fd)
+        self.ratios.max().max(third).max(self.differences.max())
     }
 }
 
@@ -71,7 +63,7 @@ pub fn check(
             .torque_rate
             .as_ref()
             .map_or(Vec::new(), |_| vec![0.0; n]),
-        differences: DifferenceUse::default(),
+        differences: DifferenceRatios::default(),
         exceeded: Vec::new(),
         worst: None,
     };
@@ -88,18 +80,18 @@ pub fn check(
         out.observe(problem, limits, &extra.0, j, k, tolerance);
     }
     let l = &problem.limits;
-    let d = difference_ratios(
+    let history = History {
+        start_at_rest: problem.boundary.start_speed == 0.0,
+        end_at_rest: problem.boundary.end_speed == 0.0,
+    };
+    out.differences = difference_ratios_with(
         &trajectory.q,
         1.0 / rate_hz,
+        history,
         l.velocity.as_ref(),
         l.acceleration.as_ref(),
         l.jerk.as_deref(),
     );
-    out.differences = DifferenceUse {
-        velocity: d.velocity,
-        acceleration: d.acceleration,
-        jerk: d.jerk,
-    };
     out.exceeded.sort_unstable();
     out.exceeded.dedup();
     Ok(out)

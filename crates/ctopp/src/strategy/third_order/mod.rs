@@ -302,6 +302,7 @@ fn finish(
         tightened: false,
         tightened_infeasible: false,
         max_violation: checked.ratios.shifted(1.0),
+        differences: checked.differences.clone(),
         worst,
         last_change,
         plain_time: std::time::Duration::ZERO,
