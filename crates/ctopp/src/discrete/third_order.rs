@@ -21,6 +21,8 @@ pub struct PointRow {
     pub lo: f64,
     /// Upper bound (may be +∞).
     pub hi: f64,
+    /// The speed-independent part moved into the bounds (`lo + offset` is the limit's bound).
+    pub offset: f64,
     /// The limit it comes from.
     pub kind: LimitKind,
     /// Its component (joint).
@@ -84,6 +86,44 @@ pub struct CheckedPoint {
     pub rates: Vec<RateForm>,
 }
 
+/// A stretch of the path where one limit's component is narrowed by `factor` (< 1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Zone {
+    /// Start of the stretch.
+    pub from: f64,
+    /// End of the stretch.
+    pub to: f64,
+    /// The limit.
+    pub kind: LimitKind,
+    /// Its component.
+    pub component: usize,
+    /// The factor on its bounds.
+    pub factor: f64,
+}
+
+impl Zone {
+    fn apply(&self, p: &mut CheckedPoint) {
+        let f = self.factor;
+        for r in p.rows.iter_mut() {
+            if r.kind == self.kind && r.component == self.component {
+                r.lo = (r.lo + r.offset) * f - r.offset;
+                r.hi = (r.hi + r.offset) * f - r.offset;
+            }
+        }
+        for form in p.rates.iter_mut() {
+            if form.kind == self.kind && form.component == self.component {
+                form.limit *= f;
+            }
+        }
+        if matches!(
+            self.kind,
+            LimitKind::Velocity | LimitKind::ToolSpeed | LimitKind::ToolAngularSpeed
+        ) {
+            p.cap *= f * f;
+        }
+    }
+}
+
 /// Every checked point of a grid, in order of interval and offset.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckedPoints {
@@ -140,6 +180,21 @@ impl CheckedPoints {
             s: s.to_vec(),
             points,
         })
+    }
+
+    /// Narrows the limits of each zone (formulation §8.4: where halving the intervals does not
+    /// bring a value between checked points within the tolerance, as at a start from rest whose
+    /// shape does not change with the interval's width).
+    pub fn tighten(&mut self, zones: &[Zone]) {
+        for z in zones {
+            for p in self
+                .points
+                .iter_mut()
+                .filter(|p| p.s >= z.from && p.s <= z.to)
+            {
+                z.apply(p);
+            }
+        }
     }
 
     /// The point at interval k's start (0), midpoint (1) or end (2).
@@ -291,6 +346,7 @@ impl Probe<'_> {
                             beta: at_b[ci][i] - offset,
                             lo: lo - offset,
                             hi: hi - offset,
+                            offset,
                             kind: c.kind(),
                             component: i,
                         });

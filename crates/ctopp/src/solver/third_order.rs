@@ -25,7 +25,7 @@ use crate::solver::settings::SolverSettings;
 use crate::solver::socp::ConicProgram;
 
 /// Floor on a reference `b₀` at a checked point, relative to `B` (keeps `λ₀ > 0`).
-const REFERENCE_FLOOR: f64 = 1e-12;
+const REFERENCE_FLOOR: f64 = 1e-4;
 
 /// A row whose reference value is below this fraction of its limit is written linearly,
 /// `|L| ≤ R/√(2b₀)` with `b ≤ 2b₀` (conservative, and the reference meets it below `1/√2`):
@@ -40,6 +40,10 @@ const SCREEN: f64 = 0.8;
 const MAX_PASSES: usize = 12;
 /// A broken row is put back at this many checked points on either side too.
 const NEIGHBOURS: usize = 6;
+/// Where no limit bounds the path speed (a path standing still at an end, `q' = q'' = 0`), `b`
+/// stays below this multiple of the scale `B` (ṡ within 100× its typical value): the time
+/// spent there is negligible either way, and the program stays well scaled.
+const SPEED_CAP: f64 = 1e4;
 /// Relative slack of a row's check on an answer (the solver's accuracy).
 const CHECK_SLACK: f64 = 1e-7;
 /// A row of a checked point: its index among the point's second-order rows, [`CAP`], or
@@ -191,7 +195,8 @@ pub fn solve_iterate(
         builder.point_rows(rates);
         let (program, cost) = builder.assemble();
         let (layout, ends) = (builder.layout, builder.ends);
-        let iterate = solve(&program, &cost, points, layout, scale, ends, settings)?;
+        let iterate = solve(&program, &cost, points, layout, scale, ends, settings);
+        let iterate = iterate?;
         if !screened {
             return Ok(iterate);
         }
@@ -261,7 +266,7 @@ impl Builder<'_> {
         self.points.s[k + 1] - self.points.s[k]
     }
 
-    /// The interval relations, the ends, and `b ≥ 0` via the cones.
+    /// The interval relations, the ends, `b ≥ 0` via the cones, and `b ≤ SPEED_CAP · B`.
     fn relations(&mut self) {
         let (l, n, e, scale) = (self.layout, self.layout.n, self.ends, self.scale);
         self.rows
@@ -290,6 +295,11 @@ impl Builder<'_> {
             if let Some(a) = a {
                 self.rows.zero.push((vec![(l.a(k), 1.0)], -a / scale));
             }
+        }
+        for k in 0..=n {
+            self.rows
+                .nonneg
+                .push((vec![(l.b(k), -1.0 / SPEED_CAP)], 1.0));
         }
         if e.start_arc() {
             self.rows.nonneg.push((vec![(l.a(1), 1.0)], 0.0));

@@ -25,6 +25,8 @@ pub struct Checked {
     pub differences: DifferenceRatios,
     /// Intervals with a value beyond `1 + tolerance` (sorted, unique).
     pub exceeded: Vec<usize>,
+    /// Each excess: the interval, the limit, its component and the ratio.
+    pub excesses: Vec<(usize, LimitKind, usize, f64)>,
     /// The largest value found.
     pub worst: Option<Excess>,
 }
@@ -65,6 +67,7 @@ pub fn check(
             .map_or(Vec::new(), |_| vec![0.0; n]),
         differences: DifferenceRatios::default(),
         exceeded: Vec::new(),
+        excesses: Vec::new(),
         worst: None,
     };
     let interval_of = |s: f64| {
@@ -115,7 +118,7 @@ impl Checked {
         for (c, values) in limits.iter().zip(&values) {
             for (i, v) in values.iter().enumerate() {
                 let r = c.ratio(*v, i);
-                over |= self.note(c.kind(), i, r, s, tolerance);
+                over |= self.note(k, c.kind(), i, r, s, tolerance);
             }
         }
         let mut ratios = LimitRatios::zeros(limits);
@@ -142,7 +145,7 @@ impl Checked {
                     _ => &mut self.torque_rate[i],
                 };
                 *slot = slot.max(if r.is_nan() { f64::INFINITY } else { r });
-                over |= self.note(kind, i, r, s, tolerance);
+                over |= self.note(k, kind, i, r, s, tolerance);
             }
         }
         if over {
@@ -151,8 +154,19 @@ impl Checked {
     }
 
     /// Records a ratio as the worst if it is; whether it exceeds `1 + tolerance`.
-    fn note(&mut self, kind: LimitKind, i: usize, ratio: f64, s: f64, tolerance: f64) -> bool {
+    fn note(
+        &mut self,
+        k: usize,
+        kind: LimitKind,
+        i: usize,
+        ratio: f64,
+        s: f64,
+        tolerance: f64,
+    ) -> bool {
         let ratio = if ratio.is_nan() { f64::INFINITY } else { ratio };
+        if ratio > 1.0 + tolerance {
+            self.excesses.push((k, kind, i, ratio));
+        }
         if self.worst.as_ref().is_none_or(|w| ratio > w.ratio) {
             self.worst = Some(Excess {
                 s,

@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use crate::discrete::constraints::LimitSet;
 use crate::discrete::problem::DiscreteProblem;
-use crate::discrete::third_order::{refuse_unsupported, CheckedPoints};
+use crate::discrete::third_order::{refuse_unsupported, CheckedPoints, Zone};
 use crate::error::{Attempt, Error, GuaranteeBudget, Result, SolverKind, TighteningOutcome};
 use crate::model::problem::{Grid, Objective, Problem};
 use crate::outcome::report::{GuaranteeReport, ThirdOrderReport, Worst};
@@ -42,9 +42,10 @@ pub fn solve_third_order(
     let limits = LimitSet::of_problem(problem);
     refuse_unsupported(problem, &limits)?;
     let second = second_order(problem)?;
-    let scale = second.b().iter().fold(f64::MIN_POSITIVE, |m, b| m.max(*b));
+    let scale = typical_speed_squared(&second);
     let mut s = problem.grid.points().to_vec();
     let (mut scp, coarse_iterations) = first_grid(problem, &limits, &s, &second, scale, settings)?;
+    let mut zones: Vec<Zone> = Vec::new();
     let mut run = Rounds {
         per_round: vec![scp.objectives.len() + coarse_iterations],
         durations: vec![scp.best.profile.duration()?],
@@ -95,9 +96,11 @@ pub fn solve_third_order(
                 tightening: TighteningOutcome::NotTried,
             });
         }
+        zones.extend(narrowed(&s, &checked, g.tolerance));
         s = halved(&s, &checked.exceeded);
         let reference = resampled(&scp.best.profile, &s)?;
-        let points = CheckedPoints::evaluate(problem, &limits, &s)?;
+        let mut points = CheckedPoints::evaluate(problem, &limits, &s)?;
+        points.tighten(&zones);
         scp = iterate(
             problem,
             &points,
@@ -179,6 +182,17 @@ fn resampled_second(second: &Profile, s: &[f64]) -> Result<Profile> {
     Profile::from_b(s.to_vec(), b)
 }
 
+/// The program's scale `B`: the median `b` of the second-order optimum (not its largest, which a
+/// path standing still at an end, `q' = 0`, makes arbitrarily large).
+fn typical_speed_squared(second: &Profile) -> f64 {
+    let mut b: Vec<f64> = second.b().iter().copied().filter(|b| *b > 0.0).collect();
+    b.sort_by(f64::total_cmp);
+    b.get(b.len() / 2)
+        .copied()
+        .unwrap_or(1.0)
+        .max(f64::MIN_POSITIVE)
+}
+
 /// The iterates and durations of each grid.
 struct Rounds {
     per_round: Vec<usize>,
@@ -208,6 +222,23 @@ fn second_order(problem: &Problem) -> Result<Profile> {
     };
     let solution = solve_discrete(discrete, settings.solver().as_ref(), None)?;
     Ok(solution.profile().clone())
+}
+
+/// Zones narrowing each exceeded limit on its interval and the neighbours by its excess (and
+/// half the tolerance more): halving alone does not help where a value's shape between
+/// checked points does not change with the interval's width (a start from rest).
+fn narrowed(s: &[f64], checked: &Checked, tolerance: f64) -> Vec<Zone> {
+    checked
+        .excesses
+        .iter()
+        .map(|&(k, kind, component, ratio)| Zone {
+            from: s[k.saturating_sub(1)],
+            to: s[(k + 2).min(s.len() - 1)],
+            kind,
+            component,
+            factor: (1.0 - 0.5 * tolerance) / ratio,
+        })
+        .collect()
 }
 
 /// `s` with every interval of `split` halved.
