@@ -10,7 +10,10 @@
 //!   `ν_k ε_k ≥ 1 + γ₁ ‖τ̃_k‖²` states both `Δt_k ≥ 2Δs_k/(c_k + c_{k+1})` and the energy term;
 //! - `u_ik ≥ |τ̃_ik − τ̃_i,k−1|` (k ≥ 1) for the torque-variation term.
 //!
-//! The objective `Σ (2Δs_k/ē_k) ν_k + γ₂ Σ u_ik` is the original one, unscaled.
+//! The objective `Σ (2Δs_k/ē_k) ν_k + (γ₂/W) Σ u_ik` is the original one divided by
+//! `W = max(1, γ₁ + γ₂)` ([`objective_scale`]), and the cones read `ν_k ε_k ≥ (1 + γ₁‖τ̃_k‖²)/W`:
+//! with weights of 1e12 the time term would otherwise be round-off against the others, and
+//! the solvers misread the program as infeasible. The certificate is in the original units.
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::SupportedConeT;
@@ -44,6 +47,8 @@ pub struct ConicProgram {
     pub speed_scale: Vec<f64>,
     b_start: f64,
     b_end: f64,
+    /// `W`: the original objective is `W` times this program's (see the module doc).
+    pub objective_scale: f64,
     /// Whether Clarabel should equilibrate (the torque-variation rows are not pre-scaled).
     pub(crate) equilibrate: bool,
     /// The program in path form, for the path-space interior point (`None` with cone rows of
@@ -68,7 +73,9 @@ pub(crate) struct PathForm {
     pub(crate) root: Vec<f64>,
     /// `ē_k` per interval.
     pub(crate) e_ref: Vec<f64>,
-    /// γ₁.
+    /// `1/W`, the weight of time in `f` (see the module doc).
+    pub(crate) unit: f64,
+    /// `γ₁/W`.
     pub(crate) energy: f64,
     /// Joints.
     pub(crate) dof: usize,
@@ -181,8 +188,9 @@ impl ConicProgram {
             .map(|i| ax[i] + s[i] - self.b[i])
             .collect();
         let dual_res: Vec<f64> = (0..self.n_vars).map(|j| atz[j] + self.q[j]).collect();
-        let primal: f64 = self.q.iter().zip(x).map(|(q, x)| q * x).sum();
-        let dual: f64 = -self.b.iter().zip(z).map(|(b, z)| b * z).sum::<f64>();
+        let w = self.objective_scale.max(1.0); // W ≥ 1; a default program (0) is unscaled
+        let primal: f64 = w * self.q.iter().zip(x).map(|(q, x)| q * x).sum::<f64>();
+        let dual: f64 = -w * self.b.iter().zip(z).map(|(b, z)| b * z).sum::<f64>();
         Certificate {
             primal_objective: primal,
             dual_objective: dual,
@@ -255,6 +263,12 @@ impl Affine {
     }
 }
 
+/// `W = max(1, γ₁ + γ₂)`: the program's objective is the original one divided by it, so that
+/// its terms are of order one whatever the weights (module doc).
+pub fn objective_scale(objective: &Objective) -> f64 {
+    (objective.energy + objective.torque_variation).max(1.0)
+}
+
 /// Reference speeds² `σ_k`: the reference profile's `b` (by default the reachability solver's
 /// time-optimal profile), floored, or 1 where there is none.
 fn speed_scale(cons: &Constraints, reference: Option<&Profile>) -> Vec<f64> {
@@ -307,6 +321,8 @@ struct Builder<'a> {
     dof: usize,
     lay: Layout,
     energy: bool,
+    /// `W` of [`objective_scale`].
+    weight: f64,
     /// Torque scale per joint.
     scale: Vec<f64>,
     /// Reference speeds² `σ_k` and their roots.
@@ -348,6 +364,7 @@ impl<'a> Builder<'a> {
                 variation: objective.torque_variation > 0.0,
             },
             energy: objective.energy > 0.0,
+            weight: objective_scale(objective),
             scale: objective.scale(limits),
             sigma,
             root,
@@ -367,6 +384,7 @@ impl<'a> Builder<'a> {
             q: vec![0.0; lay.n_vars()],
             b_start: self.cons.b_start(),
             b_end: self.cons.b_end(),
+            objective_scale: self.weight,
             equilibrate: lay.variation,
             ..Default::default()
         };
@@ -388,7 +406,7 @@ impl<'a> Builder<'a> {
         if lay.variation {
             for k in 1..n {
                 for i in 0..dof {
-                    p.q[lay.u(k, i)] = self.objective.torque_variation;
+                    p.q[lay.u(k, i)] = self.objective.torque_variation / self.weight;
                 }
             }
         }
@@ -522,7 +540,7 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// `ν_k ε_k ≥ 1 + γ₁‖τ̃_k‖²` as `‖(ν − ε, 2, 2√γ₁ τ̃)‖ ≤ ν + ε`.
+    /// `ν_k ε_k ≥ (1 + γ₁‖τ̃_k‖²)/W` as `‖(ν − ε, 2/√W, 2√(γ₁/W) τ̃)‖ ≤ ν + ε`.
     fn push_cost_cones(&self, p: &mut ConicProgram) {
         for k in 0..self.n {
             let start = p.b.len();
@@ -531,9 +549,9 @@ impl<'a> Builder<'a> {
                 e.add(self.lay.nu(k), 1.0);
                 p.push(e.terms(), e.constant);
             }
-            p.push(&[], 2.0);
+            p.push(&[], 2.0 / self.weight.sqrt());
             if self.energy {
-                let f = 2.0 * self.objective.energy.sqrt();
+                let f = 2.0 * (self.objective.energy / self.weight).sqrt();
                 for i in 0..self.dof {
                     let e = self.torque(k, i).scaled(f);
                     p.push(e.terms(), e.constant);
@@ -573,8 +591,9 @@ impl<'a> Builder<'a> {
             two_ds: self.cons.ds().iter().map(|d| 2.0 * d).collect(),
             root: self.root.clone(),
             e_ref: self.e_ref.clone(),
+            unit: 1.0 / self.weight,
             energy: if self.energy {
-                self.objective.energy
+                self.objective.energy / self.weight
             } else {
                 0.0
             },

@@ -216,8 +216,16 @@ pub fn solve_scp_from(
 type SubproblemSolve<'a> =
     dyn Fn(&DiscreteProblem, Option<&Profile>) -> Result<(Profile, SolverReport)> + 'a;
 
+/// Shrinks of the cold start at most: `4⁻⁴⁰ ≈ 1e-24` of the first reference's `b`, slower than
+/// any motion the limits can ask for (viscous 1e5 with 0.01 W and no-load speeds of 1e-6 need
+/// about `1e-12`).
+const MAX_SHRINKS: usize = 40;
+
 /// The first iterate without a start: the optimum without the `√b` terms, shrunk towards rest
-/// (counted in `shrinks`) while the subproblem linearized about it is infeasible.
+/// ([`shrunk`], counted in `shrinks`) while the subproblem linearized about it is infeasible.
+/// A reference that holds the true limits is feasible for its subproblem (the rows are exact
+/// there), and slow motions hold them wherever the arm can be held still: only a problem that
+/// cannot move slowly, or cannot reach its boundary speeds, runs out of shrinks.
 fn cold_start(
     discrete: &DiscreteProblem,
     solve: &SubproblemSolve<'_>,
@@ -228,14 +236,32 @@ fn cold_start(
         let lin = discrete.relinearized(start.b())?;
         match solve(&lin, Some(&start)) {
             Ok((p, r)) => return Ok((lin, p, r)),
-            Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) if *shrinks < 8 => {
+            Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. })
+                if *shrinks < MAX_SHRINKS =>
+            {
                 *shrinks += 1;
-                let b = start.b().iter().map(|b| 0.25 * b).collect();
-                start = Profile::from_b(start.s().to_vec(), b)?;
+                start = shrunk(&start, discrete)?;
+            }
+            Err(Error::Infeasible(mut at)) => {
+                at.detail.push_str(&format!(
+                    " (found with the speed-dependent limits held by conservative rows about a start slowed {MAX_SHRINKS} times by 4: the motion cannot be slow there)"
+                ));
+                return Err(Error::Infeasible(at));
             }
             Err(e) => return Err(e),
         }
     }
+}
+
+/// `profile` a quarter as fast (`b` times 1/4) inside, its ends kept at the boundary speeds:
+/// slow motions are feasible wherever the arm can be held still, and linearizing about an end
+/// speed other than the one the boundary pins would make the last interval's rows exclude it.
+fn shrunk(profile: &Profile, discrete: &DiscreteProblem) -> Result<Profile> {
+    let mut b: Vec<f64> = profile.b().iter().map(|b| 0.25 * b).collect();
+    let last = b.len() - 1;
+    b[0] = discrete.constraints().b_start();
+    b[last] = discrete.constraints().b_end();
+    Profile::from_b(profile.s().to_vec(), b)
 }
 
 /// Largest `value/limit − 1` of the limits with `√b` terms of `discrete` (those imposed at the

@@ -132,8 +132,10 @@ fn overloaded_joints(cons: &Constraints) -> Vec<Overload> {
     for k in 0..cons.intervals() {
         for row in cons.interval_rows(k) {
             // Rows are `τ_min − g ≤ α a + β b̂ ≤ τ_max − g`: `a = b = 0` is outside iff
-            // `lo > 0` or `hi < 0`.
-            if row.kind != LimitKind::Torque || !(row.lo > 0.0 || row.hi < 0.0) {
+            // `lo > 0` or `hi < 0`. One-sided torque rows are a side of a limit with `√b`
+            // terms linearized about a reference: their bound is no static load.
+            let two_sided = row.lo.is_finite() && row.hi.is_finite();
+            if row.kind != LimitKind::Torque || !two_sided || !(row.lo > 0.0 || row.hi < 0.0) {
                 continue;
             }
             let half = 0.5 * (row.hi - row.lo);

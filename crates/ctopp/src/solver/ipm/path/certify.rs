@@ -32,7 +32,7 @@ impl PathProgram<'_> {
         let gamma = |k: usize| self.beta(&st.x, k).max(0.0).sqrt();
         for k in 0..form.intervals {
             let eps = (form.root[k] * gamma(k) + form.root[k + 1] * gamma(k + 1)) / form.e_ref[k];
-            let mut e = 1.0;
+            let mut e = form.unit;
             for t in &form.torque[k * form.dof..(k + 1) * form.dof] {
                 let tau = t[0] * self.beta(&st.x, k) + t[1] * self.beta(&st.x, k + 1) + t[2];
                 e += form.energy * tau * tau;

@@ -41,8 +41,8 @@ impl PathProgram<'_> {
                 if free[0] { -0.25 * r0 / (q0 * b0) } else { 0.0 },
                 if free[1] { -0.25 * r1 / (q1 * b1) } else { 0.0 },
             ];
-            // E = 1 + γ₁‖τ̃‖², ∇E, ∇²E
-            let (mut e, mut de, mut d2e) = (1.0, [0.0; 2], [0.0; 3]);
+            // E = (1 + γ₁‖τ̃‖²)/W, ∇E, ∇²E (socp.rs: `unit` = 1/W, `energy` = γ₁/W)
+            let (mut e, mut de, mut d2e) = (f.unit, [0.0; 2], [0.0; 3]);
             if f.energy > 0.0 {
                 for t in &f.torque[k * f.dof..(k + 1) * f.dof] {
                     let tau = t[0] * b0 + t[1] * b1 + t[2];
@@ -98,6 +98,7 @@ mod tests {
             two_ds: vec![0.4, 0.3, 0.5, 0.4, 0.2],
             root: vec![0.0, 1.1, 0.9, 1.3, 0.7, 0.5],
             e_ref: vec![1.0; 5],
+            unit: 0.8,
             energy: 0.7,
             dof: 2,
             variation_start: 0,
