@@ -147,3 +147,29 @@ fn huge_torque_variation_weights_solve_as_the_cube_root_law_says() {
     let law = 100f64.powf(1.0 / 3.0);
     assert!((t11 / t9 / law - 1.0).abs() < 0.02, "{t11} / {t9} vs {law}");
 }
+
+#[test]
+fn an_end_speed_the_cold_start_cannot_reach_is_located_not_called_infeasible() {
+    // ṡ_T = 0.6 under the power limits: the SCP's conservative rows about a slowed start
+    // exclude it, which says nothing certain about the true limits
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(fixture("ur5_power_end_speed.toml"))
+        .unwrap()
+        .replacen("end_speed = 0.3", "end_speed = 0.6", 1)
+        .replacen(
+            "../../../../examples/urdf",
+            examples().join("urdf").to_str().unwrap(),
+            1,
+        );
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    );
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(!e.contains("infeasible") && !e.contains("inf "), "{e}");
+    assert!(e.contains("found no start") && e.contains("s = 1"), "{e}");
+    assert!(e.contains("lower the end speed"), "{e}");
+    assert!(!dir.path().join("out").exists());
+}

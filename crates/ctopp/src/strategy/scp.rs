@@ -36,7 +36,7 @@ use std::time::{Duration, Instant};
 
 use crate::discrete::constraints::State;
 use crate::discrete::problem::DiscreteProblem;
-use crate::error::{Error, Result};
+use crate::error::{CheckFailure, Error, InfeasibleAt, Result};
 use crate::outcome::report::ScpReport;
 use crate::outcome::solution::Solution;
 use crate::solver::interface::{Solver, SolverReport};
@@ -242,14 +242,26 @@ fn cold_start(
                 *shrinks += 1;
                 start = shrunk(&start, discrete)?;
             }
-            Err(Error::Infeasible(mut at)) => {
-                at.detail.push_str(&format!(
-                    " (found with the speed-dependent limits held by conservative rows about a start slowed {MAX_SHRINKS} times by 4: the motion cannot be slow there)"
-                ));
-                return Err(Error::Infeasible(at));
-            }
+            Err(Error::Infeasible(at)) => return Err(no_start(&lin, at).into()),
             Err(e) => return Err(e),
         }
+    }
+}
+
+/// The cold start's failure at `at`, found on conservative rows (not the true limits, which
+/// the relaxed first solve met): located, but no claim that the problem is infeasible.
+fn no_start(lin: &DiscreteProblem, at: InfeasibleAt) -> CheckFailure {
+    let s = lin.constraints().s();
+    CheckFailure {
+        s: at.s,
+        interval: s.partition_point(|x| *x < at.s).min(s.len().saturating_sub(2)),
+        joint: at.joint,
+        limit: at.limit,
+        what: format!(
+            "the sequential convex programming found no start: with the speed-dependent limits (viscous friction, torque–speed lines, power) held by conservative rows about a start slowed down {MAX_SHRINKS} times by 4, {}",
+            at.detail
+        ),
+        advice: "the true limits may still allow a motion (the rows are safe but not exact far from the start): lower the boundary speed there, or relax the limit named".into(),
     }
 }
 
