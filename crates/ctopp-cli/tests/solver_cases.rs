@@ -86,10 +86,18 @@ fn the_slowest_motors_solve_too() {
     assert!((JOINT1_TRAVEL / 1e-6..1e8).contains(&t), "{t}");
 }
 
+/// The fixture's text with its URDF path made absolute (to be written elsewhere).
+fn fixture_text(name: &str) -> String {
+    let urdf = examples().join("urdf");
+    std::fs::read_to_string(fixture(name))
+        .unwrap()
+        .replace("../../../../examples/urdf", urdf.to_str().unwrap())
+}
+
 /// Solves the fixture's text with `edit` applied, written into a fresh folder.
 fn solve_edited(name: &str, edit: impl Fn(String) -> String, extra: &[&str]) -> Value {
     let dir = tempfile::tempdir().unwrap();
-    let text = edit(std::fs::read_to_string(fixture(name)).unwrap());
+    let text = edit(fixture_text(name));
     std::fs::write(dir.path().join("p.toml"), text).unwrap();
     let mut args = vec!["solve", "p.toml", "--out", "out", "--no-plots"];
     args.extend(extra);
@@ -172,4 +180,20 @@ fn an_end_speed_the_cold_start_cannot_reach_is_located_not_called_infeasible() {
     assert!(e.contains("found no start") && e.contains("s = 1"), "{e}");
     assert!(e.contains("lower the end speed"), "{e}");
     assert!(!dir.path().join("out").exists());
+}
+
+#[test]
+fn damped_ur5_with_a_huge_energy_weight_solves_by_scp() {
+    let big = solve_edited("ur5_damping_energy_1e12.toml", |t| t, &[]);
+    assert_eq!(big["status"], "optimal", "{}", big["status"]);
+    let smaller = solve_edited(
+        "ur5_damping_energy_1e12.toml",
+        |t| t.replacen("energy = 1e12", "energy = 1e7", 1),
+        &[],
+    );
+    let t = duration(&big);
+    assert!(
+        (duration(&smaller) - t).abs() < 1e-4 * t,
+        "{t} vs {smaller}"
+    );
 }
