@@ -4,18 +4,23 @@ use pyo3::prelude::*;
 use pyo3::types::PyList;
 use rayon::prelude::*;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
 use crate::errors::invalid;
 use crate::problem::{preparer, PyProblem};
 use crate::solution::finish;
-use crate::solve::{run, Prepared, Solved};
+use crate::solve::{interruptible, run, Prepared, Solved};
 
 /// Solves many problems in parallel and returns their solutions in order.
 ///
-/// The problems run on `workers` threads (default: one per core) with the GIL released; a
+/// The problems run on `workers` threads with the GIL released: by default one per core, and
+/// never more than the cores or the problems (a larger `workers` is capped to that); a
 /// problem with a callback robot takes the GIL for each call of its function, so such problems
 /// gain little from threads (use processes, e.g. Dask, for them). With errors="raise" (default)
 /// the first failing problem's exception is raised (with a note naming its index); with
 /// errors="return" the list holds the exception in place of that problem's solution.
+/// Ctrl-C raises KeyboardInterrupt at once; problems not yet started are skipped.
 #[pyfunction]
 #[pyo3(signature = (problems, workers=None, errors="raise"))]
 pub fn solve_many<'py>(
@@ -39,28 +44,34 @@ pub fn solve_many<'py>(
         .map(|item| item.and_then(|p| p.cast_into::<PyProblem>().map_err(PyErr::from)))
         .collect::<PyResult<_>>()?;
     let prepared: Vec<Prepared> = handles.iter().map(|h| h.get().prepare(py)).collect();
-    let pool = match workers {
-        Some(0) => {
-            return Err(invalid(
-                "workers",
-                "must be at least 1 (or None for one per core)",
-            ))
-        }
-        Some(n) => Some(
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build()
-                .map_err(|e| invalid("workers", e.to_string()))?,
-        ),
-        None => None,
-    };
-    let outcomes: Vec<ctopp::Result<Solved>> = py.detach(|| {
-        let solve_all = || prepared.par_iter().map(run).collect();
-        match &pool {
-            Some(pool) => pool.install(solve_all),
-            None => solve_all(),
-        }
+    let threads = worker_count(workers, prepared.len())?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| invalid("workers", e.to_string()))?;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let callbacks: Vec<_> = prepared.iter().filter_map(|p| p.callback.clone()).collect();
+    let flag = Arc::clone(&cancel);
+    let done = interruptible(py, &cancel, move || {
+        let outcomes: Vec<ctopp::Result<Solved>> = pool.install(|| {
+            prepared
+                .par_iter()
+                .map(|p| match flag.load(Ordering::SeqCst) {
+                    // Ctrl-C: the problems not started yet are skipped.
+                    true => Err(ctopp::Error::invalid("solve_many", "interrupted")),
+                    false => run(p),
+                })
+                .collect()
+        });
+        (prepared, outcomes)
     });
+    let (prepared, outcomes) = match done {
+        Ok(done) => done,
+        Err(e) => {
+            callbacks.iter().for_each(|c| c.cancel());
+            return Err(e);
+        }
+    };
     let out = PyList::empty(py);
     for (i, ((handle, prepared), outcome)) in
         handles.into_iter().zip(prepared).zip(outcomes).enumerate()
@@ -75,4 +86,18 @@ pub fn solve_many<'py>(
         }
     }
     Ok(out)
+}
+
+/// Threads for `problems` problems: `workers` (default: the cores), capped to the cores and to
+/// the problems, since more threads than either only add memory and switching.
+fn worker_count(workers: Option<usize>, problems: usize) -> PyResult<usize> {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    match workers {
+        Some(0) => Err(invalid(
+            "workers",
+            "must be at least 1 (or None for one per core)",
+        )),
+        Some(n) => Ok(n.min(cores).min(problems.max(1))),
+        None => Ok(cores.min(problems.max(1))),
+    }
 }

@@ -275,7 +275,7 @@ impl PyProblem {
     pub(crate) fn solve(slf: Bound<'_, Self>) -> PyResult<PySolution> {
         let py = slf.py();
         let prepared = slf.get().prepare(py);
-        let outcome = py.detach(|| solve::run(&prepared));
+        let (prepared, outcome) = solve::run_interruptible(py, prepared)?;
         solution::finish(py, &slf, preparer(&slf), prepared, outcome)
     }
 

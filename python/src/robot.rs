@@ -528,6 +528,14 @@ impl CallbackRobot {
         self.error.lock().ok().and_then(|mut slot| slot.take())
     }
 
+    /// Stops calling the function (Ctrl-C): the solve then finishes quickly on zero torques,
+    /// in the background, and its outcome is discarded.
+    pub fn cancel(&self) {
+        self.record(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+            "the solve was interrupted",
+        ));
+    }
+
     fn failed(&self) -> bool {
         self.error.lock().map(|slot| slot.is_some()).unwrap_or(true)
     }

@@ -1,7 +1,9 @@
 //! Solving without the GIL: [`run`] is pure library work (safe on any thread) on a
 //! [`Prepared`] problem.
 
-use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
 
 use ctopp::{Problem, Solution, SolverSettings, Trajectory};
 use pyo3::prelude::*;
@@ -83,4 +85,74 @@ fn build_summary(
 /// library's outcome (which was computed from the zeros returned after the failure).
 pub(crate) fn callback_error(prepared: &Prepared) -> Option<PyErr> {
     prepared.callback.as_ref().and_then(|c| c.take_error())
+}
+
+/// How often a waiting thread lets Python run its signal handlers (Ctrl-C).
+const SIGNAL_POLL: Duration = Duration::from_millis(50);
+
+/// Stack of the thread a solve runs on (the main thread's usual size).
+const SOLVE_STACK_BYTES: usize = 8 << 20;
+
+/// Runs `work` on a thread of its own while this one waits with the GIL released, waking every
+/// [`SIGNAL_POLL`] to run Python's signal handlers: Ctrl-C raises `KeyboardInterrupt` at once,
+/// after setting `cancel` (a batch then starts no further problem, a callback robot stops
+/// calling Python). The library has no cancellation hook, so a solve under way finishes in
+/// the background and its outcome is dropped.
+pub(crate) fn interruptible<T, F>(py: Python<'_>, cancel: &Arc<AtomicBool>, work: F) -> PyResult<T>
+where
+    T: Send + 'static,
+    F: FnOnce() -> T + Send + 'static,
+{
+    let (tx, rx) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("ctopp-solve".into())
+        .stack_size(SOLVE_STACK_BYTES)
+        .spawn(move || {
+            // The receiver is gone only after an interrupt: the outcome is not wanted then.
+            let _ = tx.send(work());
+        })
+        .map_err(|e| crate::errors::invalid("solve", format!("cannot start a thread: {e}")))?;
+    // (In a mutex: the closure given to `detach` must be `Sync`, a receiver is not.)
+    let rx = std::sync::Mutex::new(rx);
+    loop {
+        let waited = py.detach(|| match rx.lock() {
+            Ok(rx) => rx.recv_timeout(SIGNAL_POLL),
+            Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
+        });
+        match waited {
+            Ok(value) => return Ok(value),
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if let Err(e) = py.check_signals() {
+                    cancel.store(true, Ordering::SeqCst);
+                    return Err(e);
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(crate::errors::invalid(
+                    "solve",
+                    "the solve stopped unexpectedly (a panic in ctopp: please report it)",
+                ))
+            }
+        }
+    }
+}
+
+/// [`run`] on its own thread, interruptible by Ctrl-C (see [`interruptible`]); gives the
+/// prepared problem back with the outcome.
+pub(crate) fn run_interruptible(
+    py: Python<'_>,
+    prepared: Prepared,
+) -> PyResult<(Prepared, ctopp::Result<Solved>)> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let callback = prepared.callback.clone();
+    let done = interruptible(py, &cancel, move || {
+        let outcome = run(&prepared);
+        (prepared, outcome)
+    });
+    if done.is_err() {
+        if let Some(c) = callback {
+            c.cancel();
+        }
+    }
+    done
 }
