@@ -54,6 +54,25 @@ pub fn rows(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<Vec<f64>>> {
         .collect())
 }
 
+/// A 1-D array-like of any numeric dtype as a float64 numpy array; the error names `field`.
+pub fn float_array1<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    Ok(PyArray1::from_vec(obj.py(), vector(obj, field)?))
+}
+
+/// A 2-D array-like of any numeric dtype as a float64 numpy array; the error names `field`.
+pub fn float_array2<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let array: PyArrayLike2<'_, f64, AllowTypeChange> = obj
+        .extract()
+        .map_err(|e| invalid(field, format!("must be a 2-D array of numbers ({e})")))?;
+    Ok(array.as_array().to_owned().into_pyarray(obj.py()))
+}
+
 /// A float64 vector as a new numpy array.
 pub fn array1<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, values)

@@ -136,14 +136,16 @@ pub fn to_py_with_message(py: Python<'_>, e: &ctopp::Error, message: String) -> 
 }
 
 /// A file that cannot be read: Python's own `FileNotFoundError` / `PermissionError` /
-/// `OSError`, with the path as its `filename`.
+/// `OSError`, with the path as its `filename`. A file that was read but is unusable (too
+/// large, not UTF-8) has no OS error number: an `OSError` with the message alone (which
+/// names the file), never "[Errno 0]".
 pub fn io_error(path: &std::path::Path, e: &std::io::Error, message: String) -> PyErr {
     use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyPermissionError};
-    let args = (
-        e.raw_os_error().unwrap_or(0),
-        message,
-        path.display().to_string(),
-    );
+    let Some(errno) = e.raw_os_error() else {
+        // (No `filename` either: with one, OSError's text becomes "[Errno None] None: …".)
+        return PyOSError::new_err(message);
+    };
+    let args = (errno, message, path.display().to_string());
     match e.kind() {
         std::io::ErrorKind::NotFound => PyFileNotFoundError::new_err(args),
         std::io::ErrorKind::PermissionDenied => PyPermissionError::new_err(args),

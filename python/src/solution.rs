@@ -8,7 +8,7 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
 
-use crate::convert::{array1, array2, vector};
+use crate::convert::{array1, array2, float_array1, float_array2, vector};
 use crate::errors::{anyhow_to_py, invalid, to_py};
 use crate::options::check_rate;
 use crate::solve::{self, Prepared, Preparer, Solved};
@@ -226,6 +226,12 @@ impl PySolution {
     /// staging folder first: a failed write leaves nothing behind. Returns the file names.
     #[pyo3(signature = (folder, plots=None))]
     fn write(&self, py: Python<'_>, folder: PathBuf, plots: Option<bool>) -> PyResult<Vec<String>> {
+        if folder.as_os_str().is_empty() {
+            return Err(invalid(
+                "folder",
+                "is empty: give the folder to write into (\".\" for the current folder)",
+            ));
+        }
         let resolved;
         let live = match &self.data.live {
             Some(live) => live,
@@ -391,15 +397,22 @@ impl PyTrajectory {
     #[pyo3(signature = (t, s, sd, sdd, q, qd, qdd, tau))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
-        t: Bound<'_, PyArray1<f64>>,
-        s: Bound<'_, PyArray1<f64>>,
-        sd: Bound<'_, PyArray1<f64>>,
-        sdd: Bound<'_, PyArray1<f64>>,
-        q: Bound<'_, PyArray2<f64>>,
-        qd: Bound<'_, PyArray2<f64>>,
-        qdd: Bound<'_, PyArray2<f64>>,
-        tau: Bound<'_, PyArray2<f64>>,
+        t: Bound<'_, PyAny>,
+        s: Bound<'_, PyAny>,
+        sd: Bound<'_, PyAny>,
+        sdd: Bound<'_, PyAny>,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+        qdd: Bound<'_, PyAny>,
+        tau: Bound<'_, PyAny>,
     ) -> PyResult<Self> {
+        // Any numeric dtype (float32, int, lists) is converted to float64, naming the argument.
+        let [t, s, sd, sdd] = [(t, "t"), (s, "s"), (sd, "sd"), (sdd, "sdd")]
+            .map(|(a, name)| float_array1(&a, &format!("Trajectory.{name}")));
+        let [q, qd, qdd, tau] = [(q, "q"), (qd, "qd"), (qdd, "qdd"), (tau, "tau")]
+            .map(|(a, name)| float_array2(&a, &format!("Trajectory.{name}")));
+        let (t, s, sd, sdd) = (t?, s?, sd?, sdd?);
+        let (q, qd, qdd, tau) = (q?, qd?, qdd?, tau?);
         use numpy::PyUntypedArrayMethods;
         let n = t.len();
         let dof = q.shape().get(1).copied().unwrap_or(0);

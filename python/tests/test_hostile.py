@@ -1,0 +1,57 @@
+"""Hostile and mistaken input to the Python API (issue 21): bounded resources, no data loss,
+messages that say what is wrong."""
+
+import numpy as np
+import pytest
+
+import ctopp
+from conftest import seed_problem
+
+
+@pytest.mark.parametrize("device", ["/dev/zero", "/dev/urandom"])
+def test_devices_are_refused_with_a_message_not_errno_0(device):
+    for read in (ctopp.Problem.from_toml, ctopp.Robot.urdf):
+        with pytest.raises(OSError) as caught:
+            read(device)
+        assert "[Errno 0]" not in str(caught.value)
+        assert caught.value.errno is None
+        assert "larger than the 16 MiB" in str(caught.value)
+        assert device in str(caught.value)
+
+
+def test_a_binary_problem_file_says_it_is_not_text(tmp_path):
+    file = tmp_path / "p.toml"
+    file.write_bytes(bytes(range(128, 256)) * 4)
+    with pytest.raises(OSError) as caught:
+        ctopp.Problem.from_toml(file)
+    assert "not UTF-8" in str(caught.value) and "[Errno 0]" not in str(caught.value)
+
+
+def test_write_into_an_empty_folder_name_is_an_error(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    solution = seed_problem(grid_points=101, guarantee=False).solve()
+    with pytest.raises(ctopp.Error, match="folder.*is empty"):
+        solution.write("")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_trajectory_from_float32_or_lists_is_float64():
+    n = 5
+    t = np.linspace(0, 1, n, dtype=np.float32)
+    q = np.zeros((n, 2), dtype=np.float32)
+    tr = ctopp.Trajectory(t, list(t), t, t, q, q, q.tolist(), q)
+    assert tr.t.dtype == np.float64 and tr.q.dtype == np.float64
+    assert tr.duration == pytest.approx(1.0)
+    with pytest.raises(ctopp.Error, match="Trajectory.q.*2-D"):
+        ctopp.Trajectory(t, t, t, t, "no", q, q, q)
+    with pytest.raises(ctopp.Error, match="shape"):
+        ctopp.Trajectory(t, t[:3], t, t, q, q, q, q)
+
+
+def test_many_workers_are_capped_to_the_problems_and_cores():
+    problems = [seed_problem(grid_points=101 + 50 * k, guarantee=False) for k in range(3)]
+    # 100 000 threads would take minutes to start and gigabytes of stacks: capped.
+    got = ctopp.solve_many(problems, workers=100_000)
+    assert [s.duration for s in got] == [p.solve().duration for p in problems]
+    with pytest.raises(ctopp.Error, match="at least 1"):
+        ctopp.solve_many(problems, workers=0)
