@@ -55,3 +55,15 @@ def test_many_workers_are_capped_to_the_problems_and_cores():
     assert [s.duration for s in got] == [p.solve().duration for p in problems]
     with pytest.raises(ctopp.Error, match="at least 1"):
         ctopp.solve_many(problems, workers=0)
+
+
+def test_sampling_is_bounded_by_the_clis_budget_before_any_sample_is_taken():
+    # Slow joints: a motion of tens of seconds, so that 10⁷ samples are within the 1 MHz rate cap.
+    solution = seed_problem(grid_points=201, guarantee=False, velocity=[0.05] * 4).solve()
+    assert solution.duration > 10.0
+    # 10⁷ samples: under the old 224-B-a-sample budget (which took 2× that with the arrays),
+    # over the memory and CSV budget now (5.5e6 samples for 4 joints).
+    rate = 1e7 / solution.duration
+    with pytest.raises(ctopp.Error, match="do not fit the 4.0 GiB"):
+        solution.sample(rate_hz=rate)
+    assert len(solution.sample(rate_hz=1000.0).t) > 0

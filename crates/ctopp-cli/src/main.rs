@@ -308,6 +308,8 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     } = ctopp::pipeline::run(&problem, &run_options)
         .map_err(anyhow::Error::from)
         .map_err(|e| problem_file::locate_library_error(e, &options.source))?;
+    output::check_output_size(&problem, &trajectory, options.rate_hz)
+        .map_err(|e| problem_file::locate_library_error(e, &options.source))?;
     let mut summary = output::Summary::new(
         &problem,
         &solution,

@@ -313,20 +313,68 @@ pub fn write_trajectory_csv(tr: &Trajectory, torques: bool, to: impl Write) -> R
         header.extend((1..=n).map(|i| format!("{prefix}{i}")));
     }
     w.write_record(&header)?;
-    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    let mut row = Row::default();
     for j in 0..tr.len() {
         row.clear();
-        row.extend(
-            [tr.t[j], tr.s[j], tr.sd[j], tr.sdd[j]]
-                .iter()
-                .map(|v| v.to_string()),
-        );
+        row.extend([tr.t[j], tr.s[j], tr.sd[j], tr.sdd[j]]);
         for values in [&tr.q, &tr.qd, &tr.qdd, &tr.tau].iter().take(columns.len()) {
-            row.extend(values.at(j).iter().map(|v| v.to_string()));
+            row.extend(values.at(j).iter().copied());
         }
-        w.write_record(&row)?;
+        w.write_record(row.fields())?;
     }
     w.flush()?;
+    Ok(())
+}
+
+/// One CSV row of numbers, each in its shortest round-trip form (at most 24 characters:
+/// `ctopp::solver::budget::CSV_NUMBER_BYTES` counts on it), without an allocation per value.
+#[derive(Default)]
+struct Row {
+    text: String,
+    ends: Vec<usize>,
+}
+
+impl Row {
+    fn clear(&mut self) {
+        self.text.clear();
+        self.ends.clear();
+    }
+
+    fn extend(&mut self, values: impl IntoIterator<Item = f64>) {
+        let mut buffer = ryu::Buffer::new();
+        for v in values {
+            // ryu writes NaN and ±inf as "NaN", "inf", "-inf" (as `Display` did).
+            self.text.push_str(buffer.format(v));
+            self.ends.push(self.text.len());
+        }
+    }
+
+    fn fields(&self) -> impl Iterator<Item = &str> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.text[a..b])
+    }
+}
+
+/// True when the robot reports the tool's motion, so that `tool.csv` is written.
+fn has_tool(problem: &Problem, tr: &Trajectory) -> bool {
+    !tr.is_empty()
+        && problem
+            .robot
+            .tool_motion(tr.q.at(0), tr.qd.at(0), tr.qdd.at(0))
+            .is_some()
+}
+
+/// Refuses a trajectory whose CSV files would exceed the output budget, before anything is
+/// written (`ctopp::solver::budget::check_output_size`).
+pub fn check_output_size(problem: &Problem, tr: &Trajectory, rate_hz: f64) -> Result<()> {
+    let duration = tr.t.last().copied().unwrap_or(0.0);
+    ctopp::solver::budget::check_output_size(
+        tr.len(),
+        tr.dof,
+        has_tool(problem, tr),
+        duration,
+        rate_hz,
+    )?;
     Ok(())
 }
 
@@ -336,7 +384,18 @@ pub fn tool_csv(
     tr: &Trajectory,
     tool: &[ctopp::outcome::tool_motion::ToolRecord],
 ) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut bytes = Vec::new();
+    write_tool_csv(tr, tool, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// [`tool_csv`] streamed into `to`.
+pub fn write_tool_csv(
+    tr: &Trajectory,
+    tool: &[ctopp::outcome::tool_motion::ToolRecord],
+    to: impl Write,
+) -> Result<()> {
+    let mut w = csv::Writer::from_writer(to);
     w.write_record([
         "t",
         "x",
@@ -350,15 +409,19 @@ pub fn tool_csv(
         "angular_speed",
         "acceleration",
     ])?;
+    let mut row = Row::default();
     for (t, r) in tr.t.iter().zip(tool) {
-        let values = [*t]
-            .into_iter()
-            .chain(r.position)
-            .chain(r.quaternion)
-            .chain([r.speed, r.angular_speed, r.acceleration]);
-        w.write_record(values.map(|v| v.to_string()))?;
+        row.clear();
+        row.extend(
+            [*t].into_iter()
+                .chain(r.position)
+                .chain(r.quaternion)
+                .chain([r.speed, r.angular_speed, r.acceleration]),
+        );
+        w.write_record(row.fields())?;
     }
-    w.into_inner().map_err(|e| anyhow!("writing tool.csv: {e}"))
+    w.flush()?;
+    Ok(())
 }
 
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
@@ -613,6 +676,7 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Written> {
 
 /// [`write_all`], with `report.html` only when `report` is set (`--no-report`).
 pub fn write_all_with(dir: &Path, out: &Outputs<'_>, report: bool) -> Result<Written> {
+    check_output_size(out.problem, out.trajectory, out.summary.rate_hz)?;
     let staging = Staging::new(dir)?;
     let stage = staging.path.clone();
     let mut names = Vec::new();
@@ -641,9 +705,7 @@ pub fn write_all_with(dir: &Path, out: &Outputs<'_>, report: bool) -> Result<Wri
         })?;
     }
     if let Some(tool) = ctopp::outcome::tool_motion::tool_samples(out.problem, out.trajectory) {
-        put("tool.csv", &|w| {
-            Ok(w.write_all(&tool_csv(out.trajectory, &tool)?)?)
-        })?;
+        put("tool.csv", &|w| write_tool_csv(out.trajectory, &tool, w))?;
     }
     if report {
         let shown = thinned(out.trajectory, crate::report::MAX_REPORT_SAMPLES);

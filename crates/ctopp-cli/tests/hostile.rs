@@ -134,6 +134,82 @@ fn a_tiny_limit_is_blamed_for_a_huge_sample_count_not_the_rate() {
 }
 
 #[test]
+fn a_large_objective_weight_is_blamed_for_a_long_motion_before_sampling() {
+    // torque_variation = 1e4 makes the demo last 65 s: 6.5e6 samples at 100 kHz, whose CSV
+    // (31 B·25 a sample) would pass the 4 GiB output budget; refused before sampling.
+    let ex = example()
+        .replace("torque_variation = 0.0", "torque_variation = 1e4")
+        .replace("rate_hz = 1000.0", "rate_hz = 1e5");
+    let (d, out) = solve_text(&ex, &["--plain"]);
+    assert_fails(
+        &out,
+        &[
+            "(`objective.torque_variation`)",
+            "torque_variation = 1e4 makes the motion this slow",
+            "write up to",
+            "of memory",
+        ],
+    );
+    assert!(!d.path().join("out").exists());
+}
+
+#[test]
+fn what_a_run_writes_per_sample_is_within_the_output_budget() {
+    // The UR5 circle (6 joints and a tool: trajectory.csv and tool.csv) at 20 kHz.
+    let dir = tempfile::tempdir().unwrap();
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(examples.join("ur5_circle.toml"))
+        .unwrap()
+        .replace(
+            "urdf/ur5.urdf",
+            &urdf_dir().join("ur5.urdf").display().to_string(),
+        )
+        + "[output]\nrate_hz = 2e4\n";
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &[
+            "solve",
+            "p.toml",
+            "--out",
+            "out",
+            "--plain",
+            "--no-plots",
+            "--no-report",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = |name: &str| std::fs::read_to_string(dir.path().join("out").join(name)).unwrap();
+    let (trajectory, tool) = (read("trajectory.csv"), read("tool.csv"));
+    let samples = trajectory.lines().count() - 1;
+    assert!(samples > 10_000, "{samples}");
+    assert_eq!(tool.lines().count() - 1, samples);
+    let longest = trajectory
+        .lines()
+        .chain(tool.lines())
+        .skip(1)
+        .flat_map(|l| l.split(','))
+        .map(str::len)
+        .max()
+        .unwrap();
+    assert!(
+        longest < ctopp::solver::budget::CSV_NUMBER_BYTES as usize,
+        "{longest}"
+    );
+    let per_sample = (trajectory.len() + tool.len()) as f64 / samples as f64;
+    let assumed = ctopp::solver::budget::written_sample_bytes(6, true) as f64;
+    assert!(
+        per_sample <= assumed,
+        "{per_sample} B a sample written, {assumed} assumed"
+    );
+    // The bound is not loose by more than a third: it is what the budget refuses on.
+    assert!(
+        per_sample > 0.66 * assumed,
+        "{per_sample} B a sample written, {assumed} assumed"
+    );
+}
+
+#[test]
 fn unbounded_work_is_refused() {
     let ex = example();
     let (_d, out) = solve_text(

@@ -9,7 +9,7 @@
 use crate::discrete::constraints::Row;
 use crate::discrete::problem::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
-use crate::model::problem::Problem;
+use crate::model::problem::{Objective, Problem};
 use crate::solver::profile::Profile;
 use crate::solver::settings::{SolverChoice, SolverSettings};
 
@@ -64,14 +64,68 @@ pub fn check_problem_size(problem: &Problem, settings: &SolverSettings) -> Resul
     ))
 }
 
-/// Bytes one trajectory sample takes (`t, s, ṡ, s̈` and `q, q̇, q̈, τ` per joint).
-pub fn sample_bytes(dof: usize) -> u64 {
-    8 * (4 + 4 * dof as u64)
+/// Values of one trajectory sample: `t, s, ṡ, s̈` and `q, q̇, q̈, τ` per joint.
+fn sample_values(dof: usize) -> u64 {
+    4 + 4 * dof as u64
 }
 
-/// Most trajectory samples of a `dof`-joint robot that fit [`MEMORY_BUDGET`].
+/// Values of one tool sample (`tool.csv`, a Cartesian path): `t`, position, quaternion and
+/// the three speeds.
+const TOOL_VALUES: u64 = 11;
+
+/// Peak memory per trajectory sample: the samples, one copy of them (Python's arrays, or the
+/// CLI's thinned plot copy and buffers) and the tool's records. Measured: `ctopp solve
+/// examples/ur5_circle.toml --plain` at 10⁵ Hz (151 442 samples, 6 joints) peaks at 308 B a
+/// sample above the same run at 1 Hz, under the 536 assumed here.
+pub fn sample_bytes(dof: usize) -> u64 {
+    8 * (2 * sample_values(dof) + TOOL_VALUES)
+}
+
+/// Most trajectory samples of a `dof`-joint robot: those that fit [`MEMORY_BUDGET`] and whose
+/// CSV files (with `tool.csv`) fit [`OUTPUT_BUDGET`], so that a run that samples also writes.
 pub fn max_samples(dof: usize) -> u64 {
-    MEMORY_BUDGET / sample_bytes(dof)
+    (MEMORY_BUDGET / sample_bytes(dof)).min(OUTPUT_BUDGET / written_sample_bytes(dof, true))
+}
+
+/// Most bytes the CSV files of one run take: 4 GiB.
+pub const OUTPUT_BUDGET: u64 = MEMORY_BUDGET;
+
+/// Most characters one number takes in the CSV files: the shortest round-trip form (at most
+/// 24 characters, e.g. `-1.2345678901234567e-308`) and its separator.
+pub const CSV_NUMBER_BYTES: u64 = 25;
+
+/// Most bytes one sample takes in the CSV files: `trajectory.csv`'s row and, for a robot that
+/// knows its tool, `tool.csv`'s. (Measured on `examples/ur5_circle.toml` at 10⁵ Hz: 543 + 206
+/// B a sample, under the 975 bounded here.)
+pub fn written_sample_bytes(dof: usize, tool: bool) -> u64 {
+    let values = sample_values(dof) + if tool { TOOL_VALUES } else { 0 };
+    values * CSV_NUMBER_BYTES
+}
+
+/// Refuses to write `samples` trajectory samples (of a `duration`-second trajectory at
+/// `rate_hz`) when the CSV files would exceed [`OUTPUT_BUDGET`], with the size they would
+/// take and the rate that fits.
+pub fn check_output_size(
+    samples: usize,
+    dof: usize,
+    tool: bool,
+    duration: f64,
+    rate_hz: f64,
+) -> Result<()> {
+    let per = written_sample_bytes(dof, tool);
+    let need = (samples as u64).saturating_mul(per);
+    if need <= OUTPUT_BUDGET {
+        return Ok(());
+    }
+    let fit_rate = (OUTPUT_BUDGET / per) as f64 / duration.max(f64::MIN_POSITIVE);
+    Err(Error::invalid(
+        "rate_hz",
+        format!(
+            "the trajectory lasts {duration:.4e} s: its {samples} samples at {rate_hz} Hz would write up to {} of CSV ({per} B a sample), more than the {} ctopp writes; lower the rate to at most {fit_rate:.4e} Hz, or find why the motion is so long (a tiny limit, a large objective weight)",
+            gib(need),
+            gib(OUTPUT_BUDGET)
+        ),
+    ))
 }
 
 fn solver_name(problem: &Problem, settings: &SolverSettings) -> &'static str {
@@ -109,10 +163,13 @@ pub fn check_sample_count(
         .max_by(|&a, &b| times[a].total_cmp(&times[b]))
         .unwrap_or(0);
     let (field, cause) = slow_cause(discrete, profile, slowest);
+    let need = |per: u64| gib((count * per as f64).min(u64::MAX as f64) as u64);
     Err(Error::invalid(
         field,
         format!(
-            "the trajectory lasts {duration:.3e} s, so sampling it at {rate_hz} Hz gives {count:.2e} samples, more than the {max:.2e} that fit the {} budget; {cause}",
+            "the trajectory lasts {duration:.3e} s, so sampling it at {rate_hz} Hz gives {count:.2e} samples, which would take about {} of memory and write up to {} of CSV, more than the {max:.2e} samples that fit ctopp's budgets ({} of each); {cause}",
+            need(sample_bytes(dof)),
+            need(written_sample_bytes(dof, true)),
             gib(MEMORY_BUDGET)
         ),
     ))
@@ -167,10 +224,31 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
         let scale = r.lo.abs().max(r.hi.abs()).max(f64::MIN_POSITIVE);
         ((r.hi - v).min(v - r.lo)) / scale
     };
-    match rows.iter().min_by(|x, y| slack(x).total_cmp(&slack(y))) {
-        Some(r) => {
-            let i = r.component;
-            let value = match (r.kind, &limits.acceleration) {
+    // The tightest limit there, rows and cones (a tool acceleration limit is a cone) alike.
+    let row = rows
+        .iter()
+        .map(|r| (slack(r), r.kind, r.component))
+        .min_by(|x, y| x.0.total_cmp(&y.0));
+    let cone = c
+        .interval_cones(k)
+        .iter()
+        .map(|r| {
+            let scale = r.limit.abs().max(f64::MIN_POSITIVE);
+            ((r.limit - r.norm(a, b_hat)) / scale, r.kind, r.component)
+        })
+        .min_by(|x, y| x.0.total_cmp(&y.0));
+    let tightest = match (row, cone) {
+        (Some(r), Some(q)) => Some(if q.0 < r.0 { q } else { r }),
+        (r, q) => r.or(q),
+    };
+    // No limit near its bound there: the objective's weights chose to go slowly.
+    let objective = &discrete.problem().objective;
+    if !objective.is_time_only() && tightest.is_none_or(|t| t.0 > WEIGHT_SLACK) {
+        return weight_cause(objective, &speed);
+    }
+    match tightest {
+        Some((_, kind, i)) => {
+            let value = match (kind, &limits.acceleration) {
                 (LimitKind::Acceleration, Some(acc)) => {
                     format!(" [{:.3e}, {:.3e}]", acc.min[i], acc.max[i])
                 }
@@ -181,11 +259,10 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
                 _ => String::new(),
             };
             (
-                r.kind.field_at(i),
+                kind.field_at(i),
                 format!(
-                    "{speed}, held down by {}'s {} limit{value}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
-                    r.kind.component_name(i),
-                    r.kind
+                    "{speed}, held down by {}'s {kind} limit{value}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
+                    kind.component_name(i),
                 ),
             )
         }
@@ -194,4 +271,22 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
             format!("{speed}; {path}. Lower the sampling rate, or check the path"),
         ),
     }
+}
+
+/// Relative slack above which no limit is taken to hold the speed down (so a weight does).
+const WEIGHT_SLACK: f64 = 1e-3;
+
+/// The objective weight that makes the motion long: the larger of energy and torque variation.
+fn weight_cause(objective: &Objective, speed: &str) -> (String, String) {
+    let (key, value) = if objective.torque_variation >= objective.energy {
+        ("torque_variation", objective.torque_variation)
+    } else {
+        ("energy", objective.energy)
+    };
+    (
+        format!("objective.{key}"),
+        format!(
+            "{speed}, where no limit is near its bound: the objective's {key} = {value:e} makes the motion this slow (each unit of the weighted term is worth {value:e} s of motion). Lower objective.{key} (weights of about 0.01–10 trade seconds for smoothness), or output.rate_hz"
+        ),
+    )
 }
