@@ -565,12 +565,16 @@ pub fn install_signal_cleanup() -> Result<()> {
         if let Some(signal) = signals.forever().next() {
             let staged = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
             let mut removed = Vec::new();
+            let mut left = Vec::new();
             for dir in staged.iter() {
-                if fs::remove_dir_all(dir).is_ok() {
-                    removed.push(dir.display().to_string());
+                match remove_racing_writer(dir) {
+                    true => removed.push(dir.display().to_string()),
+                    false => left.push(dir.display().to_string()),
                 }
             }
-            let what = if removed.is_empty() {
+            let what = if !left.is_empty() {
+                format!("could not remove the unfinished output {}", left.join(", "))
+            } else if removed.is_empty() {
                 "no unfinished output is left behind".to_string()
             } else {
                 format!(
@@ -586,6 +590,28 @@ pub fn install_signal_cleanup() -> Result<()> {
         }
     });
     Ok(())
+}
+
+/// Removes `dir` while the main thread may still be writing into it (a plot): renamed first,
+/// so that no file can be created through its old path any more (a file created during a
+/// plain `remove_dir_all` made its final `rmdir` fail and stayed behind), then removed,
+/// retrying a few times. True when nothing is left.
+fn remove_racing_writer(dir: &Path) -> bool {
+    let mut doomed = dir.as_os_str().to_owned();
+    doomed.push(".removing");
+    let doomed = PathBuf::from(doomed);
+    let target = match fs::rename(dir, &doomed) {
+        Ok(()) => doomed.as_path(),
+        Err(_) => dir,
+    };
+    for _ in 0..100 {
+        match fs::remove_dir_all(target) {
+            Ok(()) => break,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => break,
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(5)),
+        }
+    }
+    !dir.exists() && !doomed.exists()
 }
 
 /// A registered staging folder; dropping it (on an error) removes it.
@@ -811,4 +837,35 @@ pub fn solver_reason(
 /// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
 pub fn ratio_label(kind: LimitKind) -> String {
     format!("max {}/limit", kind.symbol())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer creating files as fast as it can while the signal handler removes the folder.
+    #[test]
+    fn a_folder_being_written_is_removed_whole() {
+        for _ in 0..20 {
+            let parent = tempfile::tempdir().unwrap();
+            let dir = parent.path().join(".ctopp-out-test");
+            fs::create_dir(&dir).unwrap();
+            let writer = {
+                let dir = dir.clone();
+                std::thread::spawn(move || {
+                    let mut k = 0;
+                    while fs::write(dir.join(format!("plot{k}.svg")), b"<svg/>").is_ok() {
+                        k += 1;
+                    }
+                })
+            };
+            while fs::read_dir(&dir).unwrap().count() < 50 {
+                std::thread::yield_now();
+            }
+            assert!(remove_racing_writer(&dir));
+            writer.join().unwrap();
+            let left: Vec<_> = fs::read_dir(parent.path()).unwrap().collect();
+            assert!(left.is_empty(), "{left:?}");
+        }
+    }
 }

@@ -321,6 +321,65 @@ fn a_signal_during_a_run_leaves_nothing_behind() {
     }
 }
 
+#[test]
+fn a_signal_while_plots_are_written_leaves_nothing_behind() {
+    // The handler removes the staging folder while the main thread is still writing plots
+    // into it; repeated, each time after one more plot file has appeared.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.toml"), example()).unwrap();
+    let staged_plots = |d: &Path| -> usize {
+        let Ok(entries) = std::fs::read_dir(d) else {
+            return 0;
+        };
+        entries
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".ctopp-out-"))
+            .filter_map(|e| std::fs::read_dir(e.path()).ok())
+            .flat_map(|files| files.filter_map(|f| f.ok()))
+            .filter(|f| {
+                let name = f.file_name().to_string_lossy().into_owned();
+                name.ends_with(".svg") || name.ends_with(".png")
+            })
+            .count()
+    };
+    let mut interrupted = 0;
+    for round in 0..10 {
+        let mut child = bin()
+            .args(["solve", "p.toml", "--out", "out", "--plain", "--no-report"])
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        while child.try_wait().unwrap().is_none() && staged_plots(dir.path()) <= round % 4 {
+            std::thread::yield_now();
+        }
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let out = child.wait_with_output().unwrap();
+        let msg = stderr(&out);
+        if out.status.success() {
+            // The run finished first: its outputs are complete; start afresh.
+            std::fs::remove_dir_all(dir.path().join("out")).unwrap();
+            continue;
+        }
+        interrupted += 1;
+        assert!(msg.contains("nothing is left behind"), "{msg}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n != "p.toml")
+            .collect();
+        assert!(left.is_empty(), "round {round}: left {left:?}; {msg}");
+    }
+    assert!(
+        interrupted >= 5,
+        "only {interrupted} of 10 runs were interrupted"
+    );
+}
+
 /// Device of a path (to find a second file system).
 fn device(p: &Path) -> u64 {
     use std::os::unix::fs::MetadataExt;
