@@ -542,9 +542,11 @@ pub enum Error {
 }
 
 fn infeasible_message(at: &InfeasibleAt) -> String {
-    let joint = match at.joint {
-        Some(j) => format!(" on joint {}", j + 1),
-        None => String::new(),
+    // "on joint 2" for a joint's limit; a tool limit has one component, the tool itself.
+    let joint = match (at.joint, at.limit.scope()) {
+        (Some(j), LimitScope::Joint) => format!(" on joint {}", j + 1),
+        (_, LimitScope::Tool) => " of the tool".to_string(),
+        _ => String::new(),
     };
     format!(
         "infeasible: from s = {:.6} on, no speed satisfies the {} limit{}: {}",
@@ -670,5 +672,28 @@ mod tests {
         assert_eq!(fields.len(), ALL.len());
         assert_eq!(LimitKind::Power.units(), "W");
         assert_eq!(LimitKind::Torque.units(), "N·m (N for prismatic joints)");
+    }
+
+    #[test]
+    fn an_infeasible_tool_limit_is_not_put_on_a_joint() {
+        for kind in ALL {
+            let at = InfeasibleAt {
+                s: 0.5,
+                joint: Some(0),
+                limit: kind,
+                detail: String::new(),
+            };
+            let text = Error::Infeasible(at).to_string();
+            match kind.scope() {
+                LimitScope::Joint => assert!(text.contains("on joint 1"), "{text}"),
+                LimitScope::Tool => {
+                    assert!(
+                        !text.contains("joint") && text.contains("of the tool"),
+                        "{text}"
+                    )
+                }
+                LimitScope::Path => assert!(!text.contains("joint"), "{text}"),
+            }
+        }
     }
 }
