@@ -373,3 +373,21 @@ fn a_path_ending_just_short_of_full_stretch_is_not_resolved() {
     // The demo's ellipse on 3 points is not resolved either (q'' ∝ cos 2πs).
     assert!(check::check_resolution(&samples_of(&demo_problem(3).unwrap())).is_err());
 }
+
+// ---- a small arc is not a degenerate one (issue 21) ----
+
+#[test]
+fn a_micrometre_arc_is_accepted_and_parallel_or_zero_axes_are_named() {
+    use ctopp::EllipticArc;
+    for r in [1e-3, 1e-6, 1e-9] {
+        let arc =
+            EllipticArc::ellipse([0.5, 0.0, 0.3], [r, 0.0, 0.0], [0.0, 0.8 * r, 0.6 * r], 0.0);
+        assert!(arc.is_ok(), "radius {r}: {:?}", arc.err());
+    }
+    let parallel = EllipticArc::ellipse([0.5, 0.0, 0.3], [1e-6, 0.0, 0.0], [2e-6, 1e-18, 0.0], 0.0);
+    let msg = parallel.unwrap_err().to_string();
+    assert!(msg.contains("path.u") && msg.contains("parallel"), "{msg}");
+    let zero = EllipticArc::ellipse([0.5, 0.0, 0.3], [1.0, 0.0, 0.0], [0.0; 3], 0.0);
+    let msg = zero.unwrap_err().to_string();
+    assert!(msg.contains("path.v") && msg.contains("is zero"), "{msg}");
+}

@@ -90,10 +90,21 @@ impl EllipticArc {
         check_finite(&format!("{prefix}.end_angle"), &[end_angle])?;
         check_finite(&format!("{prefix}.yaw"), &[yaw])?;
         let (u, v) = (Vector3::from(u), Vector3::from(v));
-        if u.cross(&v).norm() <= 1e-12 * (1.0 + u.norm() * v.norm()) {
+        for (name, w) in [("u", &u), ("v", &v)] {
+            if w.norm() == 0.0 {
+                return Err(Error::invalid(
+                    format!("{prefix}.{name}"),
+                    format!("is zero: u and v are the semi-axes of the curve (from its center to the points at angles 0 and π/2), both non-zero"),
+                ));
+            }
+        }
+        // Parallel whatever their size (a small arc is not a degenerate one): the sine of the
+        // angle between u and v.
+        let sine = u.cross(&v).norm() / (u.norm() * v.norm());
+        if sine <= 1e-9 {
             return Err(Error::invalid(
                 format!("{prefix}.u"),
-                "u and v must be non-zero and not parallel: they span the plane of the curve",
+                format!("u and v are parallel (the sine of their angle is {sine:.1e}): they must span the plane of the curve"),
             ));
         }
         Ok(EllipticArc {
