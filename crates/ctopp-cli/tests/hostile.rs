@@ -210,6 +210,31 @@ fn what_a_run_writes_per_sample_is_within_the_output_budget() {
 }
 
 #[test]
+fn a_tiny_tool_acceleration_is_blamed_for_a_long_motion_not_a_torque() {
+    // The UR5 circle with tool_acceleration = 1e-8 m/s²: hours of motion; the tool limit is
+    // to blame (it was `limits.torque[1]`, a key the file does not have).
+    let dir = tempfile::tempdir().unwrap();
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(examples.join("ur5_circle.toml"))
+        .unwrap()
+        .replace(
+            "urdf/ur5.urdf",
+            &urdf_dir().join("ur5.urdf").display().to_string(),
+        )
+        .replace("# tool_acceleration = 3.0", "tool_acceleration = 1e-8 #");
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    );
+    assert_fails(
+        &out,
+        &["(`limits.tool_acceleration`)", "tool acceleration limit"],
+    );
+    assert!(!stderr(&out).contains("limits.torque"), "{}", stderr(&out));
+}
+
+#[test]
 fn unbounded_work_is_refused() {
     let ex = example();
     let (_d, out) = solve_text(

@@ -6,7 +6,6 @@
 //! `ctopp solve --plain` at 10⁵ and 4·10⁵ points) and rounded up: the SOCP's interior-point
 //! factorization dominates; the reachability solver keeps a few copies of the rows.
 
-use crate::discrete::constraints::Row;
 use crate::discrete::problem::DiscreteProblem;
 use crate::error::{Error, LimitKind, Result};
 use crate::model::problem::{Objective, Problem};
@@ -159,7 +158,13 @@ pub fn check_sample_count(
     if count <= max {
         return Ok(());
     }
-    let slowest = (0..times.len())
+    // The slowest interval away from the ends: starting or stopping at rest makes the end
+    // intervals long whatever limits the motion in between.
+    let inner = match times.len() {
+        n if n > 2 => 1..n - 1,
+        n => 0..n,
+    };
+    let slowest = inner
         .max_by(|&a, &b| times[a].total_cmp(&times[b]))
         .unwrap_or(0);
     let (field, cause) = slow_cause(discrete, profile, slowest);
@@ -217,37 +222,32 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
             ),
         );
     }
-    let rows = c.interval_rows(k);
     let a = p.a()[k];
-    let slack = |r: &Row| {
-        let v = r.alpha * a + r.beta * b_hat;
-        let scale = r.lo.abs().max(r.hi.abs()).max(f64::MIN_POSITIVE);
-        ((r.hi - v).min(v - r.lo)) / scale
+    // How much faster the motion could go there before each limit binds: time-scaling by c
+    // multiplies a and b̂ (so each row's speed-dependent part, and each cone's norm) by c²;
+    // the limit with the least room (λ = c²) holds the speed down. (A static load near its
+    // limit does not: it does not grow with the speed.)
+    let room = |d: f64, lo: f64, hi: f64| match d {
+        d if d > 0.0 => (hi / d).max(0.0),
+        d if d < 0.0 => (lo / d).max(0.0),
+        _ => f64::INFINITY,
     };
-    // The tightest limit there, rows and cones (a tool acceleration limit is a cone) alike.
-    let row = rows
+    let row = c
+        .interval_rows(k)
         .iter()
-        .map(|r| (slack(r), r.kind, r.component))
-        .min_by(|x, y| x.0.total_cmp(&y.0));
-    let cone = c
-        .interval_cones(k)
-        .iter()
-        .map(|r| {
-            let scale = r.limit.abs().max(f64::MIN_POSITIVE);
-            ((r.limit - r.norm(a, b_hat)) / scale, r.kind, r.component)
-        })
-        .min_by(|x, y| x.0.total_cmp(&y.0));
-    let tightest = match (row, cone) {
-        (Some(r), Some(q)) => Some(if q.0 < r.0 { q } else { r }),
-        (r, q) => r.or(q),
-    };
+        .map(|r| (room(r.value(a, b_hat), r.lo, r.hi), r.kind, r.component));
+    let cone = c.interval_cones(k).iter().map(|r| {
+        let norm = r.norm(a, b_hat);
+        (room(norm, -r.limit, r.limit), r.kind, r.component)
+    });
+    let tightest = row.chain(cone).min_by(|x, y| x.0.total_cmp(&y.0));
     // No limit near its bound there: the objective's weights chose to go slowly.
     let objective = &discrete.problem().objective;
-    if !objective.is_time_only() && tightest.is_none_or(|t| t.0 > WEIGHT_SLACK) {
+    if !objective.is_time_only() && tightest.is_none_or(|t| t.0 > 1.0 + WEIGHT_SLACK) {
         return weight_cause(objective, &speed);
     }
     match tightest {
-        Some((_, kind, i)) => {
+        Some((lambda, kind, i)) => {
             let value = match (kind, &limits.acceleration) {
                 (LimitKind::Acceleration, Some(acc)) => {
                     format!(" [{:.3e}, {:.3e}]", acc.min[i], acc.max[i])
@@ -258,10 +258,17 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
                 ),
                 _ => String::new(),
             };
+            let held = match lambda {
+                l if l <= 1.0 + WEIGHT_SLACK => "held down by".to_string(),
+                l => format!(
+                    "where no limit is at its bound (this solution is slower than the limits need there: {:.2}× the speed would still hold them); the nearest is",
+                    l.sqrt()
+                ),
+            };
             (
                 kind.field_at(i),
                 format!(
-                    "{speed}, held down by {}'s {kind} limit{value}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
+                    "{speed}, {held} {}'s {kind} limit{value}; {path}. Check that limit and its units, or the path there (a waypoint far off?)",
                     kind.component_name(i),
                 ),
             )
@@ -273,7 +280,7 @@ fn slow_cause(discrete: &DiscreteProblem, p: &Profile, k: usize) -> (String, Str
     }
 }
 
-/// Relative slack above which no limit is taken to hold the speed down (so a weight does).
+/// Relative room above which no limit is taken to hold the speed down (so a weight does).
 const WEIGHT_SLACK: f64 = 1e-3;
 
 /// The objective weight that makes the motion long: the larger of energy and torque variation.
