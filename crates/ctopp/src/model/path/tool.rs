@@ -94,7 +94,7 @@ impl EllipticArc {
             if w.norm() == 0.0 {
                 return Err(Error::invalid(
                     format!("{prefix}.{name}"),
-                    format!("is zero: u and v are the semi-axes of the curve (from its center to the points at angles 0 and π/2), both non-zero"),
+                    "is zero: u and v are the semi-axes of the curve (from its center to the points at angles 0 and π/2), both non-zero",
                 ));
             }
         }
