@@ -97,8 +97,40 @@ fn finish_data(
     }
     match outcome {
         Ok(solved) => Ok(SolutionData::live(prepared, solved)),
-        Err(e) => Err(to_py(py, &e)),
+        Err(e) => Err(inertia_free_callback(&prepared, &e).unwrap_or_else(|| to_py(py, &e))),
     }
+}
+
+/// A callback robot whose torques do not change with `qdd` (no inertia: a constant or
+/// `qdd`-blind function) gives no limit on the speed, which the library reports as a path
+/// without derivatives; the function is to blame, and the error says so.
+fn inertia_free_callback(prepared: &Prepared, e: &ctopp::Error) -> Option<PyErr> {
+    let ctopp::Error::InvalidInput { field, .. } = e else {
+        return None;
+    };
+    prepared.callback.as_ref().filter(|_| field == "path")?;
+    let (robot, path) = (&prepared.problem.robot, &prepared.problem.path);
+    let n = robot.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    path.eval(0.5, &mut q, &mut dq, &mut ddq).ok()?;
+    let zero = vec![0.0; n];
+    let mut at_rest = vec![0.0; n];
+    robot.inverse_dynamics(&q, &zero, &zero, &mut at_rest);
+    let mut pushed = vec![0.0; n];
+    for i in 0..n {
+        let mut qdd = zero.clone();
+        qdd[i] = 1.0;
+        robot.inverse_dynamics(&q, &zero, &qdd, &mut pushed);
+        if pushed != at_rest {
+            return None;
+        }
+    }
+    Some(invalid(
+        "robot.function",
+        format!(
+            "its torques do not change with qdd (at the path's middle, q = {q:?}: {at_rest:?} for qdd = 0 and for each unit qdd): a robot has inertia, τ = M(q) qdd + …, so no torque limit bounds the speed. Check the function's arguments (q, qd, qdd) and that it uses qdd"
+        ),
+    ))
 }
 
 /// The status as the CLI's word: "optimal" or "near-optimal" (the CLI prints the library's

@@ -67,3 +67,12 @@ def test_sampling_is_bounded_by_the_clis_budget_before_any_sample_is_taken():
     with pytest.raises(ctopp.Error, match="do not fit the 4.0 GiB"):
         solution.sample(rate_hz=rate)
     assert len(solution.sample(rate_hz=1000.0).t) > 0
+
+
+def test_a_constant_torque_callback_is_blamed_not_the_path():
+    from conftest import scara_spline
+    robot = ctopp.Robot.from_inverse_dynamics(lambda q, qd, qdd: np.ones(4), 4,
+                                              effort=[8.0, 4.0, 1.0, 15.0])
+    with pytest.raises(ctopp.Error, match="robot.function.*do not change with qdd") as caught:
+        ctopp.Problem(robot, scara_spline()).solve()
+    assert "invalid path" not in str(caught.value)
