@@ -266,14 +266,14 @@ class Trajectory:
     dof: int
     def __new__(
         cls,
-        t: _FloatArray,
-        s: _FloatArray,
-        sd: _FloatArray,
-        sdd: _FloatArray,
-        q: _FloatArray,
-        qd: _FloatArray,
-        qdd: _FloatArray,
-        tau: _FloatArray,
+        t: _ArrayLike,
+        s: _ArrayLike,
+        sd: _ArrayLike,
+        sdd: _ArrayLike,
+        q: _ArrayLike,
+        qd: _ArrayLike,
+        qdd: _ArrayLike,
+        tau: _ArrayLike,
     ) -> Trajectory: ...
     @property
     def duration(self) -> float: ...
