@@ -620,3 +620,27 @@ fn a_solver_stopping_without_a_certificate_names_the_likely_cause() {
         "{msg}"
     );
 }
+
+#[test]
+fn a_line_shorter_than_a_nanometre_is_refused_by_its_length() {
+    // 1e-11 m: the solver's answer "did not hold up" (torques of 1e13), blamed on scaling.
+    let (_d, out) = solve_text(
+        &line_example("[0.0, 0.3, 0.2]", "[0.0, 0.30000000001, 0.2]"),
+        &[],
+    );
+    assert_fails(
+        &out,
+        &["(`path.end`)", "1.0e-11 m from path.start", "1e-9 m"],
+    );
+    assert!(
+        !stderr(&out).contains("does not hold up"),
+        "{}",
+        stderr(&out)
+    );
+    // A micrometre is a motion like any other.
+    let (_d, out) = solve_text(
+        &line_example("[0.0, 0.3, 0.2]", "[0.0, 0.300001, 0.2]"),
+        &[],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+}

@@ -151,12 +151,12 @@ pub fn build_tool_path(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
             })?,
             yaw,
         )?),
-        _ => Arc::new(Line::new(
-            need(p.start, "start")?,
-            need(p.end, "end")?,
-            yaw,
-            p.end_yaw.unwrap_or(yaw),
-        )?),
+        _ => {
+            let (start, end) = (need(p.start, "start")?, need(p.end, "end")?);
+            let end_yaw = p.end_yaw.unwrap_or(yaw);
+            check_line_length(start, end, end_yaw != yaw)?;
+            Arc::new(Line::new(start, end, yaw, end_yaw)?)
+        }
     })
 }
 
@@ -253,13 +253,37 @@ pub fn position_curve(p: &PathSection) -> Result<Arc<dyn ToolPath>> {
             angle(p.end_angle, "end_angle")?,
             0.0,
         )?),
-        _ => Arc::new(Line::new(
-            need(p.start, "start")?,
-            need(p.end, "end")?,
-            0.0,
-            0.0,
-        )?),
+        _ => {
+            let (start, end) = (need(p.start, "start")?, need(p.end, "end")?);
+            check_line_length(start, end, p.end_rpy.is_some_and(|e| Some(e) != p.rpy))?;
+            Arc::new(Line::new(start, end, 0.0, 0.0)?)
+        }
     })
+}
+
+/// Shortest line ctopp follows without a turn of the tool: 1 nm, far below any robot's
+/// repeatability; a shorter one gives joint derivatives so small against the limits that
+/// the speeds, and the solver's numbers, overflow (a 1e-11 m line: torques of 1e13 N·m).
+const MIN_LINE_M: f64 = 1e-9;
+
+/// Refuses a line shorter than [`MIN_LINE_M`] whose tool does not turn, naming its length.
+fn check_line_length(start: [f64; 3], end: [f64; 3], turns: bool) -> Result<()> {
+    let length = start
+        .iter()
+        .zip(&end)
+        .map(|(a, b)| (b - a).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    if turns || length == 0.0 || length >= MIN_LINE_M {
+        // (A zero length is the library's own "no length" error.)
+        return Ok(());
+    }
+    bail!(ctopp::Error::invalid(
+        "path.end",
+        format!(
+            "is {length:.1e} m from path.start: a line shorter than {MIN_LINE_M:e} m is below any robot's repeatability and too short for the solver's numbers; make it longer, or give no motion"
+        ),
+    ))
 }
 
 /// `position_limits`: `"error"` (default) or `"warn"`.
