@@ -330,20 +330,68 @@ pub fn write_trajectory_csv(tr: &Trajectory, torques: bool, to: impl Write) -> R
         header.extend((1..=n).map(|i| format!("{prefix}{i}")));
     }
     w.write_record(&header)?;
-    let mut row: Vec<String> = Vec::with_capacity(header.len());
+    let mut row = Row::default();
     for j in 0..tr.len() {
         row.clear();
-        row.extend(
-            [tr.t[j], tr.s[j], tr.sd[j], tr.sdd[j]]
-                .iter()
-                .map(|v| v.to_string()),
-        );
+        row.extend([tr.t[j], tr.s[j], tr.sd[j], tr.sdd[j]]);
         for (_, values) in &columns {
-            row.extend(values.at(j).iter().map(|v| v.to_string()));
+            row.extend(values.at(j).iter().copied());
         }
-        w.write_record(&row)?;
+        w.write_record(row.fields())?;
     }
     w.flush()?;
+    Ok(())
+}
+
+/// One CSV row of numbers, each in its shortest round-trip form (at most 24 characters:
+/// `ctopp::solver::budget::CSV_NUMBER_BYTES` counts on it), without an allocation per value.
+#[derive(Default)]
+struct Row {
+    text: String,
+    ends: Vec<usize>,
+}
+
+impl Row {
+    fn clear(&mut self) {
+        self.text.clear();
+        self.ends.clear();
+    }
+
+    fn extend(&mut self, values: impl IntoIterator<Item = f64>) {
+        let mut buffer = ryu::Buffer::new();
+        for v in values {
+            // ryu writes NaN and ±inf as "NaN", "inf", "-inf" (as `Display` did).
+            self.text.push_str(buffer.format(v));
+            self.ends.push(self.text.len());
+        }
+    }
+
+    fn fields(&self) -> impl Iterator<Item = &str> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.text[a..b])
+    }
+}
+
+/// True when the robot reports the tool's motion, so that `tool.csv` is written.
+fn has_tool(problem: &Problem, tr: &Trajectory) -> bool {
+    !tr.is_empty()
+        && problem
+            .robot
+            .tool_motion(tr.q.at(0), tr.qd.at(0), tr.qdd.at(0))
+            .is_some()
+}
+
+/// Refuses a trajectory whose CSV files would exceed the output budget, before anything is
+/// written (`ctopp::solver::budget::check_output_size`).
+pub fn check_output_size(problem: &Problem, tr: &Trajectory, rate_hz: f64) -> Result<()> {
+    let duration = tr.t.last().copied().unwrap_or(0.0);
+    ctopp::solver::budget::check_output_size(
+        tr.len(),
+        tr.dof,
+        has_tool(problem, tr),
+        duration,
+        rate_hz,
+    )?;
     Ok(())
 }
 
@@ -353,7 +401,18 @@ pub fn tool_csv(
     tr: &Trajectory,
     tool: &[ctopp::outcome::tool_motion::ToolRecord],
 ) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut bytes = Vec::new();
+    write_tool_csv(tr, tool, &mut bytes)?;
+    Ok(bytes)
+}
+
+/// [`tool_csv`] streamed into `to`.
+pub fn write_tool_csv(
+    tr: &Trajectory,
+    tool: &[ctopp::outcome::tool_motion::ToolRecord],
+    to: impl Write,
+) -> Result<()> {
+    let mut w = csv::Writer::from_writer(to);
     w.write_record([
         "t",
         "x",
@@ -367,15 +426,19 @@ pub fn tool_csv(
         "angular_speed",
         "acceleration",
     ])?;
+    let mut row = Row::default();
     for (t, r) in tr.t.iter().zip(tool) {
-        let values = [*t]
-            .into_iter()
-            .chain(r.position)
-            .chain(r.quaternion)
-            .chain([r.speed, r.angular_speed, r.acceleration]);
-        w.write_record(values.map(|v| v.to_string()))?;
+        row.clear();
+        row.extend(
+            [*t].into_iter()
+                .chain(r.position)
+                .chain(r.quaternion)
+                .chain([r.speed, r.angular_speed, r.acceleration]),
+        );
+        w.write_record(row.fields())?;
     }
-    w.into_inner().map_err(|e| anyhow!("writing tool.csv: {e}"))
+    w.flush()?;
+    Ok(())
 }
 
 /// `k,s,t,b,sd,a`: grid points with `b = ṡ²`, and `a = s̈` on the interval that starts there
@@ -519,12 +582,16 @@ pub fn install_signal_cleanup() -> Result<()> {
         if let Some(signal) = signals.forever().next() {
             let staged = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
             let mut removed = Vec::new();
+            let mut left = Vec::new();
             for dir in staged.iter() {
-                if fs::remove_dir_all(dir).is_ok() {
-                    removed.push(dir.display().to_string());
+                match remove_racing_writer(dir) {
+                    true => removed.push(dir.display().to_string()),
+                    false => left.push(dir.display().to_string()),
                 }
             }
-            let what = if removed.is_empty() {
+            let what = if !left.is_empty() {
+                format!("could not remove the unfinished output {}", left.join(", "))
+            } else if removed.is_empty() {
                 "no unfinished output is left behind".to_string()
             } else {
                 format!(
@@ -540,6 +607,28 @@ pub fn install_signal_cleanup() -> Result<()> {
         }
     });
     Ok(())
+}
+
+/// Removes `dir` while the main thread may still be writing into it (a plot): renamed first,
+/// so that no file can be created through its old path any more (a file created during a
+/// plain `remove_dir_all` made its final `rmdir` fail and stayed behind), then removed,
+/// retrying a few times. True when nothing is left.
+fn remove_racing_writer(dir: &Path) -> bool {
+    let mut doomed = dir.as_os_str().to_owned();
+    doomed.push(".removing");
+    let doomed = PathBuf::from(doomed);
+    let target = match fs::rename(dir, &doomed) {
+        Ok(()) => doomed.as_path(),
+        Err(_) => dir,
+    };
+    for _ in 0..100 {
+        match fs::remove_dir_all(target) {
+            Ok(()) => break,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => break,
+            Err(_) => std::thread::sleep(std::time::Duration::from_millis(5)),
+        }
+    }
+    !dir.exists() && !doomed.exists()
 }
 
 /// A registered staging folder; dropping it (on an error) removes it.
@@ -630,6 +719,7 @@ pub fn write_all(dir: &Path, out: &Outputs<'_>) -> Result<Written> {
 
 /// [`write_all`], with `report.html` only when `report` is set (`--no-report`).
 pub fn write_all_with(dir: &Path, out: &Outputs<'_>, report: bool) -> Result<Written> {
+    check_output_size(out.problem, out.trajectory, out.summary.rate_hz)?;
     let staging = Staging::new(dir)?;
     let stage = staging.path.clone();
     let mut names = Vec::new();
@@ -658,9 +748,7 @@ pub fn write_all_with(dir: &Path, out: &Outputs<'_>, report: bool) -> Result<Wri
         })?;
     }
     if let Some(tool) = ctopp::outcome::tool_motion::tool_samples(out.problem, out.trajectory) {
-        put("tool.csv", &|w| {
-            Ok(w.write_all(&tool_csv(out.trajectory, &tool)?)?)
-        })?;
+        put("tool.csv", &|w| write_tool_csv(out.trajectory, &tool, w))?;
     }
     if report {
         let shown = thinned(out.trajectory, crate::report::MAX_REPORT_SAMPLES);
@@ -772,4 +860,35 @@ pub fn solver_reason(
 /// The terminal's label for a limit kind's ratio (`max |τ|/limit` for torque).
 pub fn ratio_label(kind: LimitKind) -> String {
     format!("max {}/limit", kind.symbol())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer creating files as fast as it can while the signal handler removes the folder.
+    #[test]
+    fn a_folder_being_written_is_removed_whole() {
+        for _ in 0..20 {
+            let parent = tempfile::tempdir().unwrap();
+            let dir = parent.path().join(".ctopp-out-test");
+            fs::create_dir(&dir).unwrap();
+            let writer = {
+                let dir = dir.clone();
+                std::thread::spawn(move || {
+                    let mut k = 0;
+                    while fs::write(dir.join(format!("plot{k}.svg")), b"<svg/>").is_ok() {
+                        k += 1;
+                    }
+                })
+            };
+            while fs::read_dir(&dir).unwrap().count() < 50 {
+                std::thread::yield_now();
+            }
+            assert!(remove_racing_writer(&dir));
+            writer.join().unwrap();
+            let left: Vec<_> = fs::read_dir(parent.path()).unwrap().collect();
+            assert!(left.is_empty(), "{left:?}");
+        }
+    }
 }

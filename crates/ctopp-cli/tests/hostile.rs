@@ -134,6 +134,107 @@ fn a_tiny_limit_is_blamed_for_a_huge_sample_count_not_the_rate() {
 }
 
 #[test]
+fn a_large_objective_weight_is_blamed_for_a_long_motion_before_sampling() {
+    // torque_variation = 1e4 makes the demo last 65 s: 6.5e6 samples at 100 kHz, whose CSV
+    // (31 B·25 a sample) would pass the 4 GiB output budget; refused before sampling.
+    let ex = example()
+        .replace("torque_variation = 0.0", "torque_variation = 1e4")
+        .replace("rate_hz = 1000.0", "rate_hz = 1e5");
+    let (d, out) = solve_text(&ex, &["--plain"]);
+    assert_fails(
+        &out,
+        &[
+            "(`objective.torque_variation`)",
+            "torque_variation = 1e4 makes the motion this slow",
+            "write up to",
+            "of memory",
+        ],
+    );
+    assert!(!d.path().join("out").exists());
+}
+
+#[test]
+fn what_a_run_writes_per_sample_is_within_the_output_budget() {
+    // The UR5 circle (6 joints and a tool: trajectory.csv and tool.csv) at 20 kHz.
+    let dir = tempfile::tempdir().unwrap();
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(examples.join("ur5_circle.toml"))
+        .unwrap()
+        .replace(
+            "urdf/ur5.urdf",
+            &urdf_dir().join("ur5.urdf").display().to_string(),
+        )
+        + "[output]\nrate_hz = 2e4\n";
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &[
+            "solve",
+            "p.toml",
+            "--out",
+            "out",
+            "--plain",
+            "--no-plots",
+            "--no-report",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+    let read = |name: &str| std::fs::read_to_string(dir.path().join("out").join(name)).unwrap();
+    let (trajectory, tool) = (read("trajectory.csv"), read("tool.csv"));
+    let samples = trajectory.lines().count() - 1;
+    assert!(samples > 10_000, "{samples}");
+    assert_eq!(tool.lines().count() - 1, samples);
+    let longest = trajectory
+        .lines()
+        .chain(tool.lines())
+        .skip(1)
+        .flat_map(|l| l.split(','))
+        .map(str::len)
+        .max()
+        .unwrap();
+    assert!(
+        longest < ctopp::solver::budget::CSV_NUMBER_BYTES as usize,
+        "{longest}"
+    );
+    let per_sample = (trajectory.len() + tool.len()) as f64 / samples as f64;
+    let assumed = ctopp::solver::budget::written_sample_bytes(6, true) as f64;
+    assert!(
+        per_sample <= assumed,
+        "{per_sample} B a sample written, {assumed} assumed"
+    );
+    // The bound is not loose by more than a third: it is what the budget refuses on.
+    assert!(
+        per_sample > 0.66 * assumed,
+        "{per_sample} B a sample written, {assumed} assumed"
+    );
+}
+
+#[test]
+fn a_tiny_tool_acceleration_is_blamed_for_a_long_motion_not_a_torque() {
+    // The UR5 circle with tool_acceleration = 1e-8 m/s²: hours of motion; the tool limit is
+    // to blame (it was `limits.torque[1]`, a key the file does not have).
+    let dir = tempfile::tempdir().unwrap();
+    let examples = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../examples");
+    let text = std::fs::read_to_string(examples.join("ur5_circle.toml"))
+        .unwrap()
+        .replace(
+            "urdf/ur5.urdf",
+            &urdf_dir().join("ur5.urdf").display().to_string(),
+        )
+        .replace("# tool_acceleration = 3.0", "tool_acceleration = 1e-8 #");
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots"],
+        dir.path(),
+    );
+    assert_fails(
+        &out,
+        &["(`limits.tool_acceleration`)", "tool acceleration limit"],
+    );
+    assert!(!stderr(&out).contains("limits.torque"), "{}", stderr(&out));
+}
+
+#[test]
 fn unbounded_work_is_refused() {
     let ex = example();
     let (_d, out) = solve_text(
@@ -243,6 +344,65 @@ fn a_signal_during_a_run_leaves_nothing_behind() {
         assert!(msg.contains("nothing is left behind"), "{msg}");
         assert!(!dir.path().join("out").exists(), "{msg}");
     }
+}
+
+#[test]
+fn a_signal_while_plots_are_written_leaves_nothing_behind() {
+    // The handler removes the staging folder while the main thread is still writing plots
+    // into it; repeated, each time after one more plot file has appeared.
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("p.toml"), example()).unwrap();
+    let staged_plots = |d: &Path| -> usize {
+        let Ok(entries) = std::fs::read_dir(d) else {
+            return 0;
+        };
+        entries
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().starts_with(".ctopp-out-"))
+            .filter_map(|e| std::fs::read_dir(e.path()).ok())
+            .flat_map(|files| files.filter_map(|f| f.ok()))
+            .filter(|f| {
+                let name = f.file_name().to_string_lossy().into_owned();
+                name.ends_with(".svg") || name.ends_with(".png")
+            })
+            .count()
+    };
+    let mut interrupted = 0;
+    for round in 0..10 {
+        let mut child = bin()
+            .args(["solve", "p.toml", "--out", "out", "--plain", "--no-report"])
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        while child.try_wait().unwrap().is_none() && staged_plots(dir.path()) <= round % 4 {
+            std::thread::yield_now();
+        }
+        let _ = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status();
+        let out = child.wait_with_output().unwrap();
+        let msg = stderr(&out);
+        if out.status.success() {
+            // The run finished first: its outputs are complete; start afresh.
+            std::fs::remove_dir_all(dir.path().join("out")).unwrap();
+            continue;
+        }
+        interrupted += 1;
+        assert!(msg.contains("nothing is left behind"), "{msg}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n != "p.toml")
+            .collect();
+        assert!(left.is_empty(), "round {round}: left {left:?}; {msg}");
+    }
+    assert!(
+        interrupted >= 5,
+        "only {interrupted} of 10 runs were interrupted"
+    );
 }
 
 /// Device of a path (to find a second file system).
@@ -459,4 +619,28 @@ fn a_solver_stopping_without_a_certificate_names_the_likely_cause() {
         msg.contains("likely cause") || msg.contains("does not hold up"),
         "{msg}"
     );
+}
+
+#[test]
+fn a_line_shorter_than_a_nanometre_is_refused_by_its_length() {
+    // 1e-11 m: the solver's answer "did not hold up" (torques of 1e13), blamed on scaling.
+    let (_d, out) = solve_text(
+        &line_example("[0.0, 0.3, 0.2]", "[0.0, 0.30000000001, 0.2]"),
+        &[],
+    );
+    assert_fails(
+        &out,
+        &["(`path.end`)", "1.0e-11 m from path.start", "1e-9 m"],
+    );
+    assert!(
+        !stderr(&out).contains("does not hold up"),
+        "{}",
+        stderr(&out)
+    );
+    // A micrometre is a motion like any other.
+    let (_d, out) = solve_text(
+        &line_example("[0.0, 0.3, 0.2]", "[0.0, 0.300001, 0.2]"),
+        &[],
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
 }
