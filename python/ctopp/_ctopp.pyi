@@ -262,7 +262,7 @@ class Solution:
 
 @final
 class Trajectory:
-    """Samples in time: t, s, sd, sdd (n,), q, qd, qdd, tau (n, dof)."""
+    """Samples in time: t, s, sd, sdd (n,), q, qd, qdd, tau, qddd, tau_rate (n, dof)."""
     t: _FloatArray
     s: _FloatArray
     sd: _FloatArray
@@ -271,6 +271,8 @@ class Trajectory:
     qd: _FloatArray
     qdd: _FloatArray
     tau: _FloatArray
+    qddd: _FloatArray
+    tau_rate: _FloatArray
     dof: int
     def __new__(
         cls,
@@ -282,6 +284,8 @@ class Trajectory:
         qd: _ArrayLike,
         qdd: _ArrayLike,
         tau: _ArrayLike,
+        qddd: _ArrayLike | None = None,
+        tau_rate: _ArrayLike | None = None,
     ) -> Trajectory: ...
     @property
     def duration(self) -> float: ...

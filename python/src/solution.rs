@@ -380,8 +380,9 @@ fn write_files(folder: &std::path::Path, live: &Live, plots: bool) -> anyhow::Re
     .map(|written| written.names)
 }
 
-/// A trajectory sampled in time: t, s, sd, sdd of shape (n,) and q, qd, qdd, tau of shape
-/// (n, dof), float64 numpy arrays (the same array objects at each access).
+/// A trajectory sampled in time: t, s, sd, sdd of shape (n,) and q, qd, qdd, tau, qddd (joint
+/// jerk) and tau_rate (torque rate, NaN without dynamics) of shape (n, dof), float64 numpy
+/// arrays (the same array objects at each access).
 #[pyclass(module = "ctopp", name = "Trajectory", frozen)]
 pub struct PyTrajectory {
     #[pyo3(get)]
@@ -400,6 +401,10 @@ pub struct PyTrajectory {
     qdd: Py<PyArray2<f64>>,
     #[pyo3(get)]
     tau: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    qddd: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    tau_rate: Py<PyArray2<f64>>,
     /// Number of joints.
     #[pyo3(get)]
     dof: usize,
@@ -417,6 +422,8 @@ impl PyTrajectory {
             qd: array2(py, tr.qd.as_slice(), n)?.unbind(),
             qdd: array2(py, tr.qdd.as_slice(), n)?.unbind(),
             tau: array2(py, tr.tau.as_slice(), n)?.unbind(),
+            qddd: array2(py, tr.qddd.as_slice(), n)?.unbind(),
+            tau_rate: array2(py, tr.tau_rate.as_slice(), n)?.unbind(),
             dof: n,
         })
     }
@@ -426,9 +433,10 @@ impl PyTrajectory {
 impl PyTrajectory {
     /// Rebuilds a trajectory from its arrays (used by pickle).
     #[new]
-    #[pyo3(signature = (t, s, sd, sdd, q, qd, qdd, tau))]
+    #[pyo3(signature = (t, s, sd, sdd, q, qd, qdd, tau, qddd=None, tau_rate=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_arrays(
+        py: Python<'_>,
         t: Bound<'_, PyAny>,
         s: Bound<'_, PyAny>,
         sd: Bound<'_, PyAny>,
@@ -437,6 +445,8 @@ impl PyTrajectory {
         qd: Bound<'_, PyAny>,
         qdd: Bound<'_, PyAny>,
         tau: Bound<'_, PyAny>,
+        qddd: Option<Bound<'_, PyAny>>,
+        tau_rate: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         // Any numeric dtype (float32, int, lists) is converted to float64, naming the argument.
         let [t, s, sd, sdd] = [(t, "t"), (s, "s"), (sd, "sd"), (sdd, "sdd")]
@@ -448,8 +458,16 @@ impl PyTrajectory {
         use numpy::PyUntypedArrayMethods;
         let n = t.len();
         let dof = q.shape().get(1).copied().unwrap_or(0);
+        let nan = || array2(py, &vec![f64::NAN; n * dof], dof.max(1));
+        let [qddd, tau_rate] = [(qddd, "qddd"), (tau_rate, "tau_rate")].map(|(a, name)| match a {
+            Some(a) => float_array2(&a, &format!("Trajectory.{name}")),
+            None => nan(),
+        });
+        let (qddd, tau_rate) = (qddd?, tau_rate?);
         let ok = [&s, &sd, &sdd].iter().all(|a| a.len() == n)
-            && [&q, &qd, &qdd, &tau].iter().all(|a| a.shape() == [n, dof]);
+            && [&q, &qd, &qdd, &tau, &qddd, &tau_rate]
+                .iter()
+                .all(|a| a.shape() == [n, dof]);
         if !ok {
             return Err(invalid(
                 "trajectory",
@@ -465,6 +483,8 @@ impl PyTrajectory {
             qd: qd.unbind(),
             qdd: qdd.unbind(),
             tau: tau.unbind(),
+            qddd: qddd.unbind(),
+            tau_rate: tau_rate.unbind(),
             dof,
         })
     }
@@ -507,6 +527,8 @@ impl PyTrajectory {
                 self.qd.bind(py).clone().into_any(),
                 self.qdd.bind(py).clone().into_any(),
                 self.tau.bind(py).clone().into_any(),
+                self.qddd.bind(py).clone().into_any(),
+                self.tau_rate.bind(py).clone().into_any(),
             ],
         )?;
         PyTuple::new(py, [class, args.into_any()])

@@ -206,6 +206,10 @@ pub struct LimitsUsed {
     pub acceleration_max: Option<Vec<f64>>,
     /// Tool-space limits (`null` where not set).
     pub tool: ctopp::ToolLimits,
+    /// Joint jerk limits (`null` where not set).
+    pub jerk: Option<Vec<f64>>,
+    /// Joint torque-rate limits (`null` where not set).
+    pub torque_rate: Option<Vec<f64>>,
     /// Where each kind of limit came from: the problem file or the robot model.
     pub sources: std::collections::BTreeMap<String, String>,
 }
@@ -273,6 +277,8 @@ impl Summary {
                 acceleration_min: l.acceleration.as_ref().map(|r| r.min.clone()),
                 acceleration_max: l.acceleration.as_ref().map(|r| r.max.clone()),
                 tool: l.tool,
+                jerk: l.jerk.clone(),
+                torque_rate: l.torque_rate.clone(),
                 sources: limit_sources.iter().cloned().collect(),
             },
             guarantee: None,

@@ -92,7 +92,7 @@ fn demo_writes_every_file_with_the_documented_header() {
     let csv = std::fs::read_to_string(res.join("trajectory.csv")).unwrap();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "t,s,sd,sdd,q1,q2,q3,q4,qd1,qd2,qd3,qd4,qdd1,qdd2,qdd3,qdd4,tau1,tau2,tau3,tau4"
+        "t,s,sd,sdd,q1,q2,q3,q4,qd1,qd2,qd3,qd4,qdd1,qdd2,qdd3,qdd4,tau1,tau2,tau3,tau4,qddd1,qddd2,qddd3,qddd4,taud1,taud2,taud3,taud4"
     );
     let rows: Vec<&str> = csv.lines().collect();
     assert!(rows.len() > 1000, "1 kHz over ~1.1 s");

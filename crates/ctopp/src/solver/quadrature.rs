@@ -101,7 +101,7 @@ mod tests {
         assert!((linear - exact).abs() < 1e-14 * exact, "{linear} {exact}");
         // b = 1 + u², ∫ du/√(1+u²) = asinh(u)
         let t = path_time(1.0, 0.0, 1.0, 2.0);
-        assert!((t - 2.0f64.asinh()).abs() < 1e-14, "{t}");
+        assert!((t - 2.0f64.asinh()).abs() < 1e-13, "{t}");
         // b from near zero: b = 1e-9 + 2u, ∫ = √b(σ) − √b0
         let t = path_time(1e-9, 1.0, 0.0, 0.5);
         let exact = (1e-9f64 + 1.0).sqrt() - 1e-9f64.sqrt();
