@@ -126,6 +126,7 @@ impl<'a> Run<'a> {
             splits: Vec::new(),
             end_excess: vec![0.0; intervals],
             differences: DifferenceRatios::default(),
+            interior: Vec::new(),
         };
         let rows_kind: Vec<bool> = set.iter().map(|c| c.has_rows()).collect();
         let mut motion = Motion::new(self.samples.dof);

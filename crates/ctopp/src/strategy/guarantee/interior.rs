@@ -18,6 +18,9 @@ const POINTS: usize = 5;
 /// ends and the midpoint (formulation §5.1).
 const REGULAR: f64 = 10.0;
 
+/// The ends of an irregular interval are sampled this fraction of its time inside it.
+const INSIDE: f64 = 1e-6;
+
 /// An interval whose ends and midpoint, with their curvature, keep every limit below
 /// `1 −` this is not sampled further (formulation §5.1).
 const SCREEN_MARGIN: f64 = 0.05;
@@ -73,9 +76,10 @@ impl Probe {
 }
 
 /// The largest ratio on an interval from its values at [`POINTS`] equally spaced points
-/// (formulation §5.1): the largest checked ratio, plus `max(0, −min Δ²r)/8` (a function whose
-/// second derivative is at least `−M` exceeds the chord between two points `δ` apart by at
-/// most `M δ²/8`, and `Δ²r ≈ r'' δ²`), plus `max |Δ³r|/4` for the error of that estimate (the
+/// (formulation §5.1): on each piece between neighbouring points, the larger end ratio plus
+/// `max(0, −Δ²r)/8` for the most negative second difference centred at its ends (a function
+/// whose second derivative is at least `−M` exceeds the chord between two points `δ` apart by
+/// at most `M δ²/8`, and `Δ²r ≈ r'' δ²` there), plus `max |Δ³r|/4` for the error of that estimate (the
 /// next order, `O(r''' δ³)`). Where the limited value changes side inside, `r` has a kink at its
 /// minimum (convex), which adds nothing there: only the second differences count.
 /// Returns the bound and the index of the largest checked ratio.
@@ -91,14 +95,25 @@ pub(super) fn interval_bound(ratios: &[f64; POINTS], sides: &[f64; POINTS]) -> (
     }
     let d: [f64; POINTS - 2] =
         std::array::from_fn(|p| ratios[p] - 2.0 * ratios[p + 1] + ratios[p + 2]);
-    let bulge = (-d.iter().fold(f64::INFINITY, |m, x| m.min(*x))).max(0.0) / 8.0;
+    // per piece [x_p, x_{p+1}], the curvature of the second differences centred at its ends
+    // (those that exist: `d[j − 1]` is centred at point j)
+    let mut bound = top;
+    for p in 0..POINTS - 1 {
+        let curvature = [p, p + 1]
+            .iter()
+            .filter(|&&j| (1..POINTS - 1).contains(&j))
+            .map(|&j| d[j - 1])
+            .fold(f64::INFINITY, f64::min);
+        let bulge = (-curvature).max(0.0) / 8.0;
+        bound = bound.max(ratios[p].max(ratios[p + 1]) + bulge);
+    }
     let one_side = sides.iter().all(|x| *x >= 0.0) || sides.iter().all(|x| *x <= 0.0);
     let third = if one_side {
         d.windows(2).fold(0.0f64, |m, w| m.max((w[1] - w[0]).abs())) / 4.0
     } else {
         0.0
     };
-    (top + bulge + third, at)
+    (bound + third, at)
 }
 
 /// Which side of its range a value is on: its sign (or against the centre of a range that
@@ -176,11 +191,14 @@ impl<'a> Run<'a> {
                 // within at them
                 let at = [p.s()[k], self.samples.s_mid[k], p.s()[k + 1]];
                 let mut worst = (f64::NEG_INFINITY, at[1]);
-                for ((c, vals), out) in set.iter().zip(&values.values).zip(&mut bounds) {
+                let all = set.iter().zip(&values.values).zip(&mut bounds);
+                for (source, ((c, vals), out)) in all.enumerate() {
                     for (i, (v, o)) in vals.iter().zip(out.iter_mut()).enumerate() {
                         let r = [v[0], v[2], v[4]].map(|x| c.ratio(x, i));
                         let (bound, j) = three_point_bound(&r, regular);
                         *o = bound;
+                        let value = [v[0], v[2], v[4]][j];
+                        note_excess(found, (k, source, i), (value, r[j], bound), c.bounds(i));
                         if bound > worst.0 {
                             worst = (bound, at[j]);
                         }
@@ -190,8 +208,11 @@ impl<'a> Run<'a> {
                 continue;
             }
             let (v0, s0) = (p.b()[k].max(0.0).sqrt(), p.s()[k]);
-            for (point, at) in where_.iter_mut().enumerate().take(POINTS - 1).skip(1) {
-                let t = span * point as f64 / (POINTS - 1) as f64;
+            for (point, at) in where_.iter_mut().enumerate() {
+                // the ends just inside: a value may jump at a grid point where the motion
+                // starts (Coulomb friction once q̇ ≠ 0); the ends themselves are checked exactly
+                let u = (point as f64 / (POINTS - 1) as f64).clamp(INSIDE, 1.0 - INSIDE);
+                let t = span * u;
                 let x = (s0 + v0 * t + 0.5 * a * t * t).clamp(s0, p.s()[k + 1]);
                 let state = probe.state(robot, path, (x, (v0 + a * t).max(0.0), a))?;
                 values.record(set, point, &state);
@@ -214,6 +235,35 @@ impl<'a> Run<'a> {
         merge_splits(&mut found.splits, splits);
         Ok(())
     }
+}
+
+/// Records, for the tightening ([`super::tighten::record_bound_backoff`]), the value a regular
+/// interval's bound beyond its limit stands for (irregular intervals' bounds carry the
+/// third-difference term, an estimate too coarse to tighten rows by; their states count
+/// through the samples and grid sides): the checked `value` (of ratio `ratio`) scaled out from the
+/// range's centre (0 for a range about 0) to the ratio `bound`.
+fn note_excess(
+    found: &mut Findings,
+    (k, source, component): (usize, usize, usize),
+    (value, ratio, bound): (f64, f64, f64),
+    (lo, hi): (f64, f64),
+) {
+    if bound <= 1.0 || ratio.is_nan() || ratio <= 0.0 || !bound.is_finite() {
+        return;
+    }
+    let centre = if lo < 0.0 && hi > 0.0 {
+        0.0
+    } else {
+        0.5 * (lo + hi)
+    };
+    let stands_for = centre + (value - centre) * bound / ratio;
+    found.interior.push(InteriorExcess {
+        k,
+        source,
+        component,
+        value: stands_for,
+        ratio: bound,
+    });
 }
 
 /// Records interval k's `bounds` (its largest at `worst.1`) as checked values, and the

@@ -329,6 +329,19 @@ struct Findings {
     end_excess: Vec<f64>,
     /// The backward differences of the output samples' positions against the limits.
     differences: DifferenceRatios,
+    /// Interval bounds beyond their limit, for the tightening.
+    interior: Vec<InteriorExcess>,
+}
+
+/// An interval bound beyond its limit: interval, constraint index in the set, component, the
+/// value the bound stands for, and the bound's ratio.
+#[derive(Debug, Clone, Copy)]
+struct InteriorExcess {
+    k: usize,
+    source: usize,
+    component: usize,
+    value: f64,
+    ratio: f64,
 }
 
 /// Reusable buffers for the ratios of every constraint of a set at one state.

@@ -26,24 +26,50 @@ impl<'a> Run<'a> {
             }
         };
         let scp = solution.scp().cloned();
+        // the measured excess alone, and with the interval bounds: the bounds are tried first,
+        // and dropped for good if the rows they tighten leave no feasible motion
         let mut backoff = Backoff::new(base.constraints());
+        let mut bounded = Some(Backoff::new(base.constraints()));
         let tol = self.guarantee.tolerance;
         while !found.within(tol) && self.durations.len() < self.guarantee.max_rounds {
             self.back_off(&solution, &trajectory, &mut backoff);
-            let rows = base.constraints().tightened(&backoff, self.set(), tol);
-            let problem = Arc::new(base.with_constraints(rows));
-            // tightened rows may be infeasible: the last solution stands (and is reported)
-            let next = match crate::strategy::scp::solve_discrete(
-                problem,
-                solver,
-                Some(solution.profile()),
-            ) {
-                Ok(next) => next,
-                Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => {
-                    self.tightened_infeasible = true;
-                    break;
+            if let Some(b) = bounded.as_mut() {
+                self.back_off(&solution, &trajectory, b);
+                for excess in &found.interior {
+                    record_bound_backoff(&solution, excess, b);
                 }
-                Err(e) => return Err(e),
+            }
+            let mut next = None;
+            for with_bounds in [true, false] {
+                let chosen = match (with_bounds, bounded.as_ref()) {
+                    (true, Some(b)) => b,
+                    (true, None) => continue,
+                    (false, _) => &backoff,
+                };
+                let rows = base.constraints().tightened(chosen, self.set(), tol);
+                let problem = Arc::new(base.with_constraints(rows));
+                // tightened rows may be infeasible: the last solution stands (and is reported)
+                match crate::strategy::scp::solve_discrete(
+                    problem,
+                    solver,
+                    Some(solution.profile()),
+                ) {
+                    Ok(solved) => {
+                        next = Some(solved);
+                        break;
+                    }
+                    Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. })
+                        if with_bounds =>
+                    {
+                        bounded = None;
+                    }
+                    Err(Error::Infeasible(_) | Error::InfeasibleUnlocated { .. }) => break,
+                    Err(e) => return Err(e),
+                }
+            }
+            let Some(next) = next else {
+                self.tightened_infeasible = true;
+                break;
             };
             self.record(&next);
             trajectory = next.trajectory(self.rate_hz)?;
@@ -118,6 +144,34 @@ pub(super) fn record_backoff(sol: &Solution, k: usize, state: &State<'_>, backof
                 backoff.cap_speed(k + 1, cap);
             }
         }
+    }
+}
+
+/// What an interval bound beyond its limit needs taken off the rows of `sol` on its interval:
+/// as [`record_backoff`] for a state whose value is the one the bound stands for; a speed cap's
+/// kind caps `b` at both ends by the bound's ratio squared (`b` is linear on the interval).
+pub(super) fn record_bound_backoff(sol: &Solution, e: &InteriorExcess, backoff: &mut Backoff) {
+    let (limits, rows, p) = (sol.limits(), sol.constraints(), sol.profile());
+    if e.k >= p.intervals() || e.source >= limits.len() {
+        return;
+    }
+    let c = limits.get(e.source);
+    let (lo, hi) = c.bounds(e.component);
+    let (a, b_mid) = (p.a()[e.k], p.b_mid(e.k));
+    for index in rows.interval_row_range(e.k) {
+        let r = &rows.rows()[index];
+        if r.source != e.source || r.component != e.component {
+            continue;
+        }
+        let mid = r.value(a, b_mid) + r.offset;
+        let above = if e.value > hi { e.value - mid } else { 0.0 };
+        let below = if e.value < lo { mid - e.value } else { 0.0 };
+        backoff.raise_row(index, above, below);
+    }
+    if c.tightening() == Tightening::SpeedCap {
+        let cap = p.b()[e.k].max(p.b()[e.k + 1]) / (e.ratio * e.ratio);
+        backoff.cap_speed(e.k, cap);
+        backoff.cap_speed(e.k + 1, cap);
     }
 }
 
