@@ -74,7 +74,10 @@ fn kinematic_spline_meets_the_bang_coast_bang_time() {
     assert!(s["limits"]["sources"].get("torque").is_none());
     let csv = std::fs::read_to_string(dir.path().join("out/trajectory.csv")).unwrap();
     let header = csv.lines().next().unwrap();
-    assert!(header.ends_with("qdd1,qdd2,qdd3,qddd1,qddd2,qddd3"), "{header}");
+    assert!(
+        header.ends_with("qdd1,qdd2,qdd3,qddd1,qddd2,qddd3"),
+        "{header}"
+    );
     assert!(
         !header.contains("tau"),
         "no torque columns without dynamics: {header}"

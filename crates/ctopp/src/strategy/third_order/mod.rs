@@ -41,6 +41,7 @@ pub fn solve_third_order(
     }
     let limits = LimitSet::of_problem(problem);
     refuse_unsupported(problem, &limits)?;
+    check_jerk_duration(problem, rate_hz)?;
     let second = second_order(problem)?;
     let scale = typical_speed_squared(&second);
     let mut s = problem.grid.points().to_vec();
@@ -191,6 +192,39 @@ fn typical_speed_squared(second: &Profile) -> f64 {
         .copied()
         .unwrap_or(1.0)
         .max(f64::MIN_POSITIVE)
+}
+
+/// Refuses, before solving, jerk limits so low that the motion's samples would not fit the
+/// budget: a joint moving `D` from rest to rest under `|q⃛| ≤ J` alone needs at least
+/// `T = (32 D / J)^{1/3}` (jerk ±J in four equal phases).
+fn check_jerk_duration(problem: &Problem, rate_hz: f64) -> Result<()> {
+    let (Some(jerk), true) = (
+        &problem.limits.jerk,
+        problem.boundary.start_speed == 0.0 && problem.boundary.end_speed == 0.0,
+    ) else {
+        return Ok(());
+    };
+    let n = problem.robot.dof();
+    let (mut q0, mut q1, mut d, mut dd) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    problem.path.eval(0.0, &mut q0, &mut d, &mut dd)?;
+    problem.path.eval(1.0, &mut q1, &mut d, &mut dd)?;
+    let (joint, least) = (0..n)
+        .map(|i| (i, (32.0 * (q1[i] - q0[i]).abs() / jerk[i]).cbrt()))
+        .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+    let samples = least * rate_hz;
+    let budget = crate::solver::budget::max_samples(n) as f64;
+    if samples > budget {
+        return Err(Error::invalid(
+            format!("limits.jerk[{joint}]"),
+            format!(
+                "with these jerk limits the motion lasts at least {least:.3e} s (joint {} moves {:.3} from rest to rest at |q⃛| ≤ {}): {samples:.2e} samples at {rate_hz} Hz, more than the {budget:.2e} the memory and output budget allow; raise the jerk limit or lower the output rate",
+                joint + 1,
+                (q1[joint] - q0[joint]).abs(),
+                jerk[joint]
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The iterates and durations of each grid.
