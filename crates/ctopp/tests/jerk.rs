@@ -141,3 +141,74 @@ fn default_mode_holds_jerk_on_the_samples() {
     }
     eprintln!("{report:?}");
 }
+
+/// A Panda through waypoints under libfranka's joint limits and a torque-rate limit, on a coarse
+/// grid in the default mode (the spline's knots are grid points): the SCP's objectives never
+/// increase, the torque rate holds on the samples, and the sampled torque rate agrees with
+/// central differences of the sampled torques (computed here) inside every interval.
+#[test]
+fn panda_torque_rate_iterates_never_increase_and_hold() {
+    use ctopp::UrdfOptions;
+    let options = UrdfOptions {
+        base_link: Some("panda_link0".into()),
+        tip_link: Some("panda_hand_tcp".into()),
+        ..UrdfOptions::default()
+    };
+    let urdf = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/urdf/panda.urdf"
+    );
+    let robot = ctopp::UrdfRobot::from_file(urdf, &options).unwrap();
+    let waypoints = vec![
+        vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        vec![0.8, -0.3, 0.2, -1.9, 0.3, 1.9, 1.2],
+        vec![1.4, 0.2, -0.2, -1.5, -0.3, 2.3, 0.4],
+    ];
+    let path = JointSplinePath::through(&waypoints, None, SplineEnds::Natural).unwrap();
+    let mut limits = Limits::symmetric(&[87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]);
+    limits.velocity = Some(JointRange::symmetric(&[
+        2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61,
+    ]));
+    limits.acceleration = Some(JointRange::symmetric(&[
+        15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0,
+    ]));
+    limits.torque_rate = Some(vec![300.0; 7]);
+    let problem = Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits,
+        objective: Objective::time_only(),
+        boundary: Default::default(),
+        grid: Grid::uniform(201).unwrap(),
+    };
+    let out = run(&problem, &SolveOptions::default()).unwrap();
+    let report = out.solution.third_order().unwrap();
+    for w in report.objectives.windows(2) {
+        assert!(w[1] <= w[0] * (1.0 + 1e-9), "{:?}", report.objectives);
+    }
+    assert!(out.solution.profile().duration().unwrap() > report.second_order_duration);
+    let tr = &out.trajectory;
+    let grid = out.solution.profile().s();
+    let interval = |x: f64| grid.partition_point(|&p| p <= x);
+    let mut worst: f64 = 0.0;
+    for j in 1..tr.len() - 2 {
+        // within one interval (the torque rate jumps at grid points with the path jerk)
+        if interval(tr.s[j - 1]) != interval(tr.s[j + 1]) {
+            continue;
+        }
+        let dt = tr.t[j + 1] - tr.t[j - 1];
+        for i in 0..7 {
+            let fd = (tr.tau.at(j + 1)[i] - tr.tau.at(j - 1)[i]) / dt;
+            let scale = 1.0 + tr.tau_rate.at(j)[i].abs();
+            let e = (fd - tr.tau_rate.at(j)[i]).abs() / scale;
+            worst = worst.max(e);
+        }
+    }
+    assert!(worst < 2e-2, "sampled τ̇ vs differences of τ: {worst}");
+    let rates = &report.torque_rate_ratio;
+    assert!(
+        rates.iter().any(|r| *r > 0.99),
+        "the torque rate binds: {rates:?}"
+    );
+    assert!(rates.iter().all(|r| *r <= 1.001), "{rates:?}");
+}
