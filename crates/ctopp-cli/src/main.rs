@@ -535,15 +535,33 @@ fn print_third_order(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<
         writeln!(w, "{}", line("max |τ̇|/limit", &t.torque_rate_ratio))?;
     }
     let d = &t.differences;
-    let most = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(*x));
-    writeln!(
-        w,
-        "  differences   a {:.0} Hz controller's finite differences of q use at most {:.4} of the velocity, {:.4} of the acceleration, {:.4} of the jerk limits",
-        s.rate_hz,
-        most(&d.velocity),
-        most(&d.acceleration),
-        most(&d.jerk)
-    )?;
+    let given = [
+        ("velocity", s.limits.velocity_max.is_some(), &d.velocity),
+        (
+            "acceleration",
+            s.limits.acceleration_max.is_some(),
+            &d.acceleration,
+        ),
+        ("jerk", s.limits.jerk.is_some(), &d.jerk),
+    ];
+    let uses: Vec<String> = given
+        .iter()
+        .filter(|(_, set, _)| *set)
+        .map(|(name, _, v)| {
+            format!(
+                "{:.4} of the {name}",
+                v.iter().fold(0.0f64, |m, x| m.max(*x))
+            )
+        })
+        .collect();
+    if !uses.is_empty() {
+        writeln!(
+            w,
+            "  differences   a {:.0} Hz controller's finite differences of q use at most {} limits",
+            s.rate_hz,
+            uses.join(", ")
+        )?;
+    }
     Ok(())
 }
 

@@ -138,6 +138,11 @@ fn bad_third_order_inputs_are_refused_by_key() {
     );
     refused(j, "start_acceleration = 1.0", "boundary.start_acceleration");
     refused(
+        j,
+        "start_speed = 0.3\nstart_acceleration = 1e6",
+        "cannot be met at s = 0",
+    );
+    refused(
         &format!("{j}\npower = [1e3, 1e3, 1e3, 1e3]"),
         "",
         "limits.power",

@@ -131,6 +131,7 @@ fn first_grid(
 ) -> Result<(Scp, usize)> {
     let from_caps = |s: &[f64], second: &Profile| -> Result<Scp> {
         let points = CheckedPoints::evaluate(problem, limits, s)?;
+        check_boundary_accelerations(problem, &points)?;
         let caps: Vec<f64> = (points.points.iter())
             .map(|p| second.point_state(p.interval, p.sigma).b)
             .collect();
@@ -192,6 +193,65 @@ fn typical_speed_squared(second: &Profile) -> f64 {
         .copied()
         .unwrap_or(1.0)
         .max(f64::MIN_POSITIVE)
+}
+
+/// Refuses a given boundary `s̈` that the second-order limits at that end forbid at the given
+/// speed, with the range they allow and the limit that sets each side.
+fn check_boundary_accelerations(problem: &Problem, points: &CheckedPoints) -> Result<()> {
+    let b = &problem.boundary;
+    let last = points.points.len() - 1;
+    let ends = [
+        (
+            "boundary.start_acceleration",
+            b.start_acceleration,
+            b.start_speed,
+            0,
+            "s = 0",
+        ),
+        (
+            "boundary.end_acceleration",
+            b.end_acceleration,
+            b.end_speed,
+            last,
+            "s = 1",
+        ),
+    ];
+    for (field, a, speed, index, at) in ends {
+        let Some(a) = a else { continue };
+        let bb = speed * speed;
+        let (mut lo, mut hi) = ((f64::NEG_INFINITY, None), (f64::INFINITY, None));
+        for row in points.points[index].rows.iter().filter(|r| r.alpha != 0.0) {
+            let (x, y) = (
+                (row.lo - row.beta * bb) / row.alpha,
+                (row.hi - row.beta * bb) / row.alpha,
+            );
+            let (from, to) = if row.alpha > 0.0 { (x, y) } else { (y, x) };
+            if from > lo.0 {
+                lo = (from, Some(row));
+            }
+            if to < hi.0 {
+                hi = (to, Some(row));
+            }
+        }
+        if a < lo.0 || a > hi.0 {
+            let name = |r: Option<&crate::discrete::third_order::PointRow>| {
+                r.map_or("nothing".to_string(), |r| {
+                    format!("{} of {}", r.kind, r.kind.component_name(r.component))
+                })
+            };
+            return Err(Error::invalid(
+                field,
+                format!(
+                    "s̈ = {a} cannot be met at {at} with ṡ = {speed}: the limits there allow s̈ in [{:.6}, {:.6}] ({} bounds it from below, {} from above)",
+                    lo.0,
+                    hi.0,
+                    name(lo.1),
+                    name(hi.1)
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Refuses, before solving, jerk limits so low that the motion's samples would not fit the
