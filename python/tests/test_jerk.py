@@ -27,7 +27,7 @@ def test_python_and_the_problem_file_agree(tmp_path):
     )
     other = ctopp.Problem.from_toml(str(toml)).solve()
     assert sol.duration == pytest.approx(other.duration, rel=1e-12)
-    third = sol.summary()["third_order"]
+    third = sol.summary["third_order"]
     assert third["converged"]
     assert sol.duration > third["second_order_duration"]
 
