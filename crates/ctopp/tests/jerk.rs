@@ -212,3 +212,40 @@ fn panda_torque_rate_iterates_never_increase_and_hold() {
     );
     assert!(rates.iter().all(|r| *r <= 1.001), "{rates:?}");
 }
+
+/// A jerk limit on a path kind without `q'''` is refused by the solve, naming the kind.
+#[test]
+fn a_path_without_a_third_derivative_is_refused_by_the_solve() {
+    struct Straight;
+    impl ctopp::JointPath for Straight {
+        fn dof(&self) -> usize {
+            3
+        }
+        fn kind_name(&self) -> &'static str {
+            "a straight test path"
+        }
+        fn eval(
+            &self,
+            s: f64,
+            q: &mut [f64],
+            dq: &mut [f64],
+            ddq: &mut [f64],
+        ) -> ctopp::Result<()> {
+            for i in 0..3 {
+                (q[i], dq[i], ddq[i]) = (s, 1.0, 0.0);
+            }
+            Ok(())
+        }
+    }
+    let problem = Problem {
+        path: Arc::new(Straight),
+        ..peer_problem(51)
+    };
+    let e = run(&problem, &SolveOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("a straight test path") && e.contains("jerk"),
+        "{e}"
+    );
+}
