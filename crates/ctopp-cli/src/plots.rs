@@ -110,6 +110,19 @@ pub fn write_all(
     if problem.robot.has_dynamics() {
         // a robot without dynamics knows no torques: no torque figure rather than NaN curves
         figures.push(("torques", torque_panels(problem, tr)));
+        if let Some(rates) = problem.limits.torque_rate.as_deref() {
+            let joints = problem.robot.joints();
+            let title = "torque rates τ̇";
+            let panel = rate_panel(
+                title,
+                &joints,
+                &tr.t,
+                &tr.tau_rate,
+                Some(rates),
+                Quantity::EffortRate,
+            );
+            figures.extend(panel.map(|p| ("torque_rates", vec![p])));
+        }
     }
     figures.push(("phase", vec![phase_panel(solution, tr)]));
     if let Some(panels) = tool_panels(problem, tr) {
@@ -203,11 +216,72 @@ fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
             log_y: false,
         }
     };
-    vec![
+    let mut panels = vec![
         panel("joint positions q", Quantity::Position, &tr.q),
         panel("joint velocities q̇", Quantity::Velocity, &tr.qd),
         panel("joint accelerations q̈", Quantity::Acceleration, &tr.qdd),
-    ]
+    ];
+    let jerk = problem.limits.jerk.as_deref();
+    panels.extend(rate_panel(
+        "joint jerks d³q/dt³",
+        &joints,
+        &tr.t,
+        &tr.qddd,
+        jerk,
+        Quantity::Jerk,
+    ));
+    panels
+}
+
+/// A third-order quantity per joint (jerk, torque rate) against time, with its symmetric
+/// limits `±Lᵢ` dotted in the joint's colour when set; none when a value is not finite.
+fn rate_panel(
+    title: &str,
+    joints: &[ctopp::model::robot::JointInfo],
+    t: &[f64],
+    values: &JointSeries,
+    limits: Option<&[f64]>,
+    quantity: Quantity,
+) -> Option<Panel> {
+    let axis = units::axis_unit(joints, quantity);
+    let mixed = axis.contains(" or ");
+    let mut series = Vec::new();
+    for (i, j) in joints.iter().enumerate() {
+        let v = values.joint(i);
+        if v.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let label = if mixed {
+            units::labelled(j, quantity)
+        } else {
+            j.name.clone()
+        };
+        series.push(Series::new(label, t.to_vec(), v, Style::Line(i)));
+    }
+    let span = vec![0.0, t.last().copied().unwrap_or(0.0)];
+    for (i, l) in limits.unwrap_or_default().iter().enumerate() {
+        for (k, v) in [*l, -*l].into_iter().enumerate() {
+            let first = i == 0 && k == 0;
+            let label = if first {
+                "limits ±Lᵢ (joint colours)"
+            } else {
+                ""
+            };
+            series.push(Series::new(
+                label,
+                span.clone(),
+                vec![v, v],
+                Style::Dotted(i),
+            ));
+        }
+    }
+    Some(Panel {
+        title: title.to_string(),
+        x_label: "time (s)",
+        y_label: axis,
+        series,
+        log_y: false,
+    })
 }
 
 fn torque_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {

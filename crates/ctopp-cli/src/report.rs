@@ -153,6 +153,11 @@ fn figures(input: &ReportInput<'_>) -> Vec<Figure> {
     all.extend(robot_view::robot_figure(input.problem, tr));
     all.extend(report_figures::joint_figures(&joints, tr));
     all.extend(report_figures::torque_figures(input.problem, &joints, tr));
+    all.extend(report_figures::third_order_figures(
+        input.problem,
+        &joints,
+        tr,
+    ));
     all.push(report_figures::phase_figure(input.solution, tr));
     all.extend(report_figures::tool_figures(input.problem, tr));
     all
@@ -265,6 +270,9 @@ fn write_summary(w: &mut dyn Write, input: &ReportInput<'_>) -> Result<()> {
             )?;
         }
     }
+    if let Some(third) = s.get("third_order").filter(|x| !x.is_null()) {
+        write_third_order(w, third, duration)?;
+    }
     writeln!(w, "</table>")?;
     for warning in s
         .get("warnings")
@@ -275,6 +283,66 @@ fn write_summary(w: &mut dyn Write, input: &ReportInput<'_>) -> Result<()> {
         let message = warning.as_str().map(escape).unwrap_or_default();
         writeln!(w, "<p class=\"warn\">warning: {message}</p>")?;
     }
+    Ok(())
+}
+
+/// The largest entry of the array at `key` (NaN when absent or empty).
+fn largest(v: &Value, key: &str) -> f64 {
+    v.pointer(key)
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .filter_map(Value::as_f64)
+        .fold(f64::NAN, f64::max)
+}
+
+/// The third-order rows (formulation §8): SCP iterates, the cost of the jerk and torque-rate
+/// limits over the second-order optimum, and the finite differences' largest use of the limits.
+fn write_third_order(w: &mut dyn Write, third: &Value, duration: f64) -> Result<()> {
+    let row =
+        |w: &mut dyn Write, k: &str, v: String| writeln!(w, "<tr><th>{k}</th><td>{v}</td></tr>");
+    row(
+        w,
+        "third order",
+        format!(
+            "{} SCP iterates ({}; {})",
+            number(third, "iterations").unwrap_or(0.0),
+            if third.get("converged").and_then(Value::as_bool) == Some(true) {
+                "converged"
+            } else {
+                "not converged"
+            },
+            text(third, "stop")
+        ),
+    )?;
+    let second = number(third, "second_order_duration").unwrap_or(f64::NAN);
+    row(
+        w,
+        "cost of jerk limits",
+        format!(
+            "{duration:.6} s against {second:.6} s without jerk or torque-rate limits (+{:.2} %)",
+            (duration / second - 1.0) * 100.0
+        ),
+    )?;
+    row(
+        w,
+        "largest third-order use",
+        format!(
+            "jerk {:.4}, torque rate {:.4} of their limits (NaN: not set)",
+            largest(third, "/jerk_ratio"),
+            largest(third, "/torque_rate_ratio")
+        ),
+    )?;
+    row(
+        w,
+        "finite differences",
+        format!(
+            "backward differences of the samples use at most {:.4} of the velocity, {:.4} of the acceleration, {:.4} of the jerk limits",
+            largest(third, "/differences/velocity"),
+            largest(third, "/differences/acceleration"),
+            largest(third, "/differences/jerk")
+        ),
+    )?;
     Ok(())
 }
 

@@ -1,5 +1,5 @@
 //! The report's interactive 2-D figures (plotly): joint motion, torques against their limits,
-//! the phase plane and the tool's motion, each a [`plotly::Plot`] with zoom and hover.
+//! the phase plane, the tool's motion and the jerk and torque rates, each a [`plotly::Plot`] with zoom and hover.
 
 use ctopp::model::robot::JointInfo;
 use ctopp::{JointSeries, Problem, Solution, Trajectory};
@@ -255,4 +255,73 @@ pub fn tool_figures(problem: &Problem, tr: &Trajectory) -> Vec<Figure> {
         figure("tool-position", "Tool position", position),
         figure("tool-motion", "Tool speed and acceleration", motion),
     ]
+}
+
+/// A third-order quantity of every joint against time with its limits `±Lᵢ` dashed in the
+/// joint's colour when set; `None` when a value is not finite (a torque rate without dynamics).
+fn rate_figure(
+    (id, title): (&str, &str),
+    joints: &[JointInfo],
+    tr: &Trajectory,
+    values: &JointSeries,
+    (limits, q): (Option<&[f64]>, Quantity),
+) -> Option<Figure> {
+    let mixed = units::axis_unit(joints, q).contains(" or ");
+    let span = (0.0, tr.t.last().copied().unwrap_or(0.0));
+    let mut plot = Plot::new();
+    for (i, j) in joints.iter().enumerate() {
+        let v = values.joint(i);
+        if v.iter().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let name = if mixed {
+            units::labelled(j, q)
+        } else {
+            j.name.clone()
+        };
+        plot.add_trace(curve(&name, &tr.t, &v, i));
+        if let Some(l) = limits.and_then(|l| l.get(i)) {
+            for (k, v) in [*l, -*l].into_iter().enumerate() {
+                let name = format!("±limit of {}", j.name);
+                let line = Line::new().color(colour(i)).dash(DashType::Dash).width(1.0);
+                plot.add_trace(
+                    Scatter::new(vec![short(span.0), short(span.1)], vec![short(v), short(v)])
+                        .name(&name)
+                        .mode(Mode::Lines)
+                        .show_legend(k == 0)
+                        .legend_group(&name)
+                        .line(line),
+                );
+            }
+        }
+    }
+    plot.set_layout(layout("time (s)", &units::axis_unit(joints, q)));
+    Some(figure(id, title, plot))
+}
+
+/// The joint jerks `q⃛(t)` (with the jerk limits when set), and the torque rates `τ̇(t)` when
+/// torque-rate limits are set.
+pub fn third_order_figures(
+    problem: &Problem,
+    joints: &[JointInfo],
+    tr: &Trajectory,
+) -> Vec<Figure> {
+    let l = &problem.limits;
+    let jerk = rate_figure(
+        ("joints-qddd", "Joint jerks d³q/dt³"),
+        joints,
+        tr,
+        &tr.qddd,
+        (l.jerk.as_deref(), Quantity::Jerk),
+    );
+    let rates = l.torque_rate.as_deref().and_then(|r| {
+        rate_figure(
+            ("torque-rates", "Torque rates τ̇"),
+            joints,
+            tr,
+            &tr.tau_rate,
+            (Some(r), Quantity::EffortRate),
+        )
+    });
+    jerk.into_iter().chain(rates).collect()
 }

@@ -9,7 +9,9 @@ pub enum Quantity {
     Position,
     Velocity,
     Acceleration,
+    Jerk,
     Effort,
+    EffortRate,
 }
 
 /// The unit of `quantity` for a joint of `kind`.
@@ -22,8 +24,12 @@ pub fn unit(kind: JointKind, quantity: Quantity) -> &'static str {
         (Quantity::Velocity, false) => "m/s",
         (Quantity::Acceleration, true) => "rad/s²",
         (Quantity::Acceleration, false) => "m/s²",
+        (Quantity::Jerk, true) => "rad/s³",
+        (Quantity::Jerk, false) => "m/s³",
         (Quantity::Effort, true) => "N·m",
         (Quantity::Effort, false) => "N",
+        (Quantity::EffortRate, true) => "N·m/s",
+        (Quantity::EffortRate, false) => "N/s",
     }
 }
 

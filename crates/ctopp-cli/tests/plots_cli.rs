@@ -71,3 +71,54 @@ fn units_follow_each_joints_type_and_a_clipped_curve_says_so() {
     assert!(phase.iter().any(|t| t.contains("clipped")), "{phase:?}");
     assert!(phase.iter().any(|t| t == "ṡ(s), sampled trajectory"));
 }
+
+/// The plots of the Franka example (jerk and torque-rate limits), solved on the plain grid.
+fn franka_svgs() -> (String, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = common::examples().join("panda_franka.toml");
+    let args = [
+        "solve",
+        problem.to_str().unwrap(),
+        "--plain",
+        "--out",
+        "out",
+    ];
+    let o = ctopp(&[&args[..], &["--no-report"]].concat(), dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |n: &str| std::fs::read_to_string(dir.path().join(format!("out/{n}.svg"))).unwrap();
+    (read("joints"), read("torque_rates"))
+}
+
+#[test]
+fn the_jerk_panel_and_torque_rate_plot_show_their_limits() {
+    let (joints, rates) = franka_svgs();
+    for (name, svg, title, unit) in [
+        ("joints", &joints, "joint jerks d³q/dt³", "rad/s³"),
+        ("torque_rates", &rates, "torque rates τ̇", "N·m/s"),
+    ] {
+        let all = texts(svg);
+        assert!(all.iter().any(|(_, t)| t == title), "{name}: no `{title}`");
+        assert!(all.iter().any(|(_, t)| t == unit), "{name}: no unit {unit}");
+        let legend = all
+            .iter()
+            .find(|(_, t)| t == "limits ±Lᵢ (joint colours)")
+            .unwrap_or_else(|| panic!("{name}: no limits legend"));
+        assert!(legend.0 > 850.0, "{name}: limits legend over the data");
+    }
+    // the largest jerk limit (10 000 rad/s³, joints 6 and 7) is inside the panel's y range:
+    // its tick is labelled on both sides
+    let ticks: Vec<String> = texts(&joints).into_iter().map(|(_, t)| t).collect();
+    assert!(ticks.iter().any(|t| t == "10000") && ticks.iter().any(|t| t == "-10000"));
+}
+
+#[test]
+fn the_demo_has_a_jerk_panel_without_limit_lines_and_no_torque_rate_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = ctopp(&["demo", "--out", "out", "--no-report"], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(dir.path().join("out/joints.svg")).unwrap();
+    let all: Vec<String> = texts(&svg).into_iter().map(|(_, t)| t).collect();
+    assert!(all.iter().any(|t| t == "joint jerks d³q/dt³"));
+    assert!(!all.iter().any(|t| t.starts_with("limits ±")));
+    assert!(!dir.path().join("out/torque_rates.svg").exists());
+}

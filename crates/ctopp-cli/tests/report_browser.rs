@@ -193,8 +193,8 @@ fn the_demo_report_renders_and_animates_in_a_browser() {
     let Some(browser) = browser_or_skip() else {
         return;
     };
-    // the 3-D view, 3 joint figures, 4 torques, the phase plane, 2 tool figures
-    assert_eq!(check_in_browser(&browser, &report), 11);
+    // the 3-D view, 4 joint figures (q to jerk), 4 torques, the phase plane, 2 tool figures
+    assert_eq!(check_in_browser(&browser, &report), 12);
     let (inked, colours) = screenshot_content(&browser, &report, dir.path());
     assert!(
         inked > 0.03,
@@ -212,8 +212,95 @@ fn a_urdf_arm_report_renders_in_a_browser() {
     let Some(browser) = browser_or_skip() else {
         return;
     };
-    // the 3-D view, 3 joint figures, 6 torques, the phase plane, 2 tool figures
-    assert_eq!(check_in_browser(&browser, &report), 13);
+    // the 3-D view, 4 joint figures (q to jerk), 6 torques, the phase plane, 2 tool figures
+    assert_eq!(check_in_browser(&browser, &report), 14);
+}
+
+/// The `<td>` of the summary row `key`.
+fn summary_row(html: &str, key: &str) -> String {
+    let from = html
+        .find(&format!("<tr><th>{key}</th><td>"))
+        .unwrap_or_else(|| panic!("no summary row `{key}`"));
+    let rest = &html[from..];
+    let start = rest.find("<td>").unwrap() + 4;
+    rest[start..rest.find("</td>").unwrap()].to_string()
+}
+
+#[test]
+fn the_franka_report_shows_jerk_torque_rates_and_the_third_order_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let problem = examples().join("panda_franka.toml");
+    let report = report_of(&["solve", problem.to_str().unwrap(), "--plain"], dir.path());
+    let html = std::fs::read_to_string(&report).unwrap();
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+    )
+    .unwrap();
+    for id in ["\"joints-qddd\"", "\"torque-rates\""] {
+        assert!(html.contains(id), "no figure {id}");
+    }
+    // a dashed ±limit pair per joint in each of the two figures
+    assert_eq!(
+        html.matches("\"name\":\"±limit of panda_joint").count(),
+        2 * 2 * 7
+    );
+    // joint 2's jerk limit (3750 rad/s³) and the torque-rate limit (1000 N·m/s), both signs
+    for v in ["3750.0", "-3750.0", "1000.0", "-1000.0"] {
+        assert!(
+            html.contains(&format!("\"y\":[{v},{v}]")),
+            "no limit line at {v}"
+        );
+    }
+    let third = &summary["third_order"];
+    let iterates = third["iterations"].as_u64().unwrap();
+    assert!(summary_row(&html, "third order").starts_with(&format!("{iterates} SCP iterates")));
+    // the cost over the second-order optimum, recomputed from summary.json
+    let (t, t2) = (
+        summary["duration"].as_f64().unwrap(),
+        third["second_order_duration"].as_f64().unwrap(),
+    );
+    let cost = summary_row(&html, "cost of jerk limits");
+    assert!(
+        cost.contains(&format!("(+{:.2} %)", (t / t2 - 1.0) * 100.0)),
+        "{cost}"
+    );
+    let largest = |key: &str| {
+        third
+            .pointer(key)
+            .and_then(|v| v.as_array())
+            .unwrap()
+            .iter()
+            .filter_map(|x| x.as_f64())
+            .fold(0.0, f64::max)
+    };
+    let used = summary_row(&html, "largest third-order use");
+    assert!(
+        used.contains(&format!("jerk {:.4}", largest("/jerk_ratio"))),
+        "{used}"
+    );
+    let rate = format!("torque rate {:.4}", largest("/torque_rate_ratio"));
+    assert!(used.contains(&rate), "{used}");
+    let differences = summary_row(&html, "finite differences");
+    let jerk = format!("{:.4} of the jerk", largest("/differences/jerk"));
+    assert!(differences.contains(&jerk), "{differences}");
+    let Some(browser) = browser_or_skip() else {
+        return;
+    };
+    // the 3-D view, 4 joint figures, 7 torques, the torque rates, the phase plane, 2 tool figures
+    assert_eq!(check_in_browser(&browser, &report), 16);
+}
+
+#[test]
+fn a_report_without_third_order_limits_has_no_third_order_rows() {
+    let dir = tempfile::tempdir().unwrap();
+    let html = std::fs::read_to_string(report_of(&["demo"], dir.path())).unwrap();
+    assert!(
+        html.contains("\"joints-qddd\""),
+        "the jerk figure is always drawn"
+    );
+    assert!(!html.contains("\"torque-rates\""));
+    assert!(!html.contains("±limit of"));
+    assert!(!html.contains("<tr><th>third order</th>"));
 }
 
 #[test]
