@@ -480,6 +480,8 @@ pub const OUTPUT_NAMES: &[&str] = &[
     "joints.png",
     "torques.svg",
     "torques.png",
+    "torque_rates.svg",
+    "torque_rates.png",
     "phase.svg",
     "phase.png",
     "tool.svg",
