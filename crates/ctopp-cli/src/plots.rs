@@ -223,7 +223,7 @@ fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
     ];
     let jerk = problem.limits.jerk.as_deref();
     panels.extend(rate_panel(
-        "joint jerks d³q/dt³",
+        &jerk_title("joint jerks d³q/dt³", &problem.limits),
         &joints,
         &tr.t,
         &tr.qddd,
@@ -231,6 +231,16 @@ fn joint_panels(problem: &Problem, tr: &Trajectory) -> Vec<Panel> {
         Quantity::Jerk,
     ));
     panels
+}
+
+/// The jerk plot's title; without third-order limits `s̈` and so `q̈` may jump at grid points
+/// (formulation §8), where the jerk is an impulse the curve cannot show: the title says so.
+pub fn jerk_title(title: &str, limits: &ctopp::Limits) -> String {
+    if limits.jerk.is_none() && limits.torque_rate.is_none() {
+        format!("{title} within grid intervals (no jerk limit: q̈ may jump at grid points)")
+    } else {
+        title.to_string()
+    }
 }
 
 /// A third-order quantity per joint (jerk, torque rate) against time, with its symmetric

@@ -307,8 +307,9 @@ pub fn third_order_figures(
     tr: &Trajectory,
 ) -> Vec<Figure> {
     let l = &problem.limits;
+    let title = crate::plots::jerk_title("Joint jerks d³q/dt³", l);
     let jerk = rate_figure(
-        ("joints-qddd", "Joint jerks d³q/dt³"),
+        ("joints-qddd", &title),
         joints,
         tr,
         &tr.qddd,

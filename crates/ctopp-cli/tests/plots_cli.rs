@@ -124,7 +124,10 @@ fn the_demo_has_a_jerk_panel_without_limit_lines_and_no_torque_rate_plot() {
     assert!(o.status.success(), "{}", stderr(&o));
     let svg = std::fs::read_to_string(dir.path().join("out/joints.svg")).unwrap();
     let all: Vec<String> = texts(&svg).into_iter().map(|(_, t)| t).collect();
-    assert!(all.iter().any(|t| t == "joint jerks d³q/dt³"));
+    // no third-order limit: the title says the jumps of q̈ at grid points are not drawn
+    let title =
+        "joint jerks d³q/dt³ within grid intervals (no jerk limit: q̈ may jump at grid points)";
+    assert!(all.iter().any(|t| t == title), "{all:?}");
     assert!(!all.iter().any(|t| t.starts_with("limits ±")));
     assert!(!dir.path().join("out/torque_rates.svg").exists());
 }
