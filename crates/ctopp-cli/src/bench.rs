@@ -7,7 +7,9 @@
 //! default (limits held on the samples) pipelines. It also reports the process's peak resident
 //! memory (`VmHWM`, Linux only) and, over all sizes, the growth exponent `p` of each stage's
 //! median in `time ∝ N^p` (least squares in log–log). `--json` prints the same medians as one
-//! JSON object (see [`JsonReport`]).
+//! JSON object (see [`JsonReport`]). At the sizes from [`JERK_MIN_POINTS`] to [`JERK_MAX_POINTS`]
+//! it also times the default-mode solve of `examples/panda_franka.toml` (jerk and torque-rate
+//! limits, formulation §8) and counts its SCP iterates.
 
 use std::io::Write;
 use std::sync::Arc;
@@ -34,6 +36,15 @@ pub const ENERGY_WEIGHT: f64 = 1.0;
 
 /// Torque-variation weight γ₂ of the time + variation stage.
 pub const VARIATION_WEIGHT: f64 = 0.01;
+
+/// The jerk section runs at the bench sizes from this many grid points…
+pub const JERK_MIN_POINTS: usize = 1001;
+
+/// …up to this many (a jerk-limited solve is an SCP of many programs).
+pub const JERK_MAX_POINTS: usize = 10_001;
+
+/// The jerk-limited solve runs at most this many times per size.
+pub const JERK_MAX_REPEATS: usize = 3;
 
 /// Number of timed stages.
 pub const STAGE_COUNT: usize = 6;
@@ -80,6 +91,21 @@ pub struct SizeResult {
     pub socp_agreement: Option<f64>,
 }
 
+/// The default-mode solve of the Franka example (jerk and torque-rate limits) at one size.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct JerkResult {
+    /// N + 1 of the given grid.
+    pub points: usize,
+    /// Median seconds of `ctopp::pipeline::run` in the default mode (1 kHz trajectory).
+    pub default_s: f64,
+    /// SCP iterates (convex programs) over all rounds of the last run.
+    pub iterations: usize,
+    /// Grid points of the final solution.
+    pub final_grid: usize,
+    /// Duration `T` of the last run (s).
+    pub duration: f64,
+}
+
 /// What [`run`] measured.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchReport {
@@ -87,6 +113,8 @@ pub struct BenchReport {
     pub sizes: Vec<SizeResult>,
     /// Growth exponent per stage (`None` with fewer than two measured sizes).
     pub exponents: [Option<f64>; STAGE_COUNT],
+    /// The jerk-limited solves, one per size in the jerk range.
+    pub jerk: Vec<JerkResult>,
 }
 
 /// The medians of one size as `ctopp bench --json` prints them (milliseconds; `null` where a
@@ -105,10 +133,23 @@ pub struct JsonSize {
     pub peak_rss_mib: Option<f64>,
 }
 
-/// `ctopp bench --json`: `{"sizes": [...]}`.
+/// One jerk-limited size as `ctopp bench --json` prints it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct JsonJerk {
+    pub n: usize,
+    pub default_ms: f64,
+    pub scp_iterations: usize,
+    pub final_grid: usize,
+    pub duration_s: f64,
+}
+
+/// `ctopp bench --json`: `{"sizes": [...], "jerk": [...]}`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct JsonReport {
     pub sizes: Vec<JsonSize>,
+    /// The Franka example's default-mode solves (empty when no size is in the jerk range).
+    #[serde(default)]
+    pub jerk: Vec<JsonJerk>,
 }
 
 impl From<&SizeResult> for JsonSize {
@@ -133,6 +174,15 @@ impl From<&BenchReport> for JsonReport {
     fn from(report: &BenchReport) -> Self {
         JsonReport {
             sizes: report.sizes.iter().map(JsonSize::from).collect(),
+            jerk: (report.jerk.iter())
+                .map(|j| JsonJerk {
+                    n: j.points,
+                    default_ms: j.default_s * 1e3,
+                    scp_iterations: j.iterations,
+                    final_grid: j.final_grid,
+                    duration_s: j.duration,
+                })
+                .collect(),
         }
     }
 }
@@ -148,10 +198,22 @@ pub fn run(sizes: &[usize], repeats: usize, progress: &mut dyn Write) -> Result<
         results.push(measure(points, repeats, progress)?);
     }
     let exponents = std::array::from_fn(|i| growth_exponent(&results, i));
+    let mut jerk = Vec::new();
+    for &points in sizes {
+        if (JERK_MIN_POINTS..=JERK_MAX_POINTS).contains(&points) {
+            announce(
+                progress,
+                points,
+                "jerk-limited Franka example, default mode",
+            );
+            jerk.push(measure_jerk(&franka_file(), points, repeats)?);
+        }
+    }
     Ok(BenchReport {
         repeats,
         sizes: results,
         exponents,
+        jerk,
     })
 }
 
@@ -196,7 +258,70 @@ pub fn write_tables(report: &BenchReport, out: &mut dyn Write) -> Result<()> {
             .context(io)?;
         }
     }
+    write_jerk_table(report, out)
+}
+
+/// The jerk section's table: one row per size.
+fn write_jerk_table(report: &BenchReport, out: &mut dyn Write) -> Result<()> {
+    let io = "writing the bench table";
+    if report.jerk.is_empty() {
+        return Ok(());
+    }
+    writeln!(out).context(io)?;
+    writeln!(out, "jerk limits: examples/panda_franka.toml (velocity, acceleration, jerk, torque, torque rate), default mode with a 1 kHz trajectory, medians over {} runs:", report.repeats.min(JERK_MAX_REPEATS)).context(io)?;
+    writeln!(
+        out,
+        "     N+1      default   SCP iterations   final grid        T (s)"
+    )
+    .context(io)?;
+    for j in &report.jerk {
+        writeln!(
+            out,
+            "{:>8} {:>12} {:>16} {:>12} {:>12.6}",
+            j.points,
+            format_seconds(j.default_s),
+            j.iterations,
+            j.final_grid,
+            j.duration
+        )
+        .context(io)?;
+    }
     Ok(())
+}
+
+/// The Franka example of the source tree this binary was built from.
+pub fn franka_file() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/panda_franka.toml")
+}
+
+/// Median wall time of `repeats` (at most [`JERK_MAX_REPEATS`]) default-mode solves of the
+/// problem file `file` on a uniform grid of `points`; the last run's SCP iterates, grid and `T`.
+pub fn measure_jerk(file: &std::path::Path, points: usize, repeats: usize) -> Result<JerkResult> {
+    let mut problem = crate::problem_file::load(file)
+        .with_context(|| format!("bench: the jerk example {}", file.display()))?
+        .problem;
+    problem.grid = ctopp::Grid::uniform(points)?;
+    if !problem.limits.has_third_order() {
+        bail!("bench: {} has no jerk or torque-rate limit", file.display());
+    }
+    let options = ctopp::SolveOptions::default();
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats.clamp(1, JERK_MAX_REPEATS) {
+        let started = Instant::now();
+        let run = ctopp::pipeline::run(&problem, &options)?;
+        times.push(started.elapsed());
+        last = Some(run.solution);
+    }
+    let solution = last.context("bench repeats must be ≥ 1")?;
+    let third = (solution.third_order()).context("a jerk-limited solve without its SCP report")?;
+    Ok(JerkResult {
+        points,
+        default_s: median(&mut times).as_secs_f64(),
+        iterations: third.iterations,
+        final_grid: solution.profile().s().len(),
+        duration: solution.profile().duration()?,
+    })
 }
 
 /// Writes `report` as one JSON object (see [`JsonReport`]) and a newline.
@@ -534,5 +659,75 @@ mod tests {
         assert!(close(parsed.sizes[0].socp_time_variation_ms, r.median_s[5]));
         let plain = r.pipeline.as_ref().map(|p| p.plain_s);
         assert!(close(parsed.sizes[0].plain_pipeline_ms, plain));
+    }
+
+    #[test]
+    fn jerk_section_is_in_the_table_and_the_json() {
+        let mut report = run(&[11], 1, &mut std::io::sink()).unwrap();
+        assert!(report.jerk.is_empty(), "11 points is below the jerk range");
+        report.jerk.push(JerkResult {
+            points: 1001,
+            default_s: 0.25,
+            iterations: 17,
+            final_grid: 1040,
+            duration: 2.5,
+        });
+        let mut out = Vec::new();
+        write_tables(&report, &mut out).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let row = text.lines().last().unwrap();
+        let cells: Vec<&str> = row.split_whitespace().collect();
+        assert_eq!(
+            cells,
+            ["1001", "250.00", "ms", "17", "1040", "2.500000"],
+            "{text}"
+        );
+        let mut out = Vec::new();
+        write_json(&report, &mut out).unwrap();
+        let parsed: JsonReport = serde_json::from_slice(&out).unwrap();
+        let jerk = &parsed.jerk[0];
+        assert_eq!(
+            (jerk.n, jerk.scp_iterations, jerk.final_grid),
+            (1001, 17, 1040)
+        );
+        assert!((jerk.default_ms - 250.0).abs() < 1e-9 && jerk.duration_s == 2.5);
+    }
+
+    #[test]
+    fn jerk_measurement_solves_the_franka_example_no_faster_than_its_velocity_limits_allow() {
+        let file = franka_file();
+        // the example's own grid: on 101 or 201 points the default mode stops with Clarabel's
+        // "insufficient progress" (a library issue, reported with the figures in docs/performance.md)
+        let jerk = measure_jerk(&file, 1001, 1).unwrap();
+        assert_eq!(jerk.points, 1001);
+        assert!(jerk.iterations >= 1 && jerk.final_grid >= 1001, "{jerk:?}");
+        // independently: joint i travels at least Σ|Δ waypoint| at |q̇| ≤ v_i, so T ≥ that / v_i
+        let problem = crate::problem_file::load(&file).unwrap().problem;
+        let velocity = problem.limits.velocity.unwrap().max;
+        let waypoints: [[f64; 7]; 5] = [
+            [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+            [0.8, -0.3, 0.2, -1.9, 0.3, 1.9, 1.2],
+            [1.4, 0.2, -0.2, -1.5, -0.3, 2.3, 0.4],
+            [0.6, 0.4, 0.5, -1.2, 0.6, 2.0, -0.3],
+            [-0.2, 0.1, 0.3, -1.6, 0.2, 1.7, 0.5],
+        ];
+        let bound = (0..7)
+            .map(|i| {
+                let travel: f64 = waypoints
+                    .windows(2)
+                    .map(|w| (w[1][i] - w[0][i]).abs())
+                    .sum();
+                travel / velocity[i]
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            jerk.duration > bound && jerk.duration < 10.0 * bound,
+            "{} vs {bound}",
+            jerk.duration
+        );
+        // a file without jerk limits is refused, not timed as if it had them
+        let plain = file.with_file_name("panda_waypoints.toml");
+        let e = measure_jerk(&plain, 101, 1).unwrap_err();
+        assert!(format!("{e:#}").contains("no jerk"), "{e:#}");
     }
 }

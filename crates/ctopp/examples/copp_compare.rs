@@ -3,7 +3,13 @@
 //!
 //!     cargo run --release -q -p ctopp --example copp_compare -- \
 //!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--energy-weight 0.1] \
-//!         [--json out.json]
+//!         [--json out.json] [--jerk-only] [--jerk-2001] [--copp-cap-s 30]
+//!
+//! A second part (`--jerk-only` runs it alone) compares jerk limits with copp's TOPP3-SOCP on
+//! `examples/panda_franka.toml`'s path and velocity, acceleration and jerk limits — without its
+//! torque and torque-rate limits, since copp's TOPP3 takes kinematic limits only — at 1001 points
+//! (and 2001 with `--jerk-2001`): copp re-linearized from TOPP2-RA until `T` changes by less than
+//! 1e-7 (capped at `--copp-cap-s` seconds and 200 programs), ctopp's plain and default jerk solves.
 //!
 //! Both libraries get the same data: copp's path evaluator hands back ctopp's own samples of
 //! `q, q', q''` at the grid points (exact lookups, no re-evaluation), its inverse dynamics is
@@ -24,12 +30,16 @@
 use std::sync::Arc;
 
 use copp::diag::{PathError, RobotDynamicsError};
-use copp::path::{Path, PathEvaluator2nd};
+use copp::path::{Path, PathEvaluator2nd, PathEvaluator3rd};
 use copp::robot::{Robot as CoppRobot, RobotBasic, RobotTorque};
 use copp::solver::copp2_socp::{
     copp2_socp, ClarabelOptionsBuilder, Copp2ProblemBuilder, CoppObjective,
 };
 use copp::solver::topp2_ra::{topp2_ra, ReachSet2OptionsBuilder, Topp2ProblemBuilder};
+use copp::solver::topp3_socp::{
+    s_to_t_topp3, topp3_socp, ClarabelOptionsBuilder as Topp3Options, Topp3ProblemBuilder,
+};
+use ctopp::model::path::Side;
 use ctopp::solver::{reach, Clarabel, Ipm, Solver};
 use ctopp::{Constraints, Objective, PathSamples, Problem, Profile, SolverChoice, SolverSettings};
 
@@ -139,6 +149,7 @@ fn main() -> AnyResult<()> {
     let mut sizes = vec![101usize, 1001, 10001];
     let (mut repeats, mut socp_repeats, mut json) = (15usize, 5usize, None::<String>);
     let mut energy_weight = ENERGY_WEIGHT;
+    let (mut jerk_only, mut jerk_sizes, mut copp_cap_s) = (false, vec![1001usize], 30.0);
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or(format!("{arg} needs a value"));
@@ -153,21 +164,36 @@ fn main() -> AnyResult<()> {
             "--socp-repeats" => socp_repeats = value()?.parse()?,
             "--energy-weight" => energy_weight = value()?.parse()?,
             "--json" => json = Some(value()?),
+            "--jerk-only" => jerk_only = true,
+            "--jerk-2001" => jerk_sizes.push(2001),
+            "--copp-cap-s" => copp_cap_s = value()?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
-    println!(
-        "ctopp vs copp {} on the formulation's demo (seed SCARA ellipse, torque limits); medians over {repeats} runs ({socp_repeats} for SOCPs)",
-        copp_version()
-    );
     let mut out = Vec::new();
+    let mut jerk_out = Vec::new();
+    for &points in &jerk_sizes {
+        let case = measure_jerk(points, copp_cap_s)?;
+        print_jerk(&case);
+        jerk_out.push(case);
+    }
+    if jerk_only {
+        sizes.clear();
+    }
+    if !sizes.is_empty() {
+        println!(
+            "\nctopp vs copp {} on the formulation's demo (seed SCARA ellipse, torque limits); medians over {repeats} runs ({socp_repeats} for SOCPs)",
+            copp_version()
+        );
+    }
     for &points in &sizes {
         let size = measure(points, repeats, socp_repeats, energy_weight)?;
         print_size(&size);
         out.push(size);
     }
     if let Some(path) = json {
-        std::fs::write(&path, serde_json::to_string_pretty(&out)?)?;
+        let all = serde_json::json!({ "second_order": out, "jerk": jerk_out });
+        std::fs::write(&path, serde_json::to_string_pretty(&all)?)?;
         println!("wrote {path}");
     }
     Ok(())
@@ -457,6 +483,226 @@ fn print_size(size: &Size) {
             b.2,
             y.min_solve_s / x.min_solve_s,
             (x.own_objective - y.own_objective) / y.own_objective
+        );
+    }
+}
+
+// ---- Jerk limits: copp TOPP3-SOCP against ctopp's third-order solve (issue 20 item 5) ----
+
+/// Relative change of copp's `T` between re-linearizations that counts as converged (ctopp's
+/// SCP stops at the same relative change of its objective).
+const COPP_TOLERANCE: f64 = 1e-7;
+/// Most TOPP3 programs per run (with the wall-time cap, bounds copp's work).
+const COPP_MAX_PROGRAMS: usize = 200;
+
+/// The Franka example's path (quintic, clamped ends) and its velocity, acceleration and jerk
+/// limits (`examples/panda_franka.toml`; no torque or torque rate, which TOPP3 does not take, so
+/// the robot is kinematic).
+fn franka_kinematic(points: usize) -> AnyResult<Problem> {
+    // a joint-space path under kinematic limits needs no dynamics: the URDF's joints alone
+    let robot = ctopp::KinematicRobot::new(7)?;
+    let waypoints = vec![
+        vec![0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+        vec![0.8, -0.3, 0.2, -1.9, 0.3, 1.9, 1.2],
+        vec![1.4, 0.2, -0.2, -1.5, -0.3, 2.3, 0.4],
+        vec![0.6, 0.4, 0.5, -1.2, 0.6, 2.0, -0.3],
+        vec![-0.2, 0.1, 0.3, -1.6, 0.2, 1.7, 0.5],
+    ];
+    let path = ctopp::JointSplinePath::through_kind(
+        &waypoints,
+        None,
+        ctopp::SplineEnds::Clamped,
+        ctopp::model::path::spline_fit::SplineKind::Quintic,
+    )?;
+    let mut limits = ctopp::Limits::kinematic()
+        .with_velocity(&[2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61])
+        .with_acceleration(&[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]);
+    limits.jerk = Some(vec![
+        7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0,
+    ]);
+    let problem = Problem {
+        robot: Arc::new(robot),
+        path: Arc::new(path),
+        limits,
+        objective: Objective::time_only(),
+        boundary: ctopp::Boundary::default(),
+        grid: ctopp::Grid::uniform(points)?,
+    };
+    problem.validate()?;
+    Ok(problem)
+}
+
+/// ctopp's path as copp's third-order evaluator (`q'''` from the right, `s⁺`).
+struct PathOf(Arc<dyn ctopp::JointPath>, usize);
+
+impl PathEvaluator2nd for PathOf {
+    fn dim(&self) -> usize {
+        self.1
+    }
+
+    fn evaluate_up_to_2nd(
+        &self,
+        s: &[f64],
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+    ) -> Result<(), PathError> {
+        let mut dddq = vec![0.0; q.len()];
+        self.evaluate_up_to_3rd(s, q, dq, ddq, &mut dddq)
+    }
+}
+
+impl PathEvaluator3rd for PathOf {
+    fn evaluate_up_to_3rd(
+        &self,
+        s: &[f64],
+        q: &mut [f64],
+        dq: &mut [f64],
+        ddq: &mut [f64],
+        dddq: &mut [f64],
+    ) -> Result<(), PathError> {
+        let n = self.1;
+        let fail = |e: ctopp::Error| PathError::EvaluatorError {
+            message: e.to_string(),
+        };
+        for (j, &sj) in s.iter().enumerate() {
+            let r = j * n..(j + 1) * n;
+            let (q, dq, ddq) = (&mut q[r.clone()], &mut dq[r.clone()], &mut ddq[r.clone()]);
+            self.0.eval(sj, q, dq, ddq).map_err(fail)?;
+            let side = if sj >= 1.0 { Side::Before } else { Side::After };
+            (self.0.third_derivative(sj, side, &mut dddq[r])).map_err(fail)?;
+        }
+        Ok(())
+    }
+}
+
+/// One jerk-limited run.
+#[derive(serde::Serialize)]
+struct JerkRun {
+    solver: &'static str,
+    wall_s: f64,
+    duration: f64,
+    /// TOPP3 programs (copp) or SCP iterates over all rounds (ctopp).
+    iterations: usize,
+    converged: bool,
+    /// ctopp's default mode: grid points of the final solution.
+    final_grid: usize,
+}
+
+#[derive(serde::Serialize)]
+struct JerkCase {
+    points: usize,
+    runs: Vec<JerkRun>,
+}
+
+fn measure_jerk(points: usize, copp_cap_s: f64) -> AnyResult<JerkCase> {
+    let problem = franka_kinematic(points)?;
+    let mut runs = vec![copp_topp3(&problem, points, copp_cap_s)?];
+    for (solver, options) in [
+        (
+            "ctopp plain",
+            ctopp::SolveOptions::plain(SolverSettings::default()),
+        ),
+        ("ctopp default", ctopp::SolveOptions::default()),
+    ] {
+        let started = std::time::Instant::now();
+        let run = ctopp::pipeline::run(&problem, &options)?;
+        let wall_s = started.elapsed().as_secs_f64();
+        let third = run.solution.third_order().ok_or("no third-order report")?;
+        runs.push(JerkRun {
+            solver,
+            wall_s,
+            duration: run.solution.profile().duration()?,
+            iterations: third.iterations,
+            converged: third.converged,
+            final_grid: run.solution.profile().s().len(),
+        });
+    }
+    Ok(JerkCase { points, runs })
+}
+
+/// copp: TOPP2-RA for the first linearization, then TOPP3-SOCP re-linearized about each answer
+/// until `T` changes by at most [`COPP_TOLERANCE`], within `cap_s` seconds (wall time includes
+/// the row setup and every program).
+fn copp_topp3(problem: &Problem, points: usize, cap_s: f64) -> AnyResult<JerkRun> {
+    let started = std::time::Instant::now();
+    let n = points;
+    let dof = problem.robot.dof();
+    let s: Vec<f64> = problem.grid.points().to_vec();
+    let path = Path::from_evaluator_3rd(PathOf(problem.path.clone(), dof), 0.0, 1.0)?;
+    let range = |r: &Option<ctopp::JointRange>| -> AnyResult<(Vec<f64>, Vec<f64>)> {
+        let r = r.as_ref().ok_or("missing limit")?;
+        Ok((r.max.clone(), r.min.clone()))
+    };
+    let (v_hi, v_lo) = range(&problem.limits.velocity)?;
+    let (a_hi, a_lo) = range(&problem.limits.acceleration)?;
+    let j_hi = problem.limits.jerk.clone().ok_or("missing jerk")?;
+    let j_lo: Vec<f64> = j_hi.iter().map(|j| -j).collect();
+    let mut robot = CoppRobot::with_capacity(dof, n);
+    robot
+        .with_s(s.as_slice())?
+        .with_q_from_path_3rd(&path, 0, n)?
+        .with_axial_velocity((v_hi.as_slice(), n), (v_lo.as_slice(), n), 0)?
+        .with_axial_acceleration((a_hi.as_slice(), n), (a_lo.as_slice(), n), 0)?
+        .with_axial_jerk((j_hi.as_slice(), n), (j_lo.as_slice(), n), 0)?;
+    let mut reference = {
+        let topp2 = Topp2ProblemBuilder::new(&robot, (0, n - 1), (0.0, 0.0)).build()?;
+        topp2_ra(&topp2, &ReachSet2OptionsBuilder::new().build()?)?
+    };
+    robot.constraints.amax_substitute(&reference, 0)?;
+    let options = Topp3Options::new().allow_almost_solved(true).build()?;
+    let (mut duration, mut programs, mut converged) = (f64::INFINITY, 0, false);
+    while programs < COPP_MAX_PROGRAMS && started.elapsed().as_secs_f64() < cap_s {
+        let topp3 = Topp3ProblemBuilder::new(&mut robot, 0, &reference, (0.0, 0.0), (0.0, 0.0))
+            .build_with_linearization()?;
+        let profile = topp3_socp(&topp3, &options)?;
+        programs += 1;
+        let (t, _) = s_to_t_topp3(&s, profile.as_parts(), 0.0)?;
+        let change = (duration - t).abs() / t;
+        duration = t;
+        reference = profile.a;
+        if change <= COPP_TOLERANCE {
+            converged = true;
+            break;
+        }
+    }
+    Ok(JerkRun {
+        solver: "copp TOPP3-SOCP",
+        wall_s: started.elapsed().as_secs_f64(),
+        duration,
+        iterations: programs,
+        converged,
+        final_grid: n,
+    })
+}
+
+fn print_jerk(case: &JerkCase) {
+    println!(
+        "\nJerk limits, Franka example (velocity, acceleration, jerk; no torque: copp's TOPP3 is kinematic), N+1 = {}",
+        case.points
+    );
+    println!(
+        "{:<18} {:>12} {:>14} {:>11} {:>10} {:>11}",
+        "solver", "wall", "T (s)", "iterations", "converged", "final grid"
+    );
+    for r in &case.runs {
+        println!(
+            "{:<18} {:>12} {:>14.9} {:>11} {:>10} {:>11}",
+            r.solver,
+            ms(r.wall_s),
+            r.duration,
+            r.iterations,
+            r.converged,
+            r.final_grid
+        );
+    }
+    let copp = &case.runs[0];
+    for r in &case.runs[1..] {
+        println!(
+            "ratio copp/{}: time {:.1}×   T {:+.3e} rel",
+            r.solver,
+            copp.wall_s / r.wall_s,
+            (r.duration - copp.duration) / copp.duration
         );
     }
 }
