@@ -3,9 +3,10 @@
 //!
 //!     cargo run --release -q -p ctopp --example copp_compare -- \
 //!         [--sizes 101,1001,10001] [--repeats 15] [--socp-repeats 5] [--energy-weight 0.1] \
-//!         [--json out.json] [--jerk-only] [--jerk-2001] [--copp-cap-s 30]
+//!         [--json out.json] [--jerk] [--jerk-only] [--jerk-2001] [--copp-cap-s 30] \
+//!         [--jerk-json jerk.json]
 //!
-//! A second part (`--jerk-only` runs it alone) compares jerk limits with copp's TOPP3-SOCP on
+//! A second part (`--jerk` adds it, `--jerk-only` runs it alone) compares jerk limits with copp's TOPP3-SOCP on
 //! `examples/panda_franka.toml`'s path and velocity, acceleration and jerk limits — without its
 //! torque and torque-rate limits, since copp's TOPP3 takes kinematic limits only — at 1001 points
 //! (and 2001 with `--jerk-2001`): copp re-linearized from TOPP2-RA until `T` changes by less than
@@ -149,7 +150,8 @@ fn main() -> AnyResult<()> {
     let mut sizes = vec![101usize, 1001, 10001];
     let (mut repeats, mut socp_repeats, mut json) = (15usize, 5usize, None::<String>);
     let mut energy_weight = ENERGY_WEIGHT;
-    let (mut jerk_only, mut jerk_sizes, mut copp_cap_s) = (false, vec![1001usize], 30.0);
+    let (mut jerk_only, mut jerk_sizes, mut copp_cap_s) = (false, Vec::new(), 30.0);
+    let mut jerk_json = None::<String>;
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = || args.next().ok_or(format!("{arg} needs a value"));
@@ -164,14 +166,21 @@ fn main() -> AnyResult<()> {
             "--socp-repeats" => socp_repeats = value()?.parse()?,
             "--energy-weight" => energy_weight = value()?.parse()?,
             "--json" => json = Some(value()?),
-            "--jerk-only" => jerk_only = true,
-            "--jerk-2001" => jerk_sizes.push(2001),
+            "--jerk" => jerk_sizes.push(1001),
+            "--jerk-only" => {
+                jerk_only = true;
+                jerk_sizes.push(1001);
+            }
+            "--jerk-2001" => jerk_sizes.extend([1001, 2001]),
+            "--jerk-json" => jerk_json = Some(value()?),
             "--copp-cap-s" => copp_cap_s = value()?.parse()?,
             other => return Err(format!("unknown argument {other}").into()),
         }
     }
     let mut out = Vec::new();
     let mut jerk_out = Vec::new();
+    jerk_sizes.sort_unstable();
+    jerk_sizes.dedup();
     for &points in &jerk_sizes {
         let case = measure_jerk(points, copp_cap_s)?;
         print_jerk(&case);
@@ -192,8 +201,11 @@ fn main() -> AnyResult<()> {
         out.push(size);
     }
     if let Some(path) = json {
-        let all = serde_json::json!({ "second_order": out, "jerk": jerk_out });
-        std::fs::write(&path, serde_json::to_string_pretty(&all)?)?;
+        std::fs::write(&path, serde_json::to_string_pretty(&out)?)?;
+        println!("wrote {path}");
+    }
+    if let Some(path) = jerk_json {
+        std::fs::write(&path, serde_json::to_string_pretty(&jerk_out)?)?;
         println!("wrote {path}");
     }
     Ok(())
