@@ -40,8 +40,9 @@ pub const VARIATION_WEIGHT: f64 = 0.01;
 /// The jerk section runs at the bench sizes from this many grid points…
 pub const JERK_MIN_POINTS: usize = 1001;
 
-/// …up to this many (a jerk-limited solve is an SCP of many programs).
-pub const JERK_MAX_POINTS: usize = 10_001;
+/// …up to this many (a jerk-limited solve is an SCP of many Clarabel programs: at 10 001 points
+/// it would take far longer than the rest of the bench).
+pub const JERK_MAX_POINTS: usize = 1001;
 
 /// The jerk-limited solve runs at most this many times per size.
 pub const JERK_MAX_REPEATS: usize = 3;

@@ -379,6 +379,8 @@ fn finish(
     let discrete = Arc::new(DiscreteProblem::from_problem(&solved)?);
     let mut report = scp.best.report.clone();
     report.checked = true;
+    // the solve is every program of every round, not the last one alone
+    report.solve_time = summary.started.elapsed();
     let third = ThirdOrderReport {
         iterations: run.per_round.iter().sum(),
         iterations_per_round: run.per_round.clone(),
