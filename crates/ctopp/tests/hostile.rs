@@ -312,6 +312,36 @@ fn a_joint_that_cannot_hold_its_weight_is_blamed_first() {
 }
 
 #[test]
+fn an_unloaded_joint_outside_an_asymmetric_range_is_named_with_load_and_range() {
+    // Joint 1 of the demo (a SCARA's base, its axis vertical) moves and carries no static
+    // load; a range [1, 150] N·m does not contain 0: the message states the load and the
+    // range, not a centred "load -75.5 vs limit 74.5".
+    let mut problem = demo_problem(1001).unwrap();
+    let mut limits = Limits::symmetric(&[10_000.0; 4]);
+    limits.torque_min[0] = 1.0;
+    limits.torque_max[0] = 150.0;
+    problem.limits = limits;
+    let at = match solve(&problem, &settings(SolverChoice::Auto)) {
+        Err(Error::Infeasible(at)) => at,
+        other => panic!("expected infeasible, got {:?}", other.map(|s| s.terms())),
+    };
+    assert_eq!(at.joint, Some(0), "{}", at.detail);
+    assert!(
+        at.detail.contains("load 0.000000 at s =")
+            && at
+                .detail
+                .contains("outside its torque range [1.000000, 150.000000]"),
+        "{}",
+        at.detail
+    );
+    assert!(
+        !at.detail.contains("load -75.5") && !at.detail.contains("limit 74.5"),
+        "{}",
+        at.detail
+    );
+}
+
+#[test]
 fn following_the_advice_makes_the_problem_feasible_and_less_does_not() {
     for torque in [[8.0, 4.0, 1.0, 1.0], [10_000.0, 10_000.0, 10_000.0, 1.0]] {
         let at = infeasible_with(torque);

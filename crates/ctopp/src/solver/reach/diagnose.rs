@@ -68,9 +68,9 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
                 joint: Some(o.joint),
                 limit: LimitKind::Torque,
                 detail: format!(
-                    "{}raise it above {:.6} (widening any one limit alone does not make the problem feasible; at the first empty set: {})",
+                    "{}widen the range to contain {:.6} (widening any one limit alone does not make the problem feasible; at the first empty set: {})",
                     overload_text(o),
-                    o.load.abs(),
+                    o.load,
                     local.detail
                 ),
             }
@@ -120,10 +120,10 @@ impl Candidate {
 struct Overload {
     joint: usize,
     s: f64,
-    /// The static load `g` there, from the centre of the torque range (for symmetric limits,
-    /// the load itself), and the range's half-width (the symmetric limit).
+    /// The static (gravity/friction) load `g` there: the row's offset.
     load: f64,
-    half: f64,
+    /// The joint's own torque range `[τ_min, τ_max]` there (the row's bounds plus `g`).
+    range: [f64; 2],
 }
 
 /// Per joint, the point where its static load lies farthest outside its torque range.
@@ -142,10 +142,11 @@ fn overloaded_joints(cons: &Constraints) -> Vec<Overload> {
             let o = Overload {
                 joint: row.component,
                 s: cons.s()[k],
-                load: -0.5 * (row.hi + row.lo),
-                half,
+                load: row.offset,
+                range: [row.lo + row.offset, row.hi + row.offset],
             };
-            let miss = o.load.abs() / half.max(f64::MIN_POSITIVE);
+            // How far outside, in half-ranges from the range's centre (the row's `−(lo+hi)/2`).
+            let miss = (0.5 * (row.hi + row.lo)).abs() / half.max(f64::MIN_POSITIVE);
             match worst.iter_mut().find(|w| w.1.joint == row.component) {
                 Some(w) if w.0 >= miss => {}
                 Some(w) => *w = (miss, o),
@@ -193,11 +194,12 @@ fn smallest_factor(cons: &Constraints, c: Candidate) -> Option<f64> {
 /// "joint i cannot hold its static load", for messages.
 fn overload_text(o: &Overload) -> String {
     format!(
-        "joint {}'s static (gravity/friction) load {:.6} at s = {:.6} exceeds its torque limit {:.6} (from the range's centre), so it cannot even hold the arm still there; ",
+        "joint {}'s static (gravity/friction) load {:.6} at s = {:.6} lies outside its torque range [{:.6}, {:.6}], so it cannot even hold the arm still there; ",
         o.joint + 1,
         o.load,
         o.s,
-        o.half
+        o.range[0],
+        o.range[1]
     )
 }
 
@@ -212,19 +214,31 @@ fn advice(
     let tested = "(tested: with that change alone the problem is feasible)";
     match c {
         Candidate::Rows(kind, i) => {
-            let now = cons
+            let row = cons
                 .rows()
                 .iter()
-                .find(|r| r.kind == kind && r.component == i)
-                .map_or(f64::NAN, |r| 0.5 * (r.hi - r.lo));
+                .find(|r| r.kind == kind && r.component == i);
+            let now = row.map_or(f64::NAN, |r| 0.5 * (r.hi - r.lo));
+            // The limit's own centre (the row's bounds plus its offset): nonzero for asymmetric
+            // ranges, which are widened about it.
+            let centre = row.map_or(0.0, |r| 0.5 * (r.hi + r.lo) + r.offset);
             let load = overloaded
                 .iter()
                 .filter(|_| kind == LimitKind::Torque)
                 .find(|o| o.joint == i)
                 .map(overload_text)
                 .unwrap_or_default();
+            let range = if centre.abs() > 1e-9 * now.abs() {
+                format!(
+                    ", the range [{:.6}, {:.6}] about its centre {centre:.6}",
+                    centre - now * factor,
+                    centre + now * factor
+                )
+            } else {
+                String::new()
+            };
             format!(
-                "{load}joint {}'s {kind} limit (half-range {now:.6}) would have to be at least {} (×{factor:.4}) {tested}",
+                "{load}joint {}'s {kind} limit (half-range {now:.6}) would have to be at least {}{range} (×{factor:.4}) {tested}",
                 i + 1,
                 round_up(now * factor)
             )
