@@ -177,6 +177,11 @@ fn cartesian_problem_errors_are_clear() {
             format!("{scara}[path]\nkind = \"line\"\nstart = [0.3, 0.2, 0.1]\nend = [0.2, 0.3, 0.1]\nik_seed = [0.3, 1.2, 0.2, 0.05]\ntask = \"position_yaw\"\n{rpy}"),
             vec!["path.rpy", "does not apply"],
         ),
+        (
+            // 1000 rad of arc over the 1024 reference steps: each turns the tool ~0.977 rad
+            format!("{ur5}[path]\nkind = \"arc\"\ncenter = [0.485446, 0.109216, 0.327846]\nu = [0.15, 0.0, 0.0]\nv = [0.0, 0.15, 0.0]\nstart_angle = 0.0\nend_angle = 1000.0\n{rpy}{seed}"),
+            vec!["reference steps turns the tool by about 0.97", "more reference points", "split the path"],
+        ),
     ];
     for (text, needles) in cases {
         let out = solve_text(&text);

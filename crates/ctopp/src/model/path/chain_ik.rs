@@ -523,12 +523,22 @@ impl ChainIkPath {
                     |best, (j, d)| if d > best.1 { (j, d) } else { best },
                 );
         if step > self.options.max_joint_step {
+            let k_max = self.intervals();
+            let turn = step_turn(target, 1.0 / k_max as f64);
+            let why = if turn >= FAST_TURN {
+                format!(
+                    "each of the {k_max} reference steps turns the tool by about {turn:.4} rad, too far for the steps to follow one IK branch — use more reference points (reference_intervals) or split the path into shorter pieces"
+                )
+            } else {
+                "the path passes near a singularity or a joint wraps — change the path or ik_seed"
+                    .to_string()
+            };
             return Err(self.fail(
                 target,
                 s,
                 IkFailure::BranchJump,
                 format!(
-                    "joint {} ({}) moves by {step:.4} between neighbouring samples (more than max_joint_step = {}); the path passes near a singularity or a joint wraps — change the path or ik_seed",
+                    "joint {} ({}) moves by {step:.4} between neighbouring samples (more than max_joint_step = {}); {why}",
                     joint + 1,
                     self.joints[joint].name,
                     self.options.max_joint_step
@@ -740,4 +750,21 @@ fn hermite(
 
 fn rounded(q: &DVector<f64>) -> Vec<f64> {
     q.iter().map(|v| (v * 1e4).round() / 1e4).collect()
+}
+
+/// A reference step that turns the tool by this much (rad) is too coarse for the continuation
+/// to follow one branch: a joint step beyond `max_joint_step` then means "more steps", not a
+/// singularity.
+const FAST_TURN: f64 = 0.1;
+
+/// How far (rad) one reference step of length `h` in `s` turns the tool: the larger of the
+/// turn of its path's tangent, `|p' × p''| / |p'|² · h`, and of its orientation, `|ω'| · h`.
+fn step_turn(target: &PoseSample, h: f64) -> f64 {
+    let speed2 = target.dp.norm_squared();
+    let tangent = if speed2 > 0.0 {
+        target.dp.cross(&target.ddp).norm() / speed2
+    } else {
+        0.0
+    };
+    tangent.max(target.omega.norm()) * h
 }
