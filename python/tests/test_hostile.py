@@ -76,3 +76,15 @@ def test_a_constant_torque_callback_is_blamed_not_the_path():
     with pytest.raises(ctopp.Error, match="robot.function.*do not change with qdd") as caught:
         ctopp.Problem(robot, scara_spline()).solve()
     assert "invalid path" not in str(caught.value)
+
+
+def test_a_line_shorter_than_a_nanometre_without_a_turn_is_refused_like_the_cli():
+    start = [0.3, 0.2, 0.1]
+    end = [0.3 + 1e-11, 0.2, 0.1]
+    for urdf in [{}, {"rpy": [3.1, 0.0, -1.5]}]:
+        with pytest.raises(ctopp.Error) as e:
+            ctopp.ToolPath.line(start, end, **urdf)
+        assert e.value.field == "path.end" and "shorter than 1e-9 m" in str(e.value), str(e.value)
+    # a turn of the tool is a motion of its own: accepted, as in the problem file
+    assert ctopp.ToolPath.line(start, end, yaw=0.0, end_yaw=0.1).kind == "line"
+    assert ctopp.ToolPath.line(start, [0.3 + 1e-6, 0.2, 0.1]).kind == "line"
