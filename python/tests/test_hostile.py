@@ -88,3 +88,17 @@ def test_a_line_shorter_than_a_nanometre_without_a_turn_is_refused_like_the_cli(
     # a turn of the tool is a motion of its own: accepted, as in the problem file
     assert ctopp.ToolPath.line(start, end, yaw=0.0, end_yaw=0.1).kind == "line"
     assert ctopp.ToolPath.line(start, [0.3 + 1e-6, 0.2, 0.1]).kind == "line"
+
+
+def test_the_ur5_through_three_waypoints_solves_within_its_limits():
+    # issue 21: once "the solver's answer does not hold up: on [0.450047, 0.450047]"
+    from conftest import URDF
+
+    waypoints = [[0, -1.2, 1.4, -1.8, -1.57, 0], [0.5, -1.0, 1.2, -1.6, -1.4, 0.3],
+                 [0.9, -1.3, 1.5, -1.7, -1.2, 0.6]]
+    robot = ctopp.Robot.urdf(URDF / "ur5.urdf", base_link="base_link", tip_link="tool0")
+    for ends in ["natural", "clamped", "not-a-knot"]:
+        sol = ctopp.Problem(robot, ctopp.JointSpline(waypoints, ends=ends)).solve()
+        tau = sol.sample(1000.0).tau
+        effort = np.array(robot.effort, dtype=float)
+        assert np.max(np.abs(tau) / effort) <= 1.0 + 1e-3, ends
