@@ -197,3 +197,29 @@ fn damped_ur5_with_a_huge_energy_weight_solves_by_scp() {
         "{t} vs {smaller}"
     );
 }
+
+/// Clarabel alone stops "almost solved" on the huge torque-variation weight with a certified gap
+/// of 0.14 (a motion 2.4× shorter than the optimum): such an answer is refused, naming the gap,
+/// rather than exiting 0 as near-optimal.
+#[test]
+fn a_near_optimal_answer_with_a_large_gap_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = with_solver("clarabel")(fixture_text("scara_torque_variation_1e11.toml"));
+    std::fs::write(dir.path().join("p.toml"), text).unwrap();
+    let out = ctopp(
+        &["solve", "p.toml", "--out", "out", "--no-plots", "--plain"],
+        dir.path(),
+    );
+    let err = stderr(&out);
+    if out.status.success() {
+        // a Clarabel version that solves it must then be within the gap
+        let s: Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.path().join("out/summary.json")).unwrap(),
+        )
+        .unwrap();
+        let gap = s["certificate"]["relative_gap"].as_f64().unwrap();
+        assert!(gap <= 1e-3, "exited 0 with a gap of {gap}");
+    } else {
+        assert!(err.contains("certified relative gap"), "{err}");
+    }
+}

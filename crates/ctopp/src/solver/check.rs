@@ -10,7 +10,7 @@
 use crate::discrete::constraints::{ConeRow, Constraints, LimitSet, Row};
 use crate::discrete::problem::DiscreteProblem;
 use crate::discrete::samples::PathSamples;
-use crate::error::{CheckFailure, LimitKind};
+use crate::error::{CheckFailure, LimitKind, SolverKind};
 use crate::solver::interface::{SolveStatus, SolverReport};
 use crate::solver::profile::Profile;
 
@@ -20,6 +20,11 @@ pub const ROW_TOLERANCE: f64 = 1e-5;
 
 /// Largest certified relative gap of a result called optimal.
 pub const OPTIMAL_GAP: f64 = 1e-5;
+
+/// Largest certified relative gap of a conic solver's result called near-optimal: beyond it the
+/// duration may be far from the optimum (Clarabel stopping "almost solved" at a gap of 0.14 gave
+/// a motion 2.4× too short against its limits' optimum), so the answer is refused.
+pub const NEAR_OPTIMAL_GAP: f64 = 1e-3;
 
 /// How well a profile keeps its rows: the largest relative excess found (≤ 0: all inside).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -349,6 +354,14 @@ pub fn check_certificate(cons: &Constraints, report: &SolverReport) -> Result<()
     } else if report.status == SolveStatus::Optimal && c.relative_gap > OPTIMAL_GAP {
         Some(format!(
             "it is reported optimal with a certified relative gap of {:.2e}, above {OPTIMAL_GAP:.0e}",
+            c.relative_gap
+        ))
+    } else if report.status == SolveStatus::AlmostOptimal
+        && report.solver != SolverKind::Reachability
+        && c.relative_gap > NEAR_OPTIMAL_GAP
+    {
+        Some(format!(
+            "it stopped near-optimal with a certified relative gap of {:.2e}, above {NEAR_OPTIMAL_GAP:.0e}: its objective may be far from the optimum",
             c.relative_gap
         ))
     } else {
