@@ -213,28 +213,35 @@ impl Trajectory {
         }
         let n = robot.dof();
         let m = sample_times.len();
-        let mut out = Trajectory {
-            dof: n,
-            t: Vec::with_capacity(m),
-            s: Vec::with_capacity(m),
-            sd: Vec::with_capacity(m),
-            sdd: Vec::with_capacity(m),
-            sddd: Vec::with_capacity(m),
-            q: JointSeries::zeros(m, n),
-            qd: JointSeries::zeros(m, n),
-            qdd: JointSeries::zeros(m, n),
-            qddd: JointSeries::zeros(m, n),
-            tau: JointSeries::zeros(m, n),
-            tau_rate: JointSeries::zeros(m, n),
-        };
+        let mut out = Trajectory::with_room(n, m);
         for (j, &t) in sample_times.iter().enumerate() {
             out.push_motion(robot, path, j, t, &timing.motion(t))?;
         }
         Ok(out)
     }
 
-    /// Fills sample `j` at time `t` from the path's `motion`, with the model's torque and rate.
-    fn push_motion(
+    /// No samples yet, with room for `m` of a `dof`-joint robot (filled by
+    /// [`Trajectory::push_motion`] in order).
+    pub fn with_room(dof: usize, m: usize) -> Self {
+        Trajectory {
+            dof,
+            t: Vec::with_capacity(m),
+            s: Vec::with_capacity(m),
+            sd: Vec::with_capacity(m),
+            sdd: Vec::with_capacity(m),
+            sddd: Vec::with_capacity(m),
+            q: JointSeries::zeros(m, dof),
+            qd: JointSeries::zeros(m, dof),
+            qdd: JointSeries::zeros(m, dof),
+            qddd: JointSeries::zeros(m, dof),
+            tau: JointSeries::zeros(m, dof),
+            tau_rate: JointSeries::zeros(m, dof),
+        }
+    }
+
+    /// Fills sample `j` (the next one) at time `t` from the path's `motion`, with the model's
+    /// torque and rate.
+    pub fn push_motion(
         &mut self,
         robot: &dyn Robot,
         path: &dyn JointPath,

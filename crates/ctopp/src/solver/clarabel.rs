@@ -90,26 +90,7 @@ pub fn solve_program(
     solver.solve();
     let solve_time = started.elapsed();
     let sol = &solver.solution;
-    let status = match sol.status {
-        SolverStatus::Solved => SolveStatus::Optimal,
-        SolverStatus::AlmostSolved => SolveStatus::AlmostOptimal,
-        other => {
-            let status = termination(other);
-            return Err(if status.is_infeasible() {
-                Error::InfeasibleUnlocated {
-                    solver: SolverKind::Clarabel,
-                    status,
-                }
-            } else {
-                Error::SolverFailed {
-                    solver: SolverKind::Clarabel,
-                    status,
-                    iterations: sol.iterations,
-                    likely_cause: None,
-                }
-            });
-        }
-    };
+    let status = solved_status(sol.status, sol.iterations)?;
     let certificate = program.certificate(&sol.x, &sol.s, &sol.z);
     let profile = Profile::from_b(cons.s().to_vec(), program.squared_speeds(&sol.x))?;
     Ok((
@@ -122,6 +103,31 @@ pub fn solve_program(
             solve_time,
         ),
     ))
+}
+
+/// Clarabel's final status as the library's: solved or almost, else the error (infeasible, or a
+/// failure after `iterations`).
+pub(crate) fn solved_status(status: SolverStatus, iterations: u32) -> Result<SolveStatus> {
+    match status {
+        SolverStatus::Solved => Ok(SolveStatus::Optimal),
+        SolverStatus::AlmostSolved => Ok(SolveStatus::AlmostOptimal),
+        other => {
+            let status = termination(other);
+            Err(if status.is_infeasible() {
+                Error::InfeasibleUnlocated {
+                    solver: SolverKind::Clarabel,
+                    status,
+                }
+            } else {
+                Error::SolverFailed {
+                    solver: SolverKind::Clarabel,
+                    status,
+                    iterations,
+                    likely_cause: None,
+                }
+            })
+        }
+    }
 }
 
 /// Clarabel's status as the library's [`Termination`].

@@ -11,15 +11,13 @@ use std::collections::HashSet;
 use std::time::Instant;
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 
 use crate::discrete::third_order::{CheckedPoint, CheckedPoints, RateForm};
 use crate::error::{Error, Result, SolverKind, Stage};
 use crate::model::problem::Problem;
-use crate::solver::clarabel::termination;
-use crate::solver::interface::{SolveStatus, SolverReport};
+use crate::solver::clarabel::solved_status;
+use crate::solver::interface::SolverReport;
 use crate::solver::profile::Profile;
 use crate::solver::settings::SolverSettings;
 use crate::solver::socp::ConicProgram;
@@ -669,26 +667,7 @@ fn solve(
         )?;
     solver.solve();
     let sol = &solver.solution;
-    let status = match sol.status {
-        SolverStatus::Solved => SolveStatus::Optimal,
-        SolverStatus::AlmostSolved => SolveStatus::AlmostOptimal,
-        other => {
-            let status = termination(other);
-            return Err(if status.is_infeasible() {
-                Error::InfeasibleUnlocated {
-                    solver: SolverKind::Clarabel,
-                    status,
-                }
-            } else {
-                Error::SolverFailed {
-                    solver: SolverKind::Clarabel,
-                    status,
-                    iterations: sol.iterations,
-                    likely_cause: None,
-                }
-            });
-        }
-    };
+    let status = solved_status(sol.status, sol.iterations)?;
     let n = layout.n;
     let mut b: Vec<f64> = (0..=n)
         .map(|k| (scale * sol.x[layout.b(k)]).max(0.0))

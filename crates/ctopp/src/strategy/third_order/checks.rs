@@ -8,8 +8,7 @@ use crate::error::{Excess, LimitKind, Result};
 use crate::model::path::Side;
 use crate::model::problem::Problem;
 use crate::outcome::finite_differences::{difference_ratios_with, DifferenceRatios, History};
-use crate::outcome::trajectory::{joint_motion, LimitRatios, PathMotion, Trajectory};
-use crate::series::JointSeries;
+use crate::outcome::trajectory::{LimitRatios, PathMotion, Trajectory};
 use crate::solver::profile::Profile;
 
 /// The largest use of every limit, and the intervals where one is exceeded.
@@ -187,25 +186,11 @@ fn quarter_points(problem: &Problem, profile: &Profile) -> Result<(Trajectory, V
     let n = robot.dof();
     let intervals = profile.intervals();
     let m = 2 * intervals;
-    let mut t = Trajectory {
-        dof: n,
-        t: vec![0.0; m],
-        s: Vec::with_capacity(m),
-        sd: Vec::with_capacity(m),
-        sdd: Vec::with_capacity(m),
-        sddd: Vec::with_capacity(m),
-        q: JointSeries::zeros(m, n),
-        qd: JointSeries::zeros(m, n),
-        qdd: JointSeries::zeros(m, n),
-        qddd: JointSeries::zeros(m, n),
-        tau: JointSeries::zeros(m, n),
-        tau_rate: JointSeries::zeros(m, n),
-    };
+    let mut t = Trajectory::with_room(n, m);
     let mut owner = Vec::with_capacity(m);
     for k in 0..intervals {
         let ds = profile.s()[k + 1] - profile.s()[k];
         for x in [0.25, 0.75] {
-            let j = owner.len();
             let state = profile.point_state(k, x * ds);
             let sd = state.b.sqrt();
             let motion = PathMotion {
@@ -215,17 +200,7 @@ fn quarter_points(problem: &Problem, profile: &Profile) -> Result<(Trajectory, V
                 sddd: sd * state.da,
                 side: Side::After,
             };
-            let derivatives = [t.qd.at_mut(j), t.qdd.at_mut(j), t.qddd.at_mut(j)];
-            joint_motion(path, &motion, t.q.at_mut(j), derivatives)?;
-            let (q, qd, qdd, qddd) = (t.q.at(j), t.qd.at(j), t.qdd.at(j), t.qddd.at(j));
-            robot.inverse_dynamics(q, qd, qdd, t.tau.at_mut(j));
-            if robot.has_dynamics() {
-                robot.torque_rate(q, qd, qdd, qddd, t.tau_rate.at_mut(j));
-            }
-            t.s.push(motion.s);
-            t.sd.push(sd);
-            t.sdd.push(state.a);
-            t.sddd.push(motion.sddd);
+            t.push_motion(robot, path, owner.len(), 0.0, &motion)?;
             owner.push(k);
         }
     }
