@@ -73,7 +73,21 @@ def row_cubic_hermite():
         q, dq, _ = problem.path_eval(x / ss[-1])
         np.testing.assert_allclose(q, waypoints[k], atol=1e-9)
         np.testing.assert_allclose(dq, np.array(velocities[k]) * ss[-1], atol=1e-9)
-    assert problem.solve().duration > 0.0
+    duration = problem.solve().duration
+    assert duration > 0.0
+    # the same path from Python: JointSpline(waypoints, knots=ss, velocities=velocities)
+    path = ctopp.JointSpline(waypoints, knots=ss, velocities=velocities)
+    for k, x in enumerate(ss):
+        q, _, _ = path.eval(x / ss[-1])
+        np.testing.assert_allclose(q, waypoints[k], atol=1e-9)
+    same = ctopp.Problem(
+        ctopp.Robot.urdf(str(URDF / "ur5.urdf"), tip_link="tool0", gravity=[0.0, 0.0, 0.0]),
+        path,
+        torque=[1e9] * 6,
+        velocity=[1.0] * 6,
+        acceleration=[2.0] * 6,
+    )
+    assert abs(same.solve().duration - duration) <= 1e-9 * duration
 
 
 def row_velocity():
