@@ -129,7 +129,7 @@ pub fn to_py_with_message(py: Python<'_>, e: &ctopp::Error, message: String) -> 
                 ("status", any(py, "numerical failure")),
             ],
         ),
-        E::Io { path, source } => io_error(path, source, message),
+        E::Io { path, reason } => io_error(path, reason, message),
         // Kinds added to the library later: still a ctopp.Error with the library's message.
         _ => Error::new_err(message),
     }

@@ -599,7 +599,7 @@ fn print_guarantee(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()
                 )?;
             }
         }
-        None => writeln!(w, "  limits        plain grid solution (--plain): limits hold at the grid, not necessarily between")?,
+        None => writeln!(w, "  limits        plain grid solution (`--plain` or `[guarantee] enabled = false`): limits hold at the grid, not necessarily between")?,
     }
     Ok(())
 }

@@ -564,6 +564,10 @@ fn limits_not_held_are_an_error() {
             e.contains("max_points") || e.contains("max_rounds"),
             "says what to change: {e}"
         );
+        assert!(
+            e.starts_with("error: the limits do not hold"),
+            "the reason comes first, the advice after it: {e}"
+        );
     } else {
         assert!(e.contains("more grid points"), "{e}");
     }

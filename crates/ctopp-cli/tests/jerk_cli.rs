@@ -136,7 +136,13 @@ fn bad_third_order_inputs_are_refused_by_key() {
         "start_acceleration = 1.0\nstart_speed = 0.5",
         "boundary.start_acceleration",
     );
-    refused(j, "start_acceleration = 1.0", "boundary.start_acceleration");
+    refused(j, "start_acceleration = 1.0", "at rest at its start");
+    // without a jerk limit the key does not apply, and the message says so (not "at rest")
+    refused(
+        "",
+        "start_acceleration = 1.0",
+        "applies with a jerk or torque-rate limit",
+    );
     refused(
         j,
         "start_speed = 0.3\nstart_acceleration = 1e6",

@@ -547,13 +547,14 @@ pub enum Error {
     #[error(transparent)]
     Unreliable(#[from] CheckFailure),
 
-    /// A file could not be read.
-    #[error("cannot read {}: {source}", path.display())]
+    /// A file could not be read. (The operating system's error is part of the message, not a
+    /// `source`, so an error chain does not print it twice.)
+    #[error("cannot read {}: {reason}", path.display())]
     Io {
         /// The file.
         path: std::path::PathBuf,
         /// The operating system's error.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
 }
 

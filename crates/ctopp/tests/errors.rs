@@ -38,12 +38,14 @@ fn an_iteration_limit_is_a_typed_status() {
 fn a_missing_urdf_is_an_io_error_with_its_path() {
     let path = std::env::temp_dir().join("ctopp-no-such-robot.urdf");
     let err = UrdfRobot::from_file(&path, &UrdfOptions::default()).unwrap_err();
-    let Error::Io { path: p, source } = &err else {
+    let Error::Io { path: p, reason } = &err else {
         panic!("expected an I/O error, got {err}")
     };
     assert_eq!(p, &path);
-    assert_eq!(source.kind(), std::io::ErrorKind::NotFound);
+    assert_eq!(reason.kind(), std::io::ErrorKind::NotFound);
     assert!(err.to_string().contains("ctopp-no-such-robot.urdf"));
+    // the OS error is in the message once, not also as a source an error chain would repeat
+    assert!(std::error::Error::source(&err).is_none());
 }
 
 #[test]

@@ -76,9 +76,10 @@ pub fn locate_library_error(e: anyhow::Error, text: &str) -> anyhow::Error {
                 ctopp::error::GuaranteeBudget::GridPoints { .. } => "[grid] max_points",
                 ctopp::error::GuaranteeBudget::Rounds { .. } => "[guarantee] max_rounds",
             };
-            return e.context(format!(
-                "in the problem file: {key}, [guarantee] tolerance; `--plain` gives the plain grid solution"
-            ));
+            // the reason first, then where to change it (a context would print before it)
+            return anyhow::anyhow!(
+                "{e:#}; in the problem file that is {key} or [guarantee] tolerance, and `--plain` gives the plain grid solution"
+            );
         }
         _ => return e,
     };

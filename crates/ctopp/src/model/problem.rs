@@ -501,29 +501,15 @@ impl Boundary {
                 ));
             }
         }
-        for (field, a, speed) in [
-            (
-                "boundary.start_acceleration",
-                self.start_acceleration,
-                self.start_speed,
-            ),
-            (
-                "boundary.end_acceleration",
-                self.end_acceleration,
-                self.end_speed,
-            ),
+        for (field, a) in [
+            ("boundary.start_acceleration", self.start_acceleration),
+            ("boundary.end_acceleration", self.end_acceleration),
         ] {
-            match a {
-                Some(a) if !a.is_finite() => {
-                    return Err(Error::invalid(field, format!("must be a finite s̈, got {a}")))
-                }
-                Some(a) if a != 0.0 && speed == 0.0 => {
-                    return Err(Error::invalid(
-                        field,
-                        format!("a motion at rest at this end moves off with s̈ = 0 under a jerk limit (an acceleration step is what a jerk limit forbids); give a non-zero boundary speed with it, or drop it (got {a})"),
-                    ))
-                }
-                _ => {}
+            if let Some(a) = a.filter(|a| !a.is_finite()) {
+                return Err(Error::invalid(
+                    field,
+                    format!("must be a finite s̈, got {a}"),
+                ));
             }
         }
         Ok(())
@@ -730,13 +716,24 @@ impl Problem {
             ("boundary.start_acceleration", b.start_acceleration),
             ("boundary.end_acceleration", b.end_acceleration),
         ];
-        match given.into_iter().find(|(_, a)| a.is_some()) {
-            Some((field, _)) if !self.limits.has_third_order() => Err(Error::invalid(
-                field,
-                "applies with a jerk or torque-rate limit (`limits.jerk`, `limits.torque_rate`), which make s̈ continuous; without one the solver picks s̈ at the ends",
-            )),
-            _ => Ok(()),
+        if let Some((field, _)) = given.into_iter().find(|(_, a)| a.is_some()) {
+            if !self.limits.has_third_order() {
+                return Err(Error::invalid(
+                    field,
+                    "applies with a jerk or torque-rate limit (`limits.jerk`, `limits.torque_rate`), which make s̈ continuous; without one the solver picks s̈ at the ends",
+                ));
+            }
         }
+        let at_rest = [(b.start_speed, "start"), (b.end_speed, "end")];
+        for ((field, a), (speed, end)) in given.into_iter().zip(at_rest) {
+            if let Some(a) = a.filter(|a| *a != 0.0 && speed == 0.0) {
+                return Err(Error::invalid(
+                    field,
+                    format!("a motion at rest at its {end} moves off with s̈ = 0 under a jerk limit (an acceleration step is what a jerk limit forbids); give a non-zero boundary speed with it, or drop it (got {a})"),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// Refuses, before any solving, a zero velocity or acceleration bound that its joint moves

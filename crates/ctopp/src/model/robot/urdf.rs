@@ -72,9 +72,9 @@ impl UrdfRobot {
     pub fn from_file(path: impl AsRef<Path>, options: &UrdfOptions) -> Result<Self> {
         let path = path.as_ref();
         let shown = path.display().to_string();
-        let text = read_text(path, MAX_URDF_BYTES).map_err(|source| Error::Io {
+        let text = read_text(path, MAX_URDF_BYTES).map_err(|reason| Error::Io {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         Self::from_urdf_str(&text, options).map_err(|e| match e {
             Error::Urdf { at, why } => urdf_err(format!("{shown}, {at}"), why),
