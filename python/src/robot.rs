@@ -472,7 +472,10 @@ impl PyRobot {
         options: UrdfOptions,
         viscous: Option<Vec<f64>>,
     ) -> PyResult<Self> {
-        let mut model = UrdfRobot::from_urdf_str(&text, &options).map_err(|e| to_py(py, &e))?;
+        // the file it came from: the report looks its meshes up from there
+        let mut model = UrdfRobot::from_urdf_str(&text, &options)
+            .map_err(|e| to_py(py, &e))?
+            .with_source_file(&file);
         if let Some(v) = &viscous {
             model = model.with_viscous_friction(v).map_err(|e| to_py(py, &e))?;
         }

@@ -36,7 +36,7 @@ pub use model::path::{EllipticArc, IkPath, JointPath, Line, ToolPath};
 pub use model::path::{JointSplinePath, LimitPolicy, PositionViolation, SplineEnds};
 pub use model::problem::{Boundary, Grid, JointRange, Limits, Objective, Problem};
 pub use model::problem::{ToolLimits, TorqueSpeedLine};
-pub use model::robot::{KinematicRobot, Robot, Scara, ScaraParams};
+pub use model::robot::{KinematicRobot, LinkPlacement, Robot, Scara, ScaraParams};
 pub use model::robot::{UrdfOptions, UrdfRobot};
 pub use outcome::objective::ObjectiveTerms;
 pub use outcome::report::{GuaranteeReport, ScpReport, ThirdOrderReport};

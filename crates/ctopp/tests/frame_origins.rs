@@ -90,3 +90,37 @@ fn the_scara_urdf_draws_the_same_tool_point_as_the_built_in_scara() {
     let (pa, pb) = (a.frame_origins(&q).unwrap(), b.frame_origins(&q).unwrap());
     assert!(distance(pa.last().unwrap(), pb.last().unwrap()) < 1e-12);
 }
+
+#[test]
+fn urdf_link_poses_place_every_link_on_its_joint_frame() {
+    for (file, tip) in [("ur5.urdf", "tool0"), ("panda.urdf", "panda_hand_tcp")] {
+        let robot = urdf(file, tip);
+        let n = robot.dof();
+        let links = robot.links();
+        let mut names: Vec<&str> = links.iter().map(|l| l.name.as_str()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), links.len(), "{file}: a link listed twice");
+        let tip_at = links.iter().position(|l| l.name == tip).unwrap();
+        let mut rng = StdRng::seed_from_u64(11);
+        for _ in 0..20 {
+            let q = uniform(&mut rng, n, 3.0);
+            let poses = robot.link_poses(&q).unwrap();
+            assert_eq!(poses.len(), links.len());
+            let fk = robot.forward_kinematics(&q);
+            assert!((poses[tip_at].to_homogeneous() - fk.to_homogeneous()).norm() < 1e-12);
+            // the link a movable joint moves starts at that joint's origin
+            let origins = robot.frame_origins(&q).unwrap();
+            for (l, pose) in links.iter().zip(&poses) {
+                if let Some(b) = l
+                    .body
+                    .filter(|_| l.offset == nalgebra::Isometry3::identity())
+                {
+                    let o: [f64; 3] = pose.translation.vector.into();
+                    assert!(distance(&o, &origins[b + 1]) < 1e-12, "{file}: {}", l.name);
+                }
+            }
+        }
+        assert!(robot.link_poses(&vec![0.0; n + 1]).is_none());
+    }
+}

@@ -66,6 +66,17 @@ pub struct JointInfo {
     pub velocity: Option<f64>,
 }
 
+/// Where a model's link sits on the moving bodies, as a URDF's link frames do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkPlacement {
+    /// The link's name in the model file.
+    pub name: String,
+    /// The joint (an index into the joints) whose frame the link is fixed in; `None`: the base.
+    pub body: Option<usize>,
+    /// The link frame's pose in that frame.
+    pub offset: nalgebra::Isometry3<f64>,
+}
+
 /// A rigid-body robot model.
 pub trait Robot: Send + Sync {
     /// Number of joints.
@@ -237,6 +248,23 @@ pub trait Robot: Send + Sync {
     /// frame, the tool last; for drawing the arm as segments. `None` for models without
     /// kinematics, or when `q` does not have [`Robot::dof`] values.
     fn frame_origins(&self, _q: &[f64]) -> Option<Vec<[f64; 3]>> {
+        None
+    }
+
+    /// The file the model was read from (a URDF), for front ends that draw its meshes.
+    fn source_file(&self) -> Option<&std::path::Path> {
+        None
+    }
+
+    /// Every link the model places ([`Robot::link_poses`]), by name and where it hangs; empty
+    /// for models without links of their own (the built-in robots).
+    fn links(&self) -> &[LinkPlacement] {
+        &[]
+    }
+
+    /// The pose of each of [`Robot::links`] at `q` in the base frame, in that order (for drawing
+    /// meshes); `None` when `q` does not have [`Robot::dof`] values.
+    fn link_poses(&self, _q: &[f64]) -> Option<Vec<nalgebra::Isometry3<f64>>> {
         None
     }
 

@@ -310,6 +310,19 @@ impl Chain {
         origins
     }
 
+    /// Each joint's frame (the body it moves) at `q` in the base frame, base to tip.
+    pub fn body_poses(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mut pose = Isometry3::identity();
+        self.joints
+            .iter()
+            .zip(q)
+            .map(|(joint, &qi)| {
+                pose *= joint_pose(joint, qi);
+                pose
+            })
+            .collect()
+    }
+
     /// Geometric Jacobian of the tip frame, rows `(v, ω)`: linear velocity of the tip origin and
     /// angular velocity, both in base coordinates (Pinocchio's `LOCAL_WORLD_ALIGNED`).
     pub fn jacobian(&self, q: &[f64]) -> Matrix6xX<f64> {

@@ -4,12 +4,13 @@
 //! Joints on the chain may be `revolute`, `continuous`, `prismatic` or `fixed`; fixed joints
 //! merge their child into the parent body. Links hanging off the chain (and below the tip) are
 //! merged into the body they hang from, with any movable joint among them locked at zero.
-//! Visual and collision elements, meshes, `transmission` and `gazebo` elements are ignored.
+//! Visual and collision elements, meshes, `transmission` and `gazebo` elements are ignored by
+//! the dynamics; every link's frame is kept ([`Robot::links`]) for front ends that draw meshes.
 //! Coulomb friction comes from `<dynamics friction=…>`, viscous friction from
 //! `<dynamics damping=…>` (dropped when [`UrdfOptions::ignore_damping`] is set).
 
 use std::collections::{HashMap, HashSet};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix3, Matrix6xX, Translation3, Unit, UnitQuaternion, Vector3};
 
@@ -17,6 +18,7 @@ use super::rnea::{BodyInertia, Chain, ChainJoint, MAX_DOF};
 use super::{sign, JointInfo, JointKind, PathCoefficients, Robot};
 use crate::error::{Error, Result};
 use crate::input::{read_text, MAX_URDF_BYTES};
+use crate::model::robot::LinkPlacement;
 use crate::model::robot::PoseSample;
 
 /// Deepest element nesting accepted: real URDFs nest about six levels (robot, link, visual,
@@ -58,6 +60,10 @@ pub struct UrdfRobot {
     joints: Vec<JointInfo>,
     friction: Option<Vec<f64>>,
     viscous: Option<Vec<f64>>,
+    /// Every link below the base, placed on the chain's bodies.
+    links: Vec<LinkPlacement>,
+    /// The file it was read from, if any.
+    source: Option<PathBuf>,
 }
 
 fn urdf_err(at: impl Into<String>, why: impl Into<String>) -> Error {
@@ -76,10 +82,17 @@ impl UrdfRobot {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_urdf_str(&text, options).map_err(|e| match e {
+        let robot = Self::from_urdf_str(&text, options).map_err(|e| match e {
             Error::Urdf { at, why } => urdf_err(format!("{shown}, {at}"), why),
             other => other,
-        })
+        })?;
+        Ok(robot.with_source_file(path))
+    }
+
+    /// Records `path` as the file the URDF text came from (its meshes are looked up from it).
+    pub fn with_source_file(mut self, path: impl Into<PathBuf>) -> Self {
+        self.source = Some(path.into());
+        self
     }
 
     /// Loads a URDF given as text.
@@ -108,7 +121,10 @@ impl UrdfRobot {
         if built.joints.is_empty() {
             return Err(no_joints(&tree, base, tip));
         }
+        let links = link_placements(&tree, base, &path)?;
         Ok(UrdfRobot {
+            links,
+            source: None,
             name: model.name.clone(),
             base: tree.links[base].name.clone(),
             tip: tree.links[tip].name.clone(),
@@ -197,6 +213,28 @@ impl Robot for UrdfRobot {
 
     fn frame_origins(&self, q: &[f64]) -> Option<Vec<[f64; 3]>> {
         (q.len() == self.chain.dof()).then(|| self.chain.frame_origins(q))
+    }
+
+    fn source_file(&self) -> Option<&Path> {
+        self.source.as_deref()
+    }
+
+    fn links(&self) -> &[LinkPlacement] {
+        &self.links
+    }
+
+    fn link_poses(&self, q: &[f64]) -> Option<Vec<Isometry3<f64>>> {
+        if q.len() != self.chain.dof() {
+            return None;
+        }
+        let bodies = self.chain.body_poses(q);
+        self.links
+            .iter()
+            .map(|l| match l.body {
+                None => Some(l.offset),
+                Some(b) => bodies.get(b).map(|pose| pose * l.offset),
+            })
+            .collect()
     }
 
     /// The tip frame's motion from the geometric Jacobian: `(p', ω') = J q'`,
@@ -398,6 +436,39 @@ impl<'a> Tree<'a> {
         path.reverse();
         Ok(path)
     }
+}
+
+/// Every link below `base` (the chain's, side branches' and those below the tip) on the body
+/// that moves it: a movable chain joint starts a body, any other joint (fixed, or off the chain
+/// and locked at zero as the dynamics take it) adds its origin to the offset.
+fn link_placements(tree: &Tree, base: usize, path: &[usize]) -> Result<Vec<LinkPlacement>> {
+    let mut body_of = HashMap::new();
+    for &j in path {
+        if joint_kind(&tree.joints[j])?.is_some() {
+            let next = body_of.len();
+            body_of.insert(j, next);
+        }
+    }
+    let mut out = Vec::new();
+    let mut stack = vec![(base, None, Isometry3::identity())];
+    while let Some((link, body, offset)) = stack.pop() {
+        if out.len() > tree.links.len() {
+            return Err(tree.cycle_at(link));
+        }
+        out.push(LinkPlacement {
+            name: tree.links[link].name.clone(),
+            body,
+            offset,
+        });
+        for &j in &tree.children[link] {
+            let child = tree.child(j);
+            match body_of.get(&j) {
+                Some(&b) => stack.push((child, Some(b), Isometry3::identity())),
+                None => stack.push((child, body, offset * joint_origin(&tree.joints[j])?)),
+            }
+        }
+    }
+    Ok(out)
 }
 
 /// What the chain builder produces: the chain, the joint infos, Coulomb and viscous friction
