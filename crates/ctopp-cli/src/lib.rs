@@ -3,6 +3,7 @@
 
 pub mod bench;
 pub mod example;
+pub mod meshes;
 pub mod output;
 pub mod plots;
 pub mod problem_file;

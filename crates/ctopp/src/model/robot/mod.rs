@@ -16,7 +16,7 @@ mod urdf;
 
 pub use kinematic::{KinematicRobot, MAX_KINEMATIC_JOINTS};
 pub use scara::{Scara, ScaraParams};
-pub use urdf::{UrdfOptions, UrdfRobot};
+pub use urdf::{check_xml_depth, UrdfOptions, UrdfRobot};
 
 use nalgebra::{DMatrix, DVector, Matrix4, UnitQuaternion, Vector3, Vector4};
 

@@ -801,7 +801,7 @@ fn no_joints(tree: &Tree, base: usize, tip: usize) -> Error {
 
 /// Refuses XML nested deeper than [`MAX_XML_DEPTH`], with a streaming (non-recursive) read.
 /// Malformed XML is left for the URDF parser to report.
-fn check_xml_depth(text: &str) -> Result<()> {
+pub fn check_xml_depth(text: &str) -> Result<()> {
     use quick_xml::events::Event;
     let mut reader = quick_xml::Reader::from_str(text);
     let mut depth = 0usize;
