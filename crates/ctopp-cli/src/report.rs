@@ -122,12 +122,11 @@ pub fn write_report(w: &mut dyn Write, input: &ReportInput<'_>) -> Result<()> {
     write_summary(w, input)?;
     write_ratio_table(w, input)?;
     for f in &figures {
-        writeln!(
-            w,
-            "<h2>{}</h2><div id=\"{}\" class=\"fig\"></div>",
-            escape(&f.title),
-            f.id
-        )?;
+        writeln!(w, "<h2>{}</h2>", escape(&f.title))?;
+        if let Some(note) = &f.note {
+            writeln!(w, "<p class=\"note\">{}</p>", escape(note))?;
+        }
+        writeln!(w, "<div id=\"{}\" class=\"fig\"></div>", f.id)?;
     }
     write!(
         w,

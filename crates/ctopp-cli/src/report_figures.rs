@@ -14,6 +14,8 @@ use crate::units::{self, Quantity};
 pub struct Figure {
     pub id: String,
     pub title: String,
+    /// One line under the title (what the figure leaves out and why), if any.
+    pub note: Option<String>,
     pub plot: Plot,
 }
 
@@ -75,6 +77,7 @@ fn figure(id: &str, title: &str, plot: Plot) -> Figure {
     Figure {
         id: id.to_string(),
         title: title.to_string(),
+        note: None,
         plot,
     }
 }

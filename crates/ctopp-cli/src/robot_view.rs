@@ -1,6 +1,7 @@
 //! The report's 3-D view of the robot moving along its path: the chain drawn through its
-//! joint-frame origins ([`ctopp::Robot::frame_origins`]), the tool path as a curve, and one
-//! plotly animation frame per shown instant with play / pause buttons and a time slider.
+//! joint-frame origins ([`ctopp::Robot::frame_origins`]), the URDF's meshes on their link
+//! frames ([`ctopp::Robot::link_poses`], see [`crate::meshes`]), the tool path as a curve, and
+//! one plotly animation frame per shown instant with play / pause buttons and a time slider.
 
 use ctopp::{Problem, Trajectory};
 use plotly::common::{Anchor, Font, Line, Marker, Mode, Title};
@@ -9,12 +10,18 @@ use plotly::layout::{
     Animation, AnimationMode, AnimationOptions, AspectMode, Axis, Frame, FrameSettings,
     LayoutScene, Legend, Margin, Slider, SliderCurrentValue, SliderStepBuilder, TransitionSettings,
 };
-use plotly::{Layout, Plot, Scatter3D, Traces};
+use plotly::{Layout, Mesh3D, Plot, Scatter3D, Traces};
 
+use crate::meshes::{robot_meshes, LinkMesh};
 use crate::report_figures::{colour, short, Figure, LIMIT_COLOUR};
 
 /// Most animation frames the view carries (the page stays small whatever the trajectory).
 pub const MAX_FRAMES: usize = 300;
+/// Most animation frames with meshes: each carries every mesh vertex, so the meshes add at most
+/// 80 × [`crate::meshes::MAX_MESH_VERTICES`] × 3 coordinates (≤ 8 bytes each: 4.8 MB).
+pub const MAX_MESH_FRAMES: usize = 80;
+/// The meshes' colour where the URDF gives none.
+pub const MESH_COLOUR: &str = "#2f6db5";
 /// Most points of the drawn tool path.
 const MAX_PATH_POINTS: usize = 2000;
 /// The element id of the 3-D view (the page's self-check looks for it).
@@ -87,9 +94,69 @@ fn cube_ranges(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
     })
 }
 
+/// A mesh coordinate rounded to 0.1 mm (the page carries it once per frame).
+fn tenth_mm(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+/// Each mesh's vertices at sample `j`, placed by the link poses.
+fn meshes_at(
+    problem: &Problem,
+    tr: &Trajectory,
+    meshes: &[LinkMesh],
+    j: usize,
+) -> Option<Vec<[Vec<f64>; 3]>> {
+    if meshes.is_empty() {
+        return Some(Vec::new());
+    }
+    let poses = problem.robot.link_poses(tr.q.at(j))?;
+    meshes
+        .iter()
+        .map(|m| {
+            let v = m.mesh.transformed(poses.get(m.link)?);
+            Some(std::array::from_fn(|axis| {
+                v.iter().map(|p| tenth_mm(p[axis])).collect()
+            }))
+        })
+        .collect()
+}
+
+/// Mesh `k`'s trace: with its triangles and look for the first drawing, coordinates alone
+/// for an animation frame (plotly keeps the rest).
+fn mesh_trace(
+    m: &LinkMesh,
+    xyz: [Vec<f64>; 3],
+    k: usize,
+    full: bool,
+) -> Box<Mesh3D<f64, f64, f64>> {
+    let [x, y, z] = xyz;
+    if !full {
+        return Mesh3D::new(x, y, z, None, None, None);
+    }
+    let index = |c: usize| m.mesh.triangles.iter().map(|t| t[c] as usize).collect();
+    Mesh3D::new(x, y, z, Some(index(0)), Some(index(1)), Some(index(2)))
+        .name(format!("mesh {}", m.name))
+        .legend_group("meshes")
+        .show_legend(k == 0)
+        .color(m.colour.clone().unwrap_or_else(|| MESH_COLOUR.to_string()))
+        .opacity(0.7)
+        .flat_shading(true)
+}
+
 /// The 3-D view, or `None` for a robot whose model gives no joint frames.
 pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
-    let shown = frame_indices(tr.len(), MAX_FRAMES);
+    let found = robot_meshes(problem.robot.as_ref());
+    let meshes = &found.links;
+    let max_frames = if meshes.is_empty() {
+        MAX_FRAMES
+    } else {
+        MAX_MESH_FRAMES
+    };
+    let shown = frame_indices(tr.len(), max_frames);
+    let placed: Vec<Vec<[Vec<f64>; 3]>> = shown
+        .iter()
+        .map(|&j| meshes_at(problem, tr, meshes, j))
+        .collect::<Option<_>>()?;
     let chains: Vec<[Vec<f64>; 3]> = shown
         .iter()
         .map(|&j| chain_at(problem, tr, j))
@@ -112,28 +179,42 @@ pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
     );
     plot.add_trace(chain_trace(first.clone()));
     plot.add_trace(tool_marker(tool(&first)));
+    for (k, (m, xyz)) in meshes.iter().zip(placed.first()?).enumerate() {
+        plot.add_trace(mesh_trace(m, xyz.clone(), k, true));
+    }
     let names: Vec<String> = shown.iter().map(|j| format!("{j}")).collect();
-    for (chain, name) in chains.iter().zip(&names) {
+    let traces: Vec<usize> = (1..3 + meshes.len()).collect();
+    for ((chain, at), name) in chains.iter().zip(&placed).zip(&names) {
         let mut data = Traces::new();
         data.push(chain_trace(chain.clone()));
         data.push(tool_marker(tool(chain)));
+        for (k, (m, xyz)) in meshes.iter().zip(at).enumerate() {
+            data.push(mesh_trace(m, xyz.clone(), k, false));
+        }
         plot.add_frame(
             Frame::new()
                 .name(name.as_str())
-                .traces(vec![1, 2])
+                .traces(traces.clone())
                 .data(data),
         );
     }
     let all = chains
         .iter()
-        .flat_map(|c| (0..c[0].len()).map(move |k| [c[0][k], c[1][k], c[2][k]]))
+        .flat_map(points)
+        .chain(placed.iter().flatten().flat_map(points))
         .chain(path.iter().copied());
     plot.set_layout(layout(cube_ranges(all), tr, &shown, &names));
     Some(Figure {
         id: ROBOT_VIEW_ID.to_string(),
         title: "The robot along its path".to_string(),
+        note: found.note,
         plot,
     })
+}
+
+/// The points of three coordinate lists.
+fn points(c: &[Vec<f64>; 3]) -> impl Iterator<Item = [f64; 3]> + '_ {
+    (0..c[0].len()).map(move |k| [c[0][k], c[1][k], c[2][k]])
 }
 
 /// Immediate, non-interpolated frame changes (3-D traces redraw; they do not tween).
