@@ -4,8 +4,9 @@
 //!
 //! The page records in `<body data-…>` whether every figure rendered (`data-rendered`), any
 //! script error (`data-errors`), and, opened as `report.html#selftest`, how many pixels the 3-D
-//! view drew (`data-robot-pixels`) and whether moving the time slider moved the robot
-//! (`data-slider`): the headless-browser test reads them.
+//! view drew (`data-robot-pixels`; `data-mesh-pixels` in the meshes' default blue) and whether
+//! moving the time slider moved the robot (`data-slider`) and its meshes (`data-mesh-slider`,
+//! with `data-meshes` the count of mesh traces): the headless-browser test reads them.
 
 use std::io::Write;
 
@@ -51,19 +52,26 @@ const SCRIPT: &str = r#"
     body.dataset.rendered = String(Number(body.dataset.rendered || 0) + 1);
   }));
   const robotX = (gd) => JSON.stringify(gd.data[1].x) + JSON.stringify(gd.data[1].y);
+  const meshes = (gd) => gd.data.filter((t) => t.type === 'mesh3d');
+  const meshX = (gd) => JSON.stringify(meshes(gd).map((t) => [t.x, t.y]));
   // Presses the slider's rail at 70 % and waits (up to 10 s) for the robot trace to change.
   function moveSlider(gd) {
     const rail = gd.querySelector('.slider-rail-touch-rect') || gd.querySelector('.slider-rail-rect');
     if (!rail) { body.dataset.slider = 'no slider'; return Promise.resolve(); }
     const box = rail.getBoundingClientRect();
     const at = { bubbles: true, clientX: box.left + 0.7 * box.width, clientY: box.top + box.height / 2 };
-    const before = robotX(gd);
+    const before = robotX(gd), meshBefore = meshX(gd);
+    body.dataset.meshes = String(meshes(gd).length);
     rail.dispatchEvent(new MouseEvent('mousedown', at));
     gd.dispatchEvent(new MouseEvent('mouseup', at));
     return new Promise((done) => {
       let tries = 0;
       const check = () => {
-        if (robotX(gd) !== before) { body.dataset.slider = 'moved'; done(); return; }
+        if (robotX(gd) !== before) {
+          body.dataset.slider = 'moved';
+          body.dataset.meshSlider = meshX(gd) !== meshBefore ? 'moved' : 'did not move';
+          done(); return;
+        }
         if (++tries > 100) { body.dataset.slider = 'did not move'; done(); return; }
         setTimeout(check, 100);
       };
@@ -81,13 +89,15 @@ const SCRIPT: &str = r#"
     const g = c.getContext('2d');
     g.drawImage(img, 0, 0);
     const px = g.getImageData(0, 0, size, size).data;
-    let orange = 0, dark = 0;
+    let orange = 0, dark = 0, blue = 0;
     for (let i = 0; i < px.length; i += 4) {
       const [r, gr, b] = [px[i], px[i + 1], px[i + 2]];
       if (r > 200 && gr > 80 && gr < 170 && b < 90) orange++;
       if (r < 90 && gr < 90 && b < 90) dark++;
+      if (b > 120 && b > r + 50) blue++;
     }
     body.dataset.robotPixels = 'orange ' + orange + ' dark ' + dark;
+    body.dataset.meshPixels = String(blue);
   }
   Promise.all(drawn).then(() => {
     body.dataset.figures = String(figures.length);

@@ -121,14 +121,9 @@ fn meshes_at(
         .collect()
 }
 
-/// Mesh `k`'s trace: with its triangles and look for the first drawing, coordinates alone
-/// for an animation frame (plotly keeps the rest).
-fn mesh_trace(
-    m: &LinkMesh,
-    xyz: [Vec<f64>; 3],
-    k: usize,
-    full: bool,
-) -> Box<Mesh3D<f64, f64, f64>> {
+/// A link mesh's trace: with its triangles and look for the first drawing, coordinates alone
+/// for an animation frame (plotly keeps the rest). One legend group: a click hides them all.
+fn mesh_trace(m: &LinkMesh, xyz: [Vec<f64>; 3], full: bool) -> Box<Mesh3D<f64, f64, f64>> {
     let [x, y, z] = xyz;
     if !full {
         return Mesh3D::new(x, y, z, None, None, None);
@@ -137,7 +132,6 @@ fn mesh_trace(
     Mesh3D::new(x, y, z, Some(index(0)), Some(index(1)), Some(index(2)))
         .name(format!("mesh {}", m.name))
         .legend_group("meshes")
-        .show_legend(k == 0)
         .color(m.colour.clone().unwrap_or_else(|| MESH_COLOUR.to_string()))
         .opacity(0.7)
         .flat_shading(true)
@@ -179,8 +173,8 @@ pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
     );
     plot.add_trace(chain_trace(first.clone()));
     plot.add_trace(tool_marker(tool(&first)));
-    for (k, (m, xyz)) in meshes.iter().zip(placed.first()?).enumerate() {
-        plot.add_trace(mesh_trace(m, xyz.clone(), k, true));
+    for (m, xyz) in meshes.iter().zip(placed.first()?) {
+        plot.add_trace(mesh_trace(m, xyz.clone(), true));
     }
     let names: Vec<String> = shown.iter().map(|j| format!("{j}")).collect();
     let traces: Vec<usize> = (1..3 + meshes.len()).collect();
@@ -188,8 +182,8 @@ pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
         let mut data = Traces::new();
         data.push(chain_trace(chain.clone()));
         data.push(tool_marker(tool(chain)));
-        for (k, (m, xyz)) in meshes.iter().zip(at).enumerate() {
-            data.push(mesh_trace(m, xyz.clone(), k, false));
+        for (m, xyz) in meshes.iter().zip(at) {
+            data.push(mesh_trace(m, xyz.clone(), false));
         }
         plot.add_frame(
             Frame::new()

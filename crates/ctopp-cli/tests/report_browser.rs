@@ -11,6 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::mesh_arm::{tetra_faces, write_arm};
 use common::{ctopp, examples, stderr};
 
 /// Longest a browser run may take before it is killed.
@@ -105,8 +106,13 @@ fn report_of(args: &[&str], dir: &Path) -> PathBuf {
     dir.join("out/report.html")
 }
 
-/// Opens the report, checks what it recorded; returns the figure count.
-fn check_in_browser(browser: &Path, report: &Path) -> usize {
+/// Opens the report, checks what it recorded; returns the figure count and the page's DOM.
+fn check_in_browser(browser: &Path, report: &Path) -> (usize, String) {
+    check_in_browser_with(browser, report, 200)
+}
+
+/// [`check_in_browser`], with at least `min_pixels` of both the tool path and the links.
+fn check_in_browser_with(browser: &Path, report: &Path, min_pixels: usize) -> (usize, String) {
     let url = format!("file://{}", report.canonicalize().unwrap().display());
     let dom = run_browser(browser, &format!("{url}#selftest"), &["--dump-dom"]);
     let attr = |name| body_attribute(&dom, name);
@@ -141,10 +147,10 @@ fn check_in_browser(browser: &Path, report: &Path) -> usize {
         .filter_map(|w| w.parse().ok())
         .collect();
     assert!(
-        counts.len() == 2 && counts.iter().all(|&n| n > 200),
+        counts.len() == 2 && counts.iter().all(|&n| n > min_pixels),
         "the 3-D view draws the tool path and the links: {pixels}"
     );
-    figures
+    (figures, dom)
 }
 
 /// Share of the screenshot's pixels that are not white, and its distinct colours.
@@ -194,7 +200,7 @@ fn the_demo_report_renders_and_animates_in_a_browser() {
         return;
     };
     // the 3-D view, 4 joint figures (q to jerk), 4 torques, the phase plane, 2 tool figures
-    assert_eq!(check_in_browser(&browser, &report), 12);
+    assert_eq!(check_in_browser(&browser, &report).0, 12);
     let (inked, colours) = screenshot_content(&browser, &report, dir.path());
     assert!(
         inked > 0.03,
@@ -213,7 +219,7 @@ fn a_urdf_arm_report_renders_in_a_browser() {
         return;
     };
     // the 3-D view, 4 joint figures (q to jerk), 6 torques, the phase plane, 2 tool figures
-    assert_eq!(check_in_browser(&browser, &report), 14);
+    assert_eq!(check_in_browser(&browser, &report).0, 14);
 }
 
 /// The `<td>` of the summary row `key`.
@@ -287,7 +293,7 @@ fn the_franka_report_shows_jerk_torque_rates_and_the_third_order_summary() {
         return;
     };
     // the 3-D view, 4 joint figures, 7 torques, the torque rates, the phase plane, 2 tool figures
-    assert_eq!(check_in_browser(&browser, &report), 16);
+    assert_eq!(check_in_browser(&browser, &report).0, 16);
 }
 
 #[test]
@@ -327,4 +333,42 @@ fn the_report_stays_small_for_a_long_trajectory() {
     let frames = html.matches("\"traces\":[1,2]").count();
     assert!((2..=300).contains(&frames), "{frames} frames");
     assert!(html.len() < 7 << 20, "report.html is {} bytes", html.len());
+}
+
+/// Pixels of the meshes' default blue the self-check counted (`data-mesh-pixels`).
+fn mesh_pixels(dom: &str) -> usize {
+    body_attribute(dom, "mesh-pixels")
+        .and_then(|n| n.parse().ok())
+        .expect("the mesh pixels were counted")
+}
+
+#[test]
+fn a_urdf_with_mesh_files_draws_them_and_the_slider_moves_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = write_arm(dir.path(), &tetra_faces());
+    let o = ctopp(&["example", "--urdf", urdf.to_str().unwrap()], dir.path());
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(dir.path().join("problem.toml"), &o.stdout).unwrap();
+    let report = report_of(&["solve", "problem.toml"], dir.path());
+    assert_self_contained(&report);
+    let Some(browser) = browser_or_skip() else {
+        return;
+    };
+    // a small arm: its tool path is short, partly behind the tool marker
+    let (_, dom) = check_in_browser_with(&browser, &report, 80);
+    assert_eq!(body_attribute(&dom, "meshes").as_deref(), Some("4"));
+    assert_eq!(
+        body_attribute(&dom, "mesh-slider").as_deref(),
+        Some("moved"),
+        "the slider moves the meshes"
+    );
+    // the same view without meshes (the demo's) has only the chain's few blue markers
+    let demo_dir = tempfile::tempdir().unwrap();
+    let demo = report_of(&["demo"], demo_dir.path());
+    let (_, demo_dom) = check_in_browser(&browser, &demo);
+    let (with, without) = (mesh_pixels(&dom), mesh_pixels(&demo_dom));
+    assert!(
+        with > 2000 && with > 5 * without,
+        "mesh pixels: {with} with meshes, {without} without"
+    );
 }

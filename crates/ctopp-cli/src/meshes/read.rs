@@ -110,6 +110,38 @@ mod tests {
         ));
     }
 
+    /// A one-triangle COLLADA document in millimetres.
+    const DAE: &str = r##"<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <asset><unit name="millimeter" meter="0.001"/><up_axis>Z_UP</up_axis></asset>
+  <library_geometries>
+    <geometry id="g" name="g"><mesh>
+      <source id="p"><float_array id="pa" count="9">0 0 0 100 0 0 0 200 0</float_array>
+        <technique_common><accessor source="#pa" count="3" stride="3">
+          <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+        </accessor></technique_common></source>
+      <vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+      <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 2</p></triangles>
+    </mesh></geometry>
+  </library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n">
+    <instance_geometry url="#g"/>
+  </node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+"##;
+
+    #[test]
+    fn collada_is_read_in_metres() {
+        let dir = tempfile::tempdir().unwrap();
+        let dae = dir.path().join("t.dae");
+        std::fs::write(&dae, DAE).unwrap();
+        let m = read_mesh(&dae).unwrap();
+        assert_eq!(m.triangles.len(), 1);
+        let far = m.vertices.iter().map(|v| v[1]).fold(0.0, f64::max);
+        assert!((far - 0.2).abs() < 1e-6, "200 mm is 0.2 m, got {far}");
+    }
+
     #[test]
     fn a_file_over_the_cap_is_refused_unread() {
         let dir = tempfile::tempdir().unwrap();
