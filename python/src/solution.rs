@@ -362,8 +362,8 @@ impl PySolution {
 /// The CLI's files for a live solution.
 fn write_files(folder: &std::path::Path, live: &Live, plots: bool) -> anyhow::Result<Vec<String>> {
     use ctopp_cli::output;
-    output::check_writable(folder)?;
-    output::check_inputs_safe(folder, &live.prepared.options.inputs)?;
+    output::folder::check_writable(folder)?;
+    output::folder::check_inputs_safe(folder, &live.prepared.options.inputs)?;
     let s = &live.solved;
     output::write_all(
         folder,

@@ -28,7 +28,7 @@ pub(crate) struct Solved {
     pub solution: Solution,
     pub trajectory: Trajectory,
     /// `summary.json` of the CLI, and the same as JSON text.
-    pub summary: ctopp_cli::output::Summary,
+    pub summary: ctopp_cli::output::summary::Summary,
     pub summary_json: String,
 }
 
@@ -66,8 +66,8 @@ fn build_summary(
     p: &Prepared,
     solution: &Solution,
     trajectory: &Trajectory,
-) -> ctopp_cli::output::Summary {
-    let mut summary = ctopp_cli::output::Summary::new(
+) -> ctopp_cli::output::summary::Summary {
+    let mut summary = ctopp_cli::output::summary::Summary::new(
         &p.problem,
         solution,
         trajectory,
@@ -76,7 +76,7 @@ fn build_summary(
     );
     summary.guarantee = solution
         .guarantee()
-        .map(ctopp_cli::output::GuaranteeSummary::from);
+        .map(ctopp_cli::output::summary::GuaranteeSummary::from);
     summary.warnings = p.options.warnings.clone();
     summary
 }

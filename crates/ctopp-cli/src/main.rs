@@ -291,9 +291,9 @@ struct Flags {
 
 fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) -> Result<()> {
     let LoadedProblem { problem, options } = loaded;
-    output::check_writable(out)?;
-    output::check_inputs_safe(out, &options.inputs)?;
-    output::install_signal_cleanup()?;
+    output::folder::check_writable(out)?;
+    output::folder::check_inputs_safe(out, &options.inputs)?;
+    output::folder::install_signal_cleanup()?;
     let run_options = ctopp::SolveOptions {
         solver: SolverSettings {
             solver: options.solver,
@@ -308,17 +308,19 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     } = ctopp::pipeline::run(&problem, &run_options)
         .map_err(anyhow::Error::from)
         .map_err(|e| problem_file::locate_library_error(e, &options.source))?;
-    output::check_output_size(&problem, &trajectory, options.rate_hz)
+    output::csv_files::check_output_size(&problem, &trajectory, options.rate_hz)
         .map_err(|e| problem_file::locate_library_error(e, &options.source))?;
-    let mut summary = output::Summary::new(
+    let mut summary = output::summary::Summary::new(
         &problem,
         &solution,
         &trajectory,
         options.rate_hz,
         &options.limit_sources,
     );
-    summary.guarantee = solution.guarantee().map(output::GuaranteeSummary::from);
-    summary.solver_reason = output::solver_reason(options.solver, &problem, &solution);
+    summary.guarantee = solution
+        .guarantee()
+        .map(output::summary::GuaranteeSummary::from);
+    summary.solver_reason = output::summary::solver_reason(options.solver, &problem, &solution);
     let simulations = match flags.verify {
         Some((step, omega)) => {
             check_simulation_steps(&solution, step)?;
@@ -328,7 +330,7 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     };
     summary.simulation = simulations
         .iter()
-        .map(output::SimulationSummary::from)
+        .map(output::summary::SimulationSummary::from)
         .collect();
     summary.warnings = options.warnings.clone();
     for w in &summary.warnings {
@@ -388,7 +390,7 @@ fn simulate_both(
 fn print_summary(
     w: &mut dyn Write,
     what: &str,
-    s: &output::Summary,
+    s: &output::summary::Summary,
     tr: &Trajectory,
     options: &RunOptions,
     out: &Path,
@@ -405,7 +407,7 @@ fn print_summary(
 }
 
 /// The duration, status and solver lines, with every solver that was left.
-fn print_solve(w: &mut dyn Write, what: &str, s: &output::Summary) -> std::io::Result<()> {
+fn print_solve(w: &mut dyn Write, what: &str, s: &output::summary::Summary) -> std::io::Result<()> {
     writeln!(w, "ctopp: {what}")?;
     writeln!(
         w,
@@ -451,7 +453,7 @@ fn print_solve(w: &mut dyn Write, what: &str, s: &output::Summary) -> std::io::R
 /// Each limit's largest ratio per joint over the samples.
 fn print_ratios(
     w: &mut dyn Write,
-    s: &output::Summary,
+    s: &output::summary::Summary,
     tr: &Trajectory,
     options: &RunOptions,
 ) -> std::io::Result<()> {
@@ -478,7 +480,7 @@ fn print_ratios(
         writeln!(
             w,
             "  {:<13} {}{}",
-            output::ratio_label(kind),
+            output::summary::ratio_label(kind),
             ratios(kind, values),
             if i == 0 { sampled.as_str() } else { "" }
         )?;
@@ -487,7 +489,7 @@ fn print_ratios(
 }
 
 /// The sequential convex programming run, for speed-dependent limits.
-fn print_scp(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
+fn print_scp(w: &mut dyn Write, s: &output::summary::Summary) -> std::io::Result<()> {
     if let Some(scp) = &s.scp {
         let durations: Vec<String> = scp.durations.iter().map(|t| format!("{t:.6}")).collect();
         writeln!(
@@ -504,7 +506,7 @@ fn print_scp(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
 
 /// The third-order solve: its iterates, what the limits cost, and their use on the samples
 /// and in the controller's finite differences.
-fn print_third_order(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
+fn print_third_order(w: &mut dyn Write, s: &output::summary::Summary) -> std::io::Result<()> {
     let Some(t) = &s.third_order else {
         return Ok(());
     };
@@ -566,7 +568,7 @@ fn print_third_order(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<
 }
 
 /// What the guaranteed mode did, or that the solution is the plain grid one.
-fn print_guarantee(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
+fn print_guarantee(w: &mut dyn Write, s: &output::summary::Summary) -> std::io::Result<()> {
     match &s.guarantee {
         Some(g) => {
             let how = if g.tightened {
@@ -605,7 +607,7 @@ fn print_guarantee(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()
 }
 
 /// The open- and closed-loop simulations of `verify`.
-fn print_simulations(w: &mut dyn Write, s: &output::Summary) -> std::io::Result<()> {
+fn print_simulations(w: &mut dyn Write, s: &output::summary::Summary) -> std::io::Result<()> {
     for sim in &s.simulation {
         let tool = sim
             .max_tool_error

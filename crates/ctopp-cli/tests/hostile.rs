@@ -429,7 +429,7 @@ fn output_on_another_file_system_is_written() {
     let from = dir.path().join("a.txt");
     std::fs::write(&from, "x").unwrap();
     let to = other.path().join("a.txt");
-    ctopp_cli::output::move_file(&from, &to).unwrap();
+    ctopp_cli::output::folder::move_file(&from, &to).unwrap();
     assert!(!from.exists());
     assert_eq!(std::fs::read_to_string(&to).unwrap(), "x");
 }

@@ -88,7 +88,7 @@ fn franka_svgs() -> (String, String) {
     // every file written is one ctopp knows as its own (and so removes when stale)
     for entry in std::fs::read_dir(dir.path().join("out")).unwrap() {
         let name = entry.unwrap().file_name().into_string().unwrap();
-        let known = ctopp_cli::output::OUTPUT_NAMES.contains(&name.as_str());
+        let known = ctopp_cli::output::folder::OUTPUT_NAMES.contains(&name.as_str());
         assert!(known, "{name} is not in OUTPUT_NAMES");
     }
     let read = |n: &str| std::fs::read_to_string(dir.path().join(format!("out/{n}.svg"))).unwrap();
