@@ -121,20 +121,29 @@ fn meshes_at(
         .collect()
 }
 
-/// A link mesh's trace: with its triangles and look for the first drawing, coordinates alone
-/// for an animation frame (plotly keeps the rest). One legend group: a click hides them all.
-fn mesh_trace(m: &LinkMesh, xyz: [Vec<f64>; 3], full: bool) -> Box<Mesh3D<f64, f64, f64>> {
+/// A link mesh's trace with its triangles and look, for the first drawing. The meshes share
+/// one legend entry (the first's, `first`): a click hides them all.
+fn mesh_trace(m: &LinkMesh, xyz: [Vec<f64>; 3], first: bool) -> Box<Mesh3D<f64, f64, f64>> {
     let [x, y, z] = xyz;
-    if !full {
-        return Mesh3D::new(x, y, z, None, None, None);
-    }
     let index = |c: usize| m.mesh.triangles.iter().map(|t| t[c] as usize).collect();
+    let name = if first {
+        "URDF meshes".to_string()
+    } else {
+        format!("mesh {}", m.name)
+    };
     Mesh3D::new(x, y, z, Some(index(0)), Some(index(1)), Some(index(2)))
-        .name(format!("mesh {}", m.name))
+        .name(name)
         .legend_group("meshes")
+        .show_legend(first)
         .color(m.colour.clone().unwrap_or_else(|| MESH_COLOUR.to_string()))
         .opacity(0.7)
         .flat_shading(true)
+}
+
+/// A mesh's coordinates alone, for an animation frame (plotly keeps the rest of the trace).
+fn mesh_moved(xyz: [Vec<f64>; 3]) -> Box<Mesh3D<f64, f64, f64>> {
+    let [x, y, z] = xyz;
+    Mesh3D::new(x, y, z, None, None, None)
 }
 
 /// The 3-D view, or `None` for a robot whose model gives no joint frames.
@@ -173,8 +182,8 @@ pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
     );
     plot.add_trace(chain_trace(first.clone()));
     plot.add_trace(tool_marker(tool(&first)));
-    for (m, xyz) in meshes.iter().zip(placed.first()?) {
-        plot.add_trace(mesh_trace(m, xyz.clone(), true));
+    for (k, (m, xyz)) in meshes.iter().zip(placed.first()?).enumerate() {
+        plot.add_trace(mesh_trace(m, xyz.clone(), k == 0));
     }
     let names: Vec<String> = shown.iter().map(|j| format!("{j}")).collect();
     let traces: Vec<usize> = (1..3 + meshes.len()).collect();
@@ -182,8 +191,8 @@ pub fn robot_figure(problem: &Problem, tr: &Trajectory) -> Option<Figure> {
         let mut data = Traces::new();
         data.push(chain_trace(chain.clone()));
         data.push(tool_marker(tool(chain)));
-        for (m, xyz) in meshes.iter().zip(at) {
-            data.push(mesh_trace(m, xyz.clone(), false));
+        for xyz in at {
+            data.push(mesh_moved(xyz.clone()));
         }
         plot.add_frame(
             Frame::new()

@@ -81,7 +81,7 @@ fn the_arm_report_draws_its_meshes_on_the_link_frames() {
     let names: Vec<&str> = traces.iter().map(|t| t["name"].as_str().unwrap()).collect();
     assert_eq!(
         names,
-        ["mesh base_link", "mesh link1", "mesh link2", "mesh tool"],
+        ["URDF meshes", "mesh link1", "mesh link2", "mesh tool"],
         "the box, the STL, the OBJ and the collision fallback"
     );
     // the note names the missing files and the fallback; the run did not fail

@@ -55,6 +55,19 @@ struct Tally {
 }
 
 impl Tally {
+    /// Counts one mesh file: read, not found (`Some(None)`), or refused (`Some(Some(why))`).
+    fn record(&mut self, filename: &str, problem: Option<&Option<MeshError>>) {
+        self.files += 1;
+        match problem {
+            None => {}
+            Some(None) => self.missing.push(filename.to_string()),
+            Some(Some(MeshError::TooLarge(_))) => self.too_large.push(filename.to_string()),
+            Some(Some(MeshError::Unreadable(why))) => {
+                self.unreadable.push(format!("{filename} ({why})"))
+            }
+        }
+    }
+
     fn note(&self, decimated: Option<(usize, usize)>) -> Option<String> {
         let list = |v: &[String]| {
             let mut s = v
@@ -255,25 +268,13 @@ fn geometry_mesh(
             if !scale.iter().all(|x| x.is_finite()) {
                 return None;
             }
-            let mut tally = tally;
-            if let Some(t) = tally.as_deref_mut() {
-                t.files += 1;
+            let read = resolve(filename, dir, roots)
+                .ok_or(None)
+                .and_then(|path| read_mesh(&path).map_err(Some));
+            if let Some(t) = tally {
+                t.record(filename, read.as_ref().err());
             }
-            let Some(path) = resolve(filename, dir, roots) else {
-                tally.map(|t| t.missing.push(filename.clone()));
-                return None;
-            };
-            match read_mesh(&path) {
-                Ok(m) => Some((m, scale)),
-                Err(MeshError::TooLarge(_)) => {
-                    tally.map(|t| t.too_large.push(filename.clone()));
-                    None
-                }
-                Err(MeshError::Unreadable(why)) => {
-                    tally.map(|t| t.unreadable.push(format!("{filename} ({why})")));
-                    None
-                }
-            }
+            read.ok().map(|m| (m, scale))
         }
         _ => None,
     }
