@@ -458,7 +458,7 @@ fn end_point_rows_with_sqrt_terms_are_exact_at_the_reference_and_conservative() 
                     }
                     .rows(Some(&reference));
                     let mut exact = |a: f64, b_p: f64| {
-                        coefficients.motion(&samples, p, a, b_p, &mut motion);
+                        coefficients.motion(&samples, (p, end == End::Finish), a, b_p, &mut motion);
                         let mut values = vec![0.0; c.components()];
                         c.values(&motion.state(&samples, p, a, b_p), &mut values);
                         // each side's own value: a torque–speed side is `τ ± (S/ω)|q̇|`

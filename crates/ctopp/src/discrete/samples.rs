@@ -40,6 +40,20 @@ pub struct PathSamples {
     /// Viscous coefficient `d = D q'` (of `ṡ`) at the midpoints, for robots with viscous
     /// friction: `τ = m s̈ + c ṡ² + g + d ṡ`.
     pub d: Option<JointSeries>,
+    /// Grid points where the path from below differs from [`PathSamples::dq`]/[`PathSamples::ddq`]
+    /// (a Hermite knot, where `q''` jumps), in order of k: the interval ending there sees these.
+    pub before: Vec<PointBelow>,
+}
+
+/// `q'` and `q''` from below (`s⁻`) at grid point `k`, where they differ from `s⁺`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointBelow {
+    /// Grid point index.
+    pub k: usize,
+    /// `q'(s_k⁻)`.
+    pub dq: Vec<f64>,
+    /// `q''(s_k⁻)`.
+    pub ddq: Vec<f64>,
 }
 
 impl PathSamples {
@@ -63,6 +77,7 @@ impl PathSamples {
             d: robot.viscous_friction().map(|_| JointSeries::zeros(nm, n)),
             s,
             s_mid,
+            before: Vec::new(),
         };
         for k in 0..np {
             out.evaluate_point(path, k)?;
@@ -70,7 +85,46 @@ impl PathSamples {
         for k in 0..nm {
             out.evaluate_midpoint(robot, path, k)?;
         }
+        out.evaluate_below(path)?;
         Ok(out)
+    }
+
+    /// Fills [`PathSamples::before`] at the path's breakpoints that are grid points (the
+    /// grid points of `s` elsewhere: the path is smooth there).
+    pub(crate) fn evaluate_below(&mut self, path: &dyn JointPath) -> Result<()> {
+        self.before.clear();
+        let n = self.dof;
+        let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for x in path.breakpoints() {
+            let Ok(k) = self.s.binary_search_by(|v| v.total_cmp(&x)) else {
+                continue;
+            };
+            if k == 0 || k + 1 == self.s.len() {
+                continue;
+            }
+            path.eval_before(x, &mut q, &mut dq, &mut ddq)?;
+            if dq != self.dq.at(k) || ddq != self.ddq.at(k) {
+                self.before.push(PointBelow {
+                    k,
+                    dq: dq.clone(),
+                    ddq: ddq.clone(),
+                });
+            }
+        }
+        self.before.sort_by_key(|b| b.k);
+        self.before.dedup_by_key(|b| b.k);
+        Ok(())
+    }
+
+    /// The values from below at grid point k, if they differ there.
+    pub fn below(&self, k: usize) -> Option<&PointBelow> {
+        if self.before.is_empty() {
+            return None;
+        }
+        self.before
+            .binary_search_by_key(&k, |b| b.k)
+            .ok()
+            .map(|i| &self.before[i])
     }
 
     /// Evaluates `q, q', q''` at grid point k (`s[k]` set).

@@ -14,6 +14,12 @@ pub const MAX_GRID_POINTS: usize = 10_000_001;
 /// onto the feature (a sliver interval beside it would only cost conditioning).
 pub const FEATURE_SNAP: f64 = 0.05;
 
+/// Path features closer than this fraction of the narrowest of the grid interval there and
+/// their path pieces share one grid point: a narrower interval makes `a = Δb/(2Δs)` amplify
+/// the solver's round-off in `b` (on issue 21's UR5 Hermite path, an interval 10⁻⁶ wide in a
+/// grid of 10⁻³ fails the solver's check, one 10⁻⁵ wide passes).
+pub const FEATURE_MERGE: f64 = 0.01;
+
 /// A turning point's path piece (its spline segment's width on either side) is cut into this
 /// many grid intervals where the grid is coarser than that: `q'ᵢ` is curved there and its row
 /// changes sign (formulation §2.6).
@@ -587,20 +593,58 @@ impl Grid {
         p[k] - p[k - 1]
     }
 
+    /// The features inside `(0, 1)` in order of `s`, those closer than [`FEATURE_MERGE`] of the
+    /// narrowest of the grid interval there and their path pieces made one (formulation §2.6):
+    /// two joints' turning points a rounding apart would otherwise leave a sliver interval,
+    /// whose `s̈ = Δb/(2Δs)` amplifies the solver's round-off past its check. A group keeps
+    /// its knot or kink if it has one, else its first feature, and the narrowest width.
+    fn merged(&self, features: &[PathFeature]) -> Vec<PathFeature> {
+        let mut sorted: Vec<PathFeature> = features
+            .iter()
+            .filter(|f| f.s > 0.0 && f.s < 1.0)
+            .copied()
+            .collect();
+        sorted.sort_by(|a, b| a.s.total_cmp(&b.s));
+        let is_turn = |f: &PathFeature| matches!(f.kind, FeatureKind::TurningPoint { .. });
+        let mut out: Vec<PathFeature> = Vec::with_capacity(sorted.len());
+        for (i, &f) in sorted.iter().enumerate() {
+            let before = out.len().checked_sub(2).map_or(0.0, |j| out[j].s);
+            let after = sorted.get(i + 1).map_or(1.0, |g| g.s);
+            let Some(last) = out.last_mut() else {
+                out.push(f);
+                continue;
+            };
+            // the intervals the group leaves beside it bound the scale too
+            let beside = (last.s - before).min(after - f.s);
+            let scale = self
+                .spacing_at(f.s)
+                .min(last.width)
+                .min(f.width)
+                .min(beside);
+            if f.s - last.s >= FEATURE_MERGE * scale {
+                out.push(f);
+                continue;
+            }
+            let width = last.width.min(f.width);
+            if is_turn(last) && !is_turn(&f) {
+                *last = f;
+            }
+            last.width = width;
+        }
+        out
+    }
+
     /// This grid with a point on every feature inside `(0, 1)` and [`TURN_SPLITS`] more on each
-    /// side of a turning point narrower than the grid (formulation §2.6); a grid point within [`FEATURE_SNAP`] of its
-    /// interval from a feature moves onto it. More than `budget`
+    /// side of a turning point narrower than the grid (formulation §2.6); features closer than
+    /// [`FEATURE_MERGE`] share a point ([`Grid::merged`]), and a grid point within
+    /// [`FEATURE_SNAP`] of its interval from a feature moves onto it. More than `budget`
     /// points is an error naming the narrowest feature and the grid size needed.
     pub fn with_features(&self, features: &[PathFeature], budget: usize) -> Result<Grid> {
-        let mut feats: Vec<f64> = features
-            .iter()
-            .map(|f| f.s)
-            .filter(|s| *s > 0.0 && *s < 1.0)
-            .collect();
+        let features = &self.merged(features);
+        let feats: Vec<f64> = features.iter().map(|f| f.s).collect();
         if feats.is_empty() {
             return Ok(self.clone());
         }
-        feats.sort_by(f64::total_cmp);
         let mut p = self.points.clone();
         for f in features {
             let step = f.width / TURN_SPLITS as f64;

@@ -45,6 +45,13 @@ pub trait JointPath: Send + Sync {
     /// Fails where the path is not defined at `s` (an unreachable or singular point).
     fn eval(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()>;
 
+    /// `q, q', q''` as `s` is approached from below (`s⁻`): at a knot of a Hermite spline `q''`
+    /// jumps, and the interval ending there sees this side. By default [`JointPath::eval`]
+    /// (a path as smooth at `s` from both sides).
+    fn eval_before(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
+        self.eval(s, q, dq, ddq)
+    }
+
     /// A short name of the path kind for messages ("a joint spline", "a SCARA tool path", ...).
     fn kind_name(&self) -> &'static str {
         "this path"

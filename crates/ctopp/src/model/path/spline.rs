@@ -468,6 +468,14 @@ impl JointPath for JointSplinePath {
         Ok(())
     }
 
+    fn eval_before(&self, s: f64, q: &mut [f64], dq: &mut [f64], ddq: &mut [f64]) -> Result<()> {
+        let (seg, t) = self.locate(s, Side::Before)?;
+        for j in 0..self.dof {
+            [q[j], dq[j], ddq[j], _] = quintic::eval(self.poly(seg, j).0, t);
+        }
+        Ok(())
+    }
+
     fn kind_name(&self) -> &'static str {
         "a joint spline"
     }

@@ -142,7 +142,7 @@ impl<'a> Run<'a> {
             {
                 let a = p.a()[side];
                 self.coefficients
-                    .motion(&self.samples, k, a, b, &mut motion);
+                    .motion(&self.samples, (k, side < k), a, b, &mut motion);
                 let ratios = buffer.ratios(set, &motion.state(&self.samples, k, a, b));
                 let excess = &mut found.end_excess[side];
                 let target = (&mut found.ratios, &mut found.worst);

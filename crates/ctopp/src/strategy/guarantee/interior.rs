@@ -178,7 +178,7 @@ impl<'a> Run<'a> {
             for (point, end) in [(0, k), (POINTS - 1, k + 1)] {
                 let b = p.b()[end];
                 self.coefficients
-                    .motion(&self.samples, end, a, b, &mut motion);
+                    .motion(&self.samples, (end, end > k), a, b, &mut motion);
                 values.record(set, point, &motion.state(&self.samples, end, a, b));
                 where_[point] = p.s()[end];
             }

@@ -95,7 +95,7 @@ impl<'a> Run<'a> {
             {
                 let a = p.a()[side];
                 self.coefficients
-                    .motion(&self.samples, k, a, b, &mut motion);
+                    .motion(&self.samples, (k, side < k), a, b, &mut motion);
                 let state = motion.state(&self.samples, k, a, b);
                 record_backoff(sol, side, &state, backoff);
             }

@@ -19,6 +19,8 @@ pub struct GridCoefficients {
     pub g: JointSeries,
     /// Viscous friction `D` per joint, if the robot has it (`τ` gains `D q̇`).
     pub viscous: Option<Vec<f64>>,
+    /// `m, c, g` from below at the grid points of [`PathSamples::before`], in its order.
+    pub below: Vec<[Vec<f64>; 3]>,
 }
 
 impl GridCoefficients {
@@ -54,6 +56,7 @@ impl GridCoefficients {
             c: JointSeries::zeros(np, n),
             g: JointSeries::zeros(np, n),
             viscous: robot.viscous_friction().map(<[f64]>::to_vec),
+            below: Vec::with_capacity(samples.before.len()),
         };
         let mut j = 0;
         for k in 0..np {
@@ -85,13 +88,55 @@ impl GridCoefficients {
                 },
             );
         }
+        for point in &samples.before {
+            let mut mcg = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            let [m, c, g] = &mut mcg;
+            let coefficients = &mut PathCoefficients { m, c, g };
+            robot.path_coefficients(samples.q.at(point.k), &point.dq, &point.ddq, coefficients);
+            out.below.push(mcg);
+        }
         out
     }
 
-    /// The exact joint velocity, acceleration and torque at grid point k for `(a, b)`.
-    pub fn motion(&self, samples: &PathSamples, k: usize, a: f64, b: f64, out: &mut Motion) {
-        let (dq, ddq) = (samples.dq.at(k), samples.ddq.at(k));
-        let (m, c, g) = (self.m.at(k), self.c.at(k), self.g.at(k));
+    /// `q', q'', m, c, g` at grid point k, from below (`below`, the side of the interval
+    /// ending there) or above: they differ where `q''` jumps (a Hermite knot).
+    pub fn point<'a>(&'a self, samples: &'a PathSamples, k: usize, below: bool) -> PointValues<'a> {
+        let found = match below {
+            true => samples.before.binary_search_by_key(&k, |b| b.k).ok(),
+            false => None,
+        };
+        match found {
+            Some(i) => {
+                let (p, [m, c, g]) = (&samples.before[i], &self.below[i]);
+                PointValues {
+                    dq: &p.dq,
+                    ddq: &p.ddq,
+                    m,
+                    c,
+                    g,
+                }
+            }
+            None => PointValues {
+                dq: samples.dq.at(k),
+                ddq: samples.ddq.at(k),
+                m: self.m.at(k),
+                c: self.c.at(k),
+                g: self.g.at(k),
+            },
+        }
+    }
+
+    /// The exact joint velocity, acceleration and torque at grid point k for `(a, b)`, from
+    /// below (`below`: the interval ending at k) or above.
+    pub fn motion(
+        &self,
+        samples: &PathSamples,
+        (k, below): (usize, bool),
+        a: f64,
+        b: f64,
+        out: &mut Motion,
+    ) {
+        let PointValues { dq, ddq, m, c, g } = self.point(samples, k, below);
         let v = b.max(0.0).sqrt();
         for i in 0..dq.len() {
             out.qd[i] = dq[i] * v;
@@ -104,6 +149,21 @@ impl GridCoefficients {
             }
         }
     }
+}
+
+/// The path and model values at one side of a grid point ([`GridCoefficients::point`]).
+#[derive(Debug, Clone, Copy)]
+pub struct PointValues<'a> {
+    /// `q'`.
+    pub dq: &'a [f64],
+    /// `q''`.
+    pub ddq: &'a [f64],
+    /// `m`.
+    pub m: &'a [f64],
+    /// `c`.
+    pub c: &'a [f64],
+    /// `g`.
+    pub g: &'a [f64],
 }
 
 /// Joint velocity, acceleration and torque at one point (scratch for [`GridCoefficients::motion`]).
@@ -170,8 +230,9 @@ pub enum End {
 pub struct EndPointRows {
     motion: Motion,
     values: [Vec<Vec<f64>>; 3],
-    /// The point (`s` as bits) whose values `values` holds: both sides of a point share them.
-    at: Option<u64>,
+    /// The point (`s` as bits, and whether from below where the path jumps) whose values
+    /// `values` holds: both sides of a point share them elsewhere.
+    at: Option<(u64, bool)>,
     sqrt: SqrtScratch,
 }
 
@@ -229,14 +290,16 @@ impl EndPointRows {
             End::Finish => (k + 1, 1.0),
         };
         let ds = samples.s[k + 1] - samples.s[k];
-        let at = samples.s[p].to_bits();
+        // both sides of a point share its values unless the path jumps there
+        let below = end == End::Finish && samples.below(p).is_some();
+        let at = (samples.s[p].to_bits(), below);
         if self.at != Some(at) {
             for (values, (a, b)) in self
                 .values
                 .iter_mut()
                 .zip([(0.0, 1.0), (1.0, 1.0), (0.0, 2.0)])
             {
-                coefficients.motion(samples, p, a, b, &mut self.motion);
+                coefficients.motion(samples, (p, below), a, b, &mut self.motion);
                 let state = self.motion.state(samples, p, a, b);
                 for (source, c) in set.iter().enumerate() {
                     if c.has_rows() {
@@ -253,7 +316,7 @@ impl EndPointRows {
                 continue;
             }
             if c.needs_reference() {
-                let at = (p, sign * ds, allowance);
+                let at = (p, end == End::Finish, sign * ds, allowance);
                 self.sqrt
                     .push_rows(samples, coefficients, (source, c, i), at, (k, out));
                 continue;
@@ -283,23 +346,19 @@ impl SqrtScratch {
         samples: &PathSamples,
         coefficients: &GridCoefficients,
         (source, c, i): (usize, &dyn crate::discrete::constraints::Constraint, usize),
-        (p, shift, allowance): (usize, f64, f64),
+        (p, below, shift, allowance): (usize, bool, f64, f64),
         (k, out): (usize, &mut Vec<(usize, Row)>),
     ) {
-        let dq = samples.dq.at(p);
+        let PointValues {
+            dq, m, c: cb, g, ..
+        } = coefficients.point(samples, p, below);
         let d = coefficients.viscous.as_ref().map(|viscous| {
             for ((d, v), dq) in self.d.iter_mut().zip(viscous).zip(dq) {
                 *d = v * dq;
             }
             self.d.as_slice()
         });
-        let model = PointModel {
-            m: coefficients.m.at(p),
-            c: coefficients.c.at(p),
-            g: coefficients.g.at(p),
-            d,
-            dq,
-        };
+        let model = PointModel { m, c: cb, g, d, dq };
         self.sides.clear();
         c.sqrt_sides(&model, allowance, &mut self.sides);
         let last = samples.s.len() - 1;

@@ -35,7 +35,9 @@ use crate::series::JointSeries;
 
 mod end_rows;
 
-pub use end_rows::{end_point_rows, End, EndPointRows, ExactRowSource, GridCoefficients, Motion};
+pub use end_rows::{
+    end_point_rows, End, EndPointRows, ExactRowSource, GridCoefficients, Motion, PointValues,
+};
 
 /// Most pieces one interval is cut into in one round.
 pub const MAX_PIECES: u32 = 64;
@@ -283,6 +285,7 @@ pub fn resample(
         c: JointSeries::zeros(nm, n),
         g: JointSeries::zeros(nm, n),
         d: old.d.as_ref().map(|_| JointSeries::zeros(nm, n)),
+        before: Vec::new(),
     };
     // `j` walks the old grid: old point j is the largest one ≤ the current new point.
     let mut j = 0;
@@ -327,6 +330,7 @@ pub fn resample(
         }
         out.evaluate_midpoint(robot, path, k)?;
     }
+    out.evaluate_below(path)?;
     Ok(out)
 }
 
@@ -498,6 +502,73 @@ mod tests {
             (&reused.g, &fresh.g),
         ] {
             assert_eq!(a, b);
+        }
+    }
+
+    /// At a Hermite knot (`q''` jumps) the interval ending there sees `q''(s⁻)`: its end-point
+    /// rows and [`GridCoefficients::motion`] from below match the inverse dynamics with the
+    /// path evaluated from below, and differ from the values above.
+    #[test]
+    fn a_hermite_knot_is_read_from_below_by_the_interval_ending_there() {
+        use crate::model::path::JointSplinePath;
+        let mut problem = demo_problem(11).unwrap();
+        problem.limits = Limits::symmetric(&[8.0, 4.0, 1.0, 15.0]).with_acceleration(&[1.0; 4]);
+        let waypoints = vec![
+            vec![0.0, 0.2, 0.1, 0.0],
+            vec![0.5, -0.3, 0.15, 0.4],
+            vec![0.2, 0.4, 0.12, -0.2],
+        ];
+        let velocities = vec![vec![0.0; 4], vec![0.3, -0.6, 0.0, 0.5], vec![0.0; 4]];
+        let path = JointSplinePath::hermite(&waypoints, &[0.0, 0.4, 1.0], &velocities).unwrap();
+        problem.grid = Grid::from_points(vec![0.0, 0.2, 0.4, 0.7, 1.0]).unwrap();
+        let (robot, path) = (problem.robot.as_ref(), &path as &dyn JointPath);
+        let samples = PathSamples::evaluate(robot, path, &problem.grid).unwrap();
+        assert_eq!(
+            samples.before.len(),
+            1,
+            "the knot at s = 0.4 is grid point 2"
+        );
+        let coefficients = GridCoefficients::evaluate(robot, &samples, None);
+        let set = LimitSet::of_problem(&problem);
+        let (k, p, a, b) = (1, 2, 0.3, 0.8f64);
+        let (mut q, mut dq, mut ddq) = (vec![0.0; 4], vec![0.0; 4], vec![0.0; 4]);
+        path.eval_before(0.4, &mut q, &mut dq, &mut ddq).unwrap();
+        assert!((0..4).any(|i| (ddq[i] - samples.ddq.at(p)[i]).abs() > 1e-3));
+        let qd: Vec<f64> = dq.iter().map(|d| d * b.sqrt()).collect();
+        let qdd: Vec<f64> = (0..4).map(|i| dq[i] * a + ddq[i] * b).collect();
+        let mut tau = vec![0.0; 4];
+        robot.inverse_dynamics(&q, &qd, &qdd, &mut tau);
+        let mut motion = Motion::new(4);
+        coefficients.motion(&samples, (p, true), a, b, &mut motion);
+        for i in 0..4 {
+            assert!((motion.qdd[i] - qdd[i]).abs() < 1e-9 * (1.0 + qdd[i].abs()));
+            assert!((motion.tau[i] - tau[i]).abs() < 1e-9 * (1.0 + tau[i].abs()));
+        }
+        let mut rows = Vec::new();
+        let finish = (k, End::Finish);
+        end_point_rows(
+            &samples,
+            &coefficients,
+            &set,
+            finish,
+            0.0,
+            |_, _| true,
+            &mut rows,
+        );
+        let ds = samples.s[k + 1] - samples.s[k];
+        let b_hat = b - ds * a; // b at the interval's end is b̂ + Δs a
+        for (_, row) in rows {
+            let value = row.alpha * a + row.beta * b_hat + row.offset;
+            let exact = match row.kind {
+                LimitKind::Torque => tau[row.component],
+                _ => qdd[row.component],
+            };
+            assert!(
+                (value - exact).abs() < 1e-9 * (1.0 + exact.abs()),
+                "{:?} joint {}: {value} vs {exact}",
+                row.kind,
+                row.component
+            );
         }
     }
 
