@@ -215,6 +215,71 @@ pub struct InfeasibleAt {
     pub limit: LimitKind,
     /// A human explanation, including the limit that would make it feasible where computable.
     pub detail: String,
+    /// Where the start speed is what fails: the bound the rows allow on it.
+    pub start_speed: Option<StartSpeedBound>,
+}
+
+/// A start speed outside what the limits allow from `s = 0`, and the bound to set instead.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StartSpeedBound {
+    /// The start speed given.
+    pub given: f64,
+    /// The largest (too high) or smallest (too low) start speed allowed, rounded to 6 decimals
+    /// towards the feasible side, so that the printed value itself is allowed.
+    pub bound: f64,
+    /// Whether the given speed is above the bound.
+    pub too_high: bool,
+    /// The joint (0-based) and limit kind that set the bound on the first interval, if known.
+    pub binding: Option<(usize, LimitKind)>,
+    /// Whether a solve from `bound` in the mode that was run succeeded.
+    pub verified: bool,
+}
+
+impl StartSpeedBound {
+    /// The bound for a given start speed from the exact bound on `ṡ₀` (rounded here).
+    pub fn new(
+        given: f64,
+        exact: f64,
+        too_high: bool,
+        binding: Option<(usize, LimitKind)>,
+    ) -> Self {
+        let scaled = exact.max(0.0) * 1e6;
+        let rounded = if too_high {
+            scaled.floor()
+        } else {
+            scaled.ceil()
+        };
+        StartSpeedBound {
+            given,
+            bound: rounded / 1e6,
+            too_high,
+            binding,
+            verified: false,
+        }
+    }
+
+    /// The explanation for [`InfeasibleAt::detail`].
+    pub fn detail(&self) -> String {
+        let by = match self.binding {
+            Some((joint, kind)) => format!(
+                " (bound by joint {}'s {kind} limit on the first interval)",
+                joint + 1
+            ),
+            None => String::new(),
+        };
+        let checked = if self.verified {
+            "; a solve from it in this mode succeeds"
+        } else {
+            ""
+        };
+        format!(
+            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}{checked}; set the start speed accordingly",
+            self.given,
+            if self.too_high { "high" } else { "low" },
+            if self.too_high { "≤" } else { "≥" },
+            self.bound
+        )
+    }
 }
 
 /// How an iterative solver stopped without a certified solution (Clarabel's statuses).
@@ -694,6 +759,7 @@ mod tests {
     fn an_infeasible_tool_limit_is_not_put_on_a_joint() {
         for kind in ALL {
             let at = InfeasibleAt {
+                start_speed: None,
                 s: 0.5,
                 joint: Some(0),
                 limit: kind,

@@ -7,7 +7,7 @@
 use std::sync::Arc;
 
 use crate::discrete::problem::DiscreteProblem;
-use crate::error::{Error, Result};
+use crate::error::{Error, InfeasibleAt, Result, StartSpeedBound};
 use crate::model::problem::Problem;
 use crate::outcome::solution::Solution;
 use crate::outcome::trajectory::Trajectory;
@@ -72,8 +72,72 @@ pub struct Run {
     pub trajectory: Trajectory,
 }
 
-/// Solves `problem` as `options` say; see the module doc.
+/// Most solves spent checking a start-speed bound before it is suggested.
+const START_SPEED_CHECKS: usize = 4;
+
+/// Solves `problem` as `options` say; see the module doc. A start speed that the limits
+/// refuse gets a bound that a solve from it in the same mode confirms
+/// ([`checked_start_speed`]).
 pub fn run(problem: &Problem, options: &SolveOptions) -> Result<Run> {
+    match run_once(problem, options) {
+        Err(Error::Infeasible(at)) if at.start_speed.is_some() => {
+            Err(Error::Infeasible(checked_start_speed(problem, options, at)))
+        }
+        other => other,
+    }
+}
+
+/// The start-speed bound of `at`, solved from in the same mode: the guaranteed mode's exact
+/// end-point rows near `s = 0` can lower the plain grid's bound (and only a solve finds the
+/// rows), so a failure from a tighter bound moves the suggestion there, up to
+/// [`START_SPEED_CHECKS`] solves. The bound is marked verified once a solve from it succeeds.
+fn checked_start_speed(
+    problem: &Problem,
+    options: &SolveOptions,
+    mut at: InfeasibleAt,
+) -> InfeasibleAt {
+    let mut trial = problem.clone();
+    for _ in 0..START_SPEED_CHECKS {
+        let Some(mut bound) = at.start_speed.take() else {
+            break;
+        };
+        trial.boundary.start_speed = bound.bound;
+        let next = match run_once(&trial, options) {
+            Ok(_) => {
+                bound.verified = true;
+                at.detail = bound.detail();
+                at.start_speed = Some(bound);
+                return at;
+            }
+            Err(Error::Infeasible(next)) => next,
+            Err(_) => {
+                at.start_speed = Some(bound);
+                break;
+            }
+        };
+        match next.start_speed {
+            Some(tighter) if tighter.too_high == bound.too_high && tighter.bound != bound.bound => {
+                bound = StartSpeedBound {
+                    given: bound.given,
+                    ..tighter
+                };
+                at.joint = next.joint;
+                at.detail = bound.detail();
+                at.start_speed = Some(bound);
+            }
+            _ => {
+                at.start_speed = Some(bound);
+                break;
+            }
+        }
+    }
+    at.detail
+        .push_str(" (not confirmed: a solve from that start speed did not succeed either)");
+    at
+}
+
+/// [`run`] without the start-speed check.
+fn run_once(problem: &Problem, options: &SolveOptions) -> Result<Run> {
     check_rate(options.rate_hz)?;
     let problem = &match &options.guarantee {
         Some(g) => problem.with_features_on_grid(g.max_points)?,

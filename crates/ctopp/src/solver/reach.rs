@@ -735,6 +735,7 @@ fn check_traversable(cons: &Constraints, b: &[f64]) -> Result<()> {
     match b.windows(2).position(|w| w[0] <= 0.0 && w[1] <= 0.0) {
         None => Ok(()),
         Some(k) => Err(Error::Infeasible(InfeasibleAt {
+            start_speed: None,
             s: cons.s()[k],
             joint: None,
             limit: LimitKind::Torque,

@@ -452,6 +452,7 @@ impl Constraints {
             if b > self.b_max[k] * (1.0 + 1e-12) {
                 let source = self.b_max_source[k];
                 return Err(Error::Infeasible(InfeasibleAt {
+                    start_speed: None,
                     s: self.s[k],
                     joint: source.map(|c| c.component),
                     limit: source.map_or(LimitKind::Velocity, |c| c.kind),
@@ -576,6 +577,7 @@ fn keep_speed_dependent(
             let (lo, hi) = c.bounds(row.component);
             let (load, name) = (row.offset, c.component_name(row.component));
             return Err(Error::Infeasible(InfeasibleAt {
+                start_speed: None,
                 s,
                 joint: Some(row.component),
                 limit: row.kind,

@@ -9,7 +9,7 @@
 
 use super::{feasible, project_x, swap_axes, HalfPlane, Interval, Origin, Scratch, EPS_BACKWARD};
 use crate::discrete::constraints::{Constraints, Row};
-use crate::error::{InfeasibleAt, LimitKind};
+use crate::error::{InfeasibleAt, LimitKind, StartSpeedBound};
 
 /// One limit that, moved by `change` (in its own units), would make interval k feasible.
 struct Culprit {
@@ -53,6 +53,7 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
         .min_by(|a, b| a.1.total_cmp(&b.1));
     match best {
         Some((c, factor)) => InfeasibleAt {
+            start_speed: None,
             s: overloaded
                 .iter()
                 .find(|o| Candidate::Rows(LimitKind::Torque, o.joint) == c)
@@ -64,6 +65,7 @@ pub(super) fn explain(cons: &Constraints, k: usize, next: Interval) -> Infeasibl
         None if !overloaded.is_empty() => {
             let o = &overloaded[0];
             InfeasibleAt {
+                start_speed: None,
                 s: o.s,
                 joint: Some(o.joint),
                 limit: LimitKind::Torque,
@@ -299,6 +301,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
         .min_by(|a, b| a.relative.total_cmp(&b.relative));
     match best {
         Some(c) => InfeasibleAt {
+            start_speed: None,
             s: cons.s()[k],
             joint: c.joint,
             limit: c.kind,
@@ -310,6 +313,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
             ),
         },
         None => InfeasibleAt {
+            start_speed: None,
             s: cons.s()[k],
             joint: rows.first().map(|r| r.component),
             limit: rows.first().map_or(LimitKind::Torque, |r| r.kind),
@@ -325,6 +329,7 @@ pub(super) fn empty_set(cons: &Constraints, k: usize, next: Interval) -> Infeasi
 /// The last interval cannot end at the requested end speed.
 fn end_speed(cons: &Constraints, k: usize) -> InfeasibleAt {
     InfeasibleAt {
+        start_speed: None,
         s: cons.s()[k],
         joint: None,
         limit: LimitKind::Boundary,
@@ -341,25 +346,18 @@ pub(super) fn start_speed(cons: &Constraints, sets: &[Interval]) -> InfeasibleAt
     let too_fast = cons.b_start() > k0.hi;
     let bound = if too_fast { k0.hi } else { k0.lo };
     let binding = binding_row(cons, sets[1], too_fast);
-    let by = match binding {
-        Some(row) => format!(
-            " (bound by joint {}'s {} limit on the first interval)",
-            row.component + 1,
-            row.kind
-        ),
-        None => String::new(),
-    };
+    let bound = StartSpeedBound::new(
+        cons.b_start().sqrt(),
+        bound.max(0.0).sqrt(),
+        too_fast,
+        binding.map(|row| (row.component, row.kind)),
+    );
     InfeasibleAt {
         s: cons.s()[0],
         joint: binding.map(|r| r.component),
         limit: LimitKind::Boundary,
-        detail: format!(
-            "the start speed ṡ₀ = {:.6} is too {}: the path can be followed only from ṡ₀ {} {:.6}{by}; set the start speed accordingly",
-            cons.b_start().sqrt(),
-            if too_fast { "high" } else { "low" },
-            if too_fast { "≤" } else { "≥" },
-            bound.max(0.0).sqrt()
-        ),
+        detail: bound.detail(),
+        start_speed: Some(bound),
     }
 }
 
