@@ -18,8 +18,9 @@ use crate::report_figures::{colour, short, Figure, LIMIT_COLOUR};
 /// Most animation frames the view carries (the page stays small whatever the trajectory).
 pub const MAX_FRAMES: usize = 300;
 /// Most animation frames with meshes: each carries every mesh vertex, so the meshes add at most
-/// 80 × [`crate::meshes::MAX_MESH_VERTICES`] × 3 coordinates (≤ 8 bytes each: 4.8 MB).
-pub const MAX_MESH_FRAMES: usize = 80;
+/// 60 × [`crate::meshes::MAX_MESH_VERTICES`] × 3 coordinates (≤ 7 bytes each: 3.2 MB; with
+/// plotly.js's 4.7 MB and the other figures a page stays under 10 MB).
+pub const MAX_MESH_FRAMES: usize = 60;
 /// The meshes' colour where the URDF gives none.
 pub const MESH_COLOUR: &str = "#2f6db5";
 /// Most points of the drawn tool path.
@@ -94,9 +95,10 @@ fn cube_ranges(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
     })
 }
 
-/// A mesh coordinate rounded to 0.1 mm (the page carries it once per frame).
-fn tenth_mm(v: f64) -> f64 {
-    (v * 1e4).round() / 1e4
+/// A mesh coordinate rounded to 1 mm (the page carries it once per frame; decimated meshes
+/// are coarser than that).
+fn to_mm(v: f64) -> f64 {
+    (v * 1e3).round() / 1e3
 }
 
 /// Each mesh's vertices at sample `j`, placed by the link poses.
@@ -115,7 +117,7 @@ fn meshes_at(
         .map(|m| {
             let v = m.mesh.transformed(poses.get(m.link)?);
             Some(std::array::from_fn(|axis| {
-                v.iter().map(|p| tenth_mm(p[axis])).collect()
+                v.iter().map(|p| to_mm(p[axis])).collect()
             }))
         })
         .collect()

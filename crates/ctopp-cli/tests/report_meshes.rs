@@ -86,7 +86,7 @@ fn the_arm_report_draws_its_meshes_on_the_link_frames() {
     );
     // the note names the missing files and the fallback; the run did not fail
     assert!(html.contains("meshes: 2 of 4 files not found: package://pkg_arm/meshes/gone.dae, ../meshes/tool_visual.dae"), "{}", &html[..2000.min(html.len())]);
-    assert!(html.contains("1 links drawn from their collision meshes"));
+    assert!(html.contains("1 link drawn from its collision mesh"));
     // link 1: the STL's vertices (mesh-loader keeps each face's three), placed by joint 1
     let link1 = traces[1];
     let x = column(link1, "x");
@@ -109,15 +109,19 @@ fn the_arm_report_draws_its_meshes_on_the_link_frames() {
             JOINT1_Z + VISUAL1_Z + v[2] as f64,
         ];
         let found = (0..x.len()).any(|k| {
-            (x[k] - want[0]).abs() < 2e-4
-                && (y[k] - want[1]).abs() < 2e-4
-                && (z[k] - want[2]).abs() < 2e-4
+            (x[k] - want[0]).abs() < 1e-3
+                && (y[k] - want[1]).abs() < 1e-3
+                && (z[k] - want[2]).abs() < 1e-3
         });
         assert!(found, "vertex {v:?} not at {want:?} (q1 = {})", q[0]);
     }
     // every animation frame moves each mesh, and carries coordinates only
     let frames = view["frames"].as_array().unwrap();
-    assert!((2..=80).contains(&frames.len()), "{} frames", frames.len());
+    assert!(
+        (2..=ctopp_cli::robot_view::MAX_MESH_FRAMES).contains(&frames.len()),
+        "{} frames",
+        frames.len()
+    );
     let last = &frames[frames.len() - 1]["data"].as_array().unwrap()[3];
     assert_eq!(last["type"], "mesh3d");
     assert!(last.get("i").is_none(), "frames repeat no triangles");

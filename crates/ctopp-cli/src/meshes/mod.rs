@@ -105,11 +105,10 @@ impl Tally {
                 list(&self.too_large)
             ));
         }
-        if self.from_collision > 0 {
-            parts.push(format!(
-                "{} links drawn from their collision meshes",
-                self.from_collision
-            ));
+        match self.from_collision {
+            0 => {}
+            1 => parts.push("1 link drawn from its collision mesh".into()),
+            n => parts.push(format!("{n} links drawn from their collision meshes")),
         }
         if let Some((from, to)) = decimated {
             parts.push(format!(
