@@ -23,6 +23,9 @@ use crate::meshes::trimesh::TriMesh;
 pub const MAX_MESH_VERTICES: usize = 2500;
 /// Most triangles of all meshes together (sent once).
 pub const MAX_MESH_TRIANGLES: usize = 5000;
+/// Most bytes of mesh files read in all (each file is capped too): a URDF naming many large
+/// files is drawn in part, with a note.
+pub const MAX_TOTAL_MESH_BYTES: u64 = 256 << 20;
 /// Most file names listed in the note.
 const LISTED: usize = 4;
 
@@ -51,21 +54,43 @@ struct Tally {
     missing: Vec<String>,
     unreadable: Vec<String>,
     too_large: Vec<String>,
+    over_total: Vec<String>,
     from_collision: usize,
+    /// Bytes of mesh files read so far (visuals and collision fallbacks).
+    bytes: u64,
+}
+
+/// Why a mesh file gave no mesh.
+enum Skip {
+    Missing,
+    OverTotal,
+    File(MeshError),
 }
 
 impl Tally {
-    /// Counts one mesh file: read, not found (`Some(None)`), or refused (`Some(Some(why))`).
-    fn record(&mut self, filename: &str, problem: Option<&Option<MeshError>>) {
+    /// Counts one visual mesh file: read (`None`) or why not.
+    fn record(&mut self, filename: &str, problem: Option<&Skip>) {
         self.files += 1;
+        let name = filename.to_string();
         match problem {
             None => {}
-            Some(None) => self.missing.push(filename.to_string()),
-            Some(Some(MeshError::TooLarge(_))) => self.too_large.push(filename.to_string()),
-            Some(Some(MeshError::Unreadable(why))) => {
+            Some(Skip::Missing) => self.missing.push(name),
+            Some(Skip::OverTotal) => self.over_total.push(name),
+            Some(Skip::File(MeshError::TooLarge(_))) => self.too_large.push(name),
+            Some(Skip::File(MeshError::Unreadable(why))) => {
                 self.unreadable.push(format!("{filename} ({why})"))
             }
         }
+    }
+
+    /// The mesh file at `path`, unless reading it would pass [`MAX_TOTAL_MESH_BYTES`].
+    fn read(&mut self, path: &Path) -> Result<TriMesh, Skip> {
+        let len = std::fs::metadata(path).map_or(0, |m| m.len());
+        if self.bytes.saturating_add(len) > MAX_TOTAL_MESH_BYTES {
+            return Err(Skip::OverTotal);
+        }
+        self.bytes += len;
+        read_mesh(path).map_err(Skip::File)
     }
 
     fn note(&self, decimated: Option<(usize, usize)>) -> Option<String> {
@@ -103,6 +128,14 @@ impl Tally {
                 self.too_large.len(),
                 MAX_MESH_FILE_BYTES >> 20,
                 list(&self.too_large)
+            ));
+        }
+        if !self.over_total.is_empty() {
+            parts.push(format!(
+                "{} of {of} files skipped past {} MiB of mesh files in all: {}",
+                self.over_total.len(),
+                MAX_TOTAL_MESH_BYTES >> 20,
+                list(&self.over_total)
             ));
         }
         match self.from_collision {
@@ -201,14 +234,14 @@ fn link_mesh(
         .iter()
         .map(|v| (&v.geometry, &v.origin))
         .collect();
-    let mut mesh = merged(&visuals, dir, roots, Some(tally));
+    let mut mesh = merged(&visuals, dir, roots, tally, true);
     if mesh.is_none() && !link.collision.is_empty() {
         let collisions: Vec<_> = link
             .collision
             .iter()
             .map(|c| (&c.geometry, &c.origin))
             .collect();
-        mesh = merged(&collisions, dir, roots, None);
+        mesh = merged(&collisions, dir, roots, tally, false);
         if mesh.is_some() {
             tally.from_collision += 1;
         }
@@ -221,20 +254,21 @@ fn link_mesh(
 }
 
 /// The geometries placed at their origins and merged; `None` if none could be read. File
-/// problems are counted in `tally` when given (the visuals; a collision fallback only
+/// problems are listed in `tally` when `listed` (the visuals; a collision fallback only
 /// counts as drawn).
 fn merged(
     parts: &[(&urdf_rs::Geometry, &urdf_rs::Pose)],
     dir: &Path,
     roots: &PackageRoots,
-    mut tally: Option<&mut Tally>,
+    tally: &mut Tally,
+    listed: bool,
 ) -> Option<TriMesh> {
     let mut out: Option<TriMesh> = None;
     for (geometry, origin) in parts {
         let Some(pose) = pose_of(origin) else {
             continue;
         };
-        if let Some(m) = geometry_mesh(geometry, dir, roots, tally.as_deref_mut()) {
+        if let Some(m) = geometry_mesh(geometry, dir, roots, tally, listed) {
             let placed = m.0.placed(m.1, &pose);
             match &mut out {
                 Some(o) => o.append(placed),
@@ -250,7 +284,8 @@ fn geometry_mesh(
     geometry: &urdf_rs::Geometry,
     dir: &Path,
     roots: &PackageRoots,
-    tally: Option<&mut Tally>,
+    tally: &mut Tally,
+    listed: bool,
 ) -> Option<(TriMesh, [f64; 3])> {
     use urdf_rs::Geometry as G;
     let finite = |v: &[f64]| v.iter().all(|x| x.is_finite() && *x >= 0.0);
@@ -268,10 +303,10 @@ fn geometry_mesh(
                 return None;
             }
             let read = resolve(filename, dir, roots)
-                .ok_or(None)
-                .and_then(|path| read_mesh(&path).map_err(Some));
-            if let Some(t) = tally {
-                t.record(filename, read.as_ref().err());
+                .ok_or(Skip::Missing)
+                .and_then(|path| tally.read(&path));
+            if listed {
+                tally.record(filename, read.as_ref().err());
             }
             read.ok().map(|m| (m, scale))
         }
@@ -301,4 +336,47 @@ fn colour_of(m: &urdf_rs::Material, materials: &[urdf_rs::Material]) -> Option<S
         let byte = |x: f64| (x.clamp(0.0, 1.0) * 255.0).round() as u8;
         format!("rgb({},{},{})", byte(c[0]), byte(c[1]), byte(c[2]))
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_note_counts_each_kind_of_skipped_file() {
+        let mut t = Tally::default();
+        t.record("a.stl", None);
+        t.record("b.dae", Some(&Skip::Missing));
+        t.record("c.dae", Some(&Skip::File(MeshError::TooLarge(1 << 30))));
+        t.record("d.obj", Some(&Skip::OverTotal));
+        t.record(
+            "e.stl",
+            Some(&Skip::File(MeshError::Unreadable("bad".into()))),
+        );
+        t.from_collision = 2;
+        let note = t.note(Some((9000, 2400))).unwrap();
+        for part in [
+            "1 of 5 files not found: b.dae",
+            "1 of 5 files unreadable: e.stl (bad)",
+            "1 of 5 files over 64 MiB skipped: c.dae",
+            "1 of 5 files skipped past 256 MiB of mesh files in all: d.obj",
+            "2 links drawn from their collision meshes",
+            "decimated from 9000 to 2400 vertices",
+        ] {
+            assert!(note.contains(part), "{part} not in {note}");
+        }
+        assert_eq!(Tally::default().note(None), None, "all drawn: no note");
+    }
+
+    #[test]
+    fn reading_stops_at_the_total_budget() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.stl");
+        let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        std::fs::write(&path, crate::meshes::read::binary_stl(&[tri])).unwrap();
+        let mut t = Tally::default();
+        assert!(t.read(&path).is_ok());
+        t.bytes = MAX_TOTAL_MESH_BYTES - 10;
+        assert!(matches!(t.read(&path), Err(Skip::OverTotal)));
+    }
 }
