@@ -42,4 +42,6 @@ step "running pytest"
 # From tests/, so that the source folder ctopp/ (without the compiled extension) does not
 # shadow the installed package.
 cd "$here/tests"
-exec "$venv/bin/pytest" -q -p no:cacheprovider "$@"
+# (`python -m pytest`: the venv's `pytest` script names the interpreter it was installed with,
+# which is another tree's in a copied target folder.)
+exec "$py" -m pytest -q -p no:cacheprovider "$@"

@@ -1,16 +1,14 @@
 //! `ctopp.solve_many`: many problems solved in parallel on a rayon pool, the GIL released.
 
+use ctopp::Cancel;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use rayon::prelude::*;
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-
 use crate::errors::invalid;
 use crate::problem::{preparer, PyProblem};
 use crate::solution::finish;
-use crate::solve::{interruptible, run, Prepared, Solved};
+use crate::solve::{interruptible, run_with, Prepared, Solved};
 
 /// Solves many problems in parallel and returns their solutions in order.
 ///
@@ -20,7 +18,7 @@ use crate::solve::{interruptible, run, Prepared, Solved};
 /// gain little from threads (use processes, e.g. Dask, for them). With errors="raise" (default)
 /// the first failing problem's exception is raised (with a note naming its index); with
 /// errors="return" the list holds the exception in place of that problem's solution.
-/// Ctrl-C raises KeyboardInterrupt at once; problems not yet started are skipped.
+/// Ctrl-C raises KeyboardInterrupt at once: the solves under way stop, the others are skipped.
 #[pyfunction]
 #[pyo3(signature = (problems, workers=None, errors="raise"))]
 pub fn solve_many<'py>(
@@ -49,29 +47,19 @@ pub fn solve_many<'py>(
         .num_threads(threads)
         .build()
         .map_err(|e| invalid("workers", e.to_string()))?;
-    let cancel = Arc::new(AtomicBool::new(false));
+    let cancel = Cancel::new();
     let callbacks: Vec<_> = prepared.iter().filter_map(|p| p.callback.clone()).collect();
-    let flag = Arc::clone(&cancel);
-    let done = interruptible(py, &cancel, move || {
+    let token = cancel.clone();
+    let (prepared, outcomes) = interruptible(py, &cancel, &callbacks, move || {
         let outcomes: Vec<ctopp::Result<Solved>> = pool.install(|| {
             prepared
                 .par_iter()
-                .map(|p| match flag.load(Ordering::SeqCst) {
-                    // Ctrl-C: the problems not started yet are skipped.
-                    true => Err(ctopp::Error::invalid("solve_many", "interrupted")),
-                    false => run(p),
-                })
+                // Ctrl-C: the solves under way stop at their next check, the others are skipped.
+                .map(|p| run_with(p, &token))
                 .collect()
         });
         (prepared, outcomes)
-    });
-    let (prepared, outcomes) = match done {
-        Ok(done) => done,
-        Err(e) => {
-            callbacks.iter().for_each(|c| c.cancel());
-            return Err(e);
-        }
-    };
+    })?;
     let out = PyList::empty(py);
     for (i, ((handle, prepared), outcome)) in
         handles.into_iter().zip(prepared).zip(outcomes).enumerate()

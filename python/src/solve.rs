@@ -1,11 +1,10 @@
 //! Solving without the GIL: [`run`] is pure library work (safe on any thread) on a
 //! [`Prepared`] problem.
 
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
-use ctopp::{Problem, Solution, SolverSettings, Trajectory};
+use ctopp::{Cancel, Problem, Solution, SolverSettings, Trajectory};
 use pyo3::prelude::*;
 
 use crate::options::RunOptions;
@@ -35,6 +34,11 @@ pub(crate) struct Solved {
 /// Solves as the CLI does: guaranteed limits unless the problem asks for the plain solution,
 /// then the trajectory at the problem's rate and the summary.
 pub(crate) fn run(p: &Prepared) -> ctopp::Result<Solved> {
+    run_with(p, &Cancel::new())
+}
+
+/// [`run`], stopped with `Error::Cancelled` once `cancel` is set.
+pub(crate) fn run_with(p: &Prepared, cancel: &Cancel) -> ctopp::Result<Solved> {
     let options = ctopp::SolveOptions {
         solver: SolverSettings {
             solver: p.options.solver,
@@ -42,6 +46,7 @@ pub(crate) fn run(p: &Prepared) -> ctopp::Result<Solved> {
         },
         guarantee: p.options.guarantee.clone(),
         rate_hz: p.options.rate_hz,
+        cancel: cancel.clone(),
     };
     let ctopp::pipeline::Run {
         solution,
@@ -93,18 +98,28 @@ const SIGNAL_POLL: Duration = Duration::from_millis(50);
 /// Stack of the thread a solve runs on (the main thread's usual size).
 const SOLVE_STACK_BYTES: usize = 8 << 20;
 
+/// How long an interrupted wait joins the solve thread: the library stops at its next check
+/// (between iterations); a single long step that cannot be cut (Clarabel's) is left to finish
+/// in the background after this.
+const JOIN_WAIT: Duration = Duration::from_secs(10);
+
 /// Runs `work` on a thread of its own while this one waits with the GIL released, waking every
-/// [`SIGNAL_POLL`] to run Python's signal handlers: Ctrl-C raises `KeyboardInterrupt` at once,
-/// after setting `cancel` (a batch then starts no further problem, a callback robot stops
-/// calling Python). The library has no cancellation hook, so a solve under way finishes in
-/// the background and its outcome is dropped.
-pub(crate) fn interruptible<T, F>(py: Python<'_>, cancel: &Arc<AtomicBool>, work: F) -> PyResult<T>
+/// [`SIGNAL_POLL`] to run Python's signal handlers. Ctrl-C sets `cancel` (the library returns
+/// `Cancelled` at its next check, a batch starts no further problem) and stops `callbacks`
+/// calling Python, then joins the thread (up to [`JOIN_WAIT`]) and raises `KeyboardInterrupt`:
+/// no solve goes on in the background.
+pub(crate) fn interruptible<T, F>(
+    py: Python<'_>,
+    cancel: &Cancel,
+    callbacks: &[Arc<CallbackRobot>],
+    work: F,
+) -> PyResult<T>
 where
     T: Send + 'static,
     F: FnOnce() -> T + Send + 'static,
 {
     let (tx, rx) = mpsc::channel();
-    std::thread::Builder::new()
+    let worker = std::thread::Builder::new()
         .name("ctopp-solve".into())
         .stack_size(SOLVE_STACK_BYTES)
         .spawn(move || {
@@ -114,16 +129,25 @@ where
         .map_err(|e| crate::errors::invalid("solve", format!("cannot start a thread: {e}")))?;
     // (In a mutex: the closure given to `detach` must be `Sync`, a receiver is not.)
     let rx = std::sync::Mutex::new(rx);
-    loop {
-        let waited = py.detach(|| match rx.lock() {
-            Ok(rx) => rx.recv_timeout(SIGNAL_POLL),
+    let wait = |timeout| {
+        py.detach(|| match rx.lock() {
+            Ok(rx) => rx.recv_timeout(timeout),
             Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
-        });
-        match waited {
-            Ok(value) => return Ok(value),
+        })
+    };
+    loop {
+        match wait(SIGNAL_POLL) {
+            Ok(value) => {
+                let _ = worker.join(); // it has sent its outcome: it ends now
+                return Ok(value);
+            }
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if let Err(e) = py.check_signals() {
-                    cancel.store(true, Ordering::SeqCst);
+                    cancel.cancel();
+                    callbacks.iter().for_each(|c| c.cancel());
+                    if !matches!(wait(JOIN_WAIT), Err(mpsc::RecvTimeoutError::Timeout)) {
+                        let _ = py.detach(|| worker.join());
+                    }
                     return Err(e);
                 }
             }
@@ -143,16 +167,11 @@ pub(crate) fn run_interruptible(
     py: Python<'_>,
     prepared: Prepared,
 ) -> PyResult<(Prepared, ctopp::Result<Solved>)> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    let callback = prepared.callback.clone();
-    let done = interruptible(py, &cancel, move || {
-        let outcome = run(&prepared);
+    let cancel = Cancel::new();
+    let callbacks: Vec<_> = prepared.callback.iter().cloned().collect();
+    let token = cancel.clone();
+    interruptible(py, &cancel, &callbacks, move || {
+        let outcome = run_with(&prepared, &token);
         (prepared, outcome)
-    });
-    if done.is_err() {
-        if let Some(c) = callback {
-            c.cancel();
-        }
-    }
-    done
+    })
 }

@@ -68,3 +68,51 @@ def test_ctrl_c_ends_a_long_solve_promptly(case):
     assert "KeyboardInterrupt" in err, err
     assert "finished" not in out
     assert took < ALLOWED_S, f"{case}: ended {took:.1f} s after SIGINT\n{err}"
+
+
+# SIGINT from a timer thread of the child itself; after KeyboardInterrupt the child counts the
+# OS threads named "ctopp-solve" (Rust threads are not in threading.enumerate()) and the Python
+# threads left.
+JOIN_CHECK = textwrap.dedent("""
+    import os, signal, threading
+
+    def solve_threads():
+        names = []
+        for task in os.listdir("/proc/self/task"):
+            try:
+                with open(f"/proc/self/task/{task}/comm") as f:
+                    names.append(f.read().strip())
+            except OSError:
+                pass
+        return sum(name == "ctopp-solve" for name in names)
+
+    timer = threading.Timer(SIGNAL_AFTER_S, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        WORK
+        print("finished", flush=True)
+    except KeyboardInterrupt:
+        timer.join()
+        print("interrupted", solve_threads(), len(threading.enumerate()), flush=True)
+""")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/task")
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_ctrl_c_leaves_no_solve_running(case):
+    setup, work = CASES[case].split(READY)
+    script = setup + JOIN_CHECK.replace("SIGNAL_AFTER_S", str(SIGNAL_AFTER_S)).replace(
+        "WORK", work.strip()
+    )
+    child = subprocess.run(
+        [sys.executable, "-c", script],
+        cwd=str(EXAMPLES.parent / "python" / "tests"),
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    words = child.stdout.split()
+    assert words[:1] == ["interrupted"], child.stdout + child.stderr
+    # the solve thread was joined (the library stopped at its cancel token), and only the
+    # main Python thread is left
+    assert words[1:] == ["0", "1"], f"{case}: {child.stdout}"

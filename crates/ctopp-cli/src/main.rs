@@ -293,7 +293,8 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
     let LoadedProblem { problem, options } = loaded;
     output::check_writable(out)?;
     output::check_inputs_safe(out, &options.inputs)?;
-    output::install_signal_cleanup()?;
+    let cancel = ctopp::Cancel::new();
+    output::install_signal_cleanup(&cancel)?;
     let run_options = ctopp::SolveOptions {
         solver: SolverSettings {
             solver: options.solver,
@@ -301,6 +302,7 @@ fn solve_and_write(loaded: LoadedProblem, out: &Path, flags: Flags, what: &str) 
         },
         guarantee: options.guarantee.clone().filter(|_| !flags.plain),
         rate_hz: options.rate_hz,
+        cancel,
     };
     let ctopp::pipeline::Run {
         solution,

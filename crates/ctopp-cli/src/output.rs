@@ -579,15 +579,18 @@ fn staging_parent(dir: &Path) -> PathBuf {
 /// Staging folders that exist right now, removed by the signal handler.
 static STAGING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
 
-/// On SIGINT, SIGTERM or SIGHUP: remove every registered staging folder, say so, and exit
-/// with 128 + the signal number. A move into place holds the registry, so the handler waits
-/// for it: the target then has either all the new files or none.
-pub fn install_signal_cleanup() -> Result<()> {
+/// On SIGINT, SIGTERM or SIGHUP: cancel the solve (`cancel`, so that the library stops at its
+/// next check), remove every registered staging folder, say so, and exit with 128 + the
+/// signal number. A move into place holds the registry, so the handler waits for it: the
+/// target then has either all the new files or none.
+pub fn install_signal_cleanup(cancel: &ctopp::Cancel) -> Result<()> {
     use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
     let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])
         .context("installing the signal handler")?;
+    let cancel = cancel.clone();
     std::thread::spawn(move || {
         if let Some(signal) = signals.forever().next() {
+            cancel.cancel();
             let staged = STAGING.lock().unwrap_or_else(PoisonError::into_inner);
             let mut removed = Vec::new();
             let mut left = Vec::new();

@@ -544,6 +544,10 @@ pub enum Error {
     #[error("{}", infeasible_message(.0))]
     Infeasible(InfeasibleAt),
 
+    /// The solve was cancelled through its [`Cancel`](crate::cancel::Cancel) token.
+    #[error("the solve was cancelled")]
+    Cancelled,
+
     /// The problem is infeasible but the solver cannot say where.
     #[error("the problem is infeasible (the {solver} solver found it {status}); no timing of this path satisfies all limits — relax the limits or the boundary speeds")]
     InfeasibleUnlocated {

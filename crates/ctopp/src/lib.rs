@@ -17,6 +17,7 @@
 //! assert!(g.max_violation.max() <= g.tolerance);
 //! ```
 
+pub mod cancel;
 pub mod discrete;
 pub mod error;
 pub mod input;
@@ -27,6 +28,7 @@ pub mod series;
 pub mod solver;
 pub mod strategy;
 
+pub use cancel::Cancel;
 pub use discrete::constraints::{Constraint, Constraints, LimitSet, Row};
 pub use discrete::problem::DiscreteProblem;
 pub use discrete::samples::PathSamples;

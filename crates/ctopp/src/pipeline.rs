@@ -6,6 +6,8 @@
 
 use std::sync::Arc;
 
+use crate::cancel::Cancel;
+
 use crate::discrete::problem::DiscreteProblem;
 use crate::error::{Error, InfeasibleAt, Result, StartSpeedBound};
 use crate::model::problem::Problem;
@@ -32,6 +34,9 @@ pub struct SolveOptions {
     pub guarantee: Option<LimitGuarantee>,
     /// Rate (Hz) of the trajectory returned; the guaranteed mode holds the limits on it.
     pub rate_hz: f64,
+    /// Set from another thread, it makes the solve return [`Error::Cancelled`] at its next
+    /// check (between rounds and iterations; [`crate::cancel`]).
+    pub cancel: Cancel,
 }
 
 impl Default for SolveOptions {
@@ -40,6 +45,7 @@ impl Default for SolveOptions {
             solver: SolverSettings::default(),
             guarantee: Some(LimitGuarantee::default()),
             rate_hz: 1000.0,
+            cancel: Cancel::default(),
         }
     }
 }
@@ -79,6 +85,8 @@ const START_SPEED_CHECKS: usize = 4;
 /// refuse gets a bound that a solve from it in the same mode confirms
 /// ([`checked_start_speed`]).
 pub fn run(problem: &Problem, options: &SolveOptions) -> Result<Run> {
+    let _installed = options.cancel.install();
+    crate::cancel::checkpoint()?;
     match run_once(problem, options) {
         Err(Error::Infeasible(at)) if at.start_speed.is_some() => {
             Err(Error::Infeasible(checked_start_speed(problem, options, at)))
@@ -110,6 +118,7 @@ fn checked_start_speed(
                 return at;
             }
             Err(Error::Infeasible(next)) => next,
+            Err(Error::Cancelled) => return at_cancelled(at, bound),
             Err(_) => {
                 at.start_speed = Some(bound);
                 break;
@@ -133,6 +142,14 @@ fn checked_start_speed(
     }
     at.detail
         .push_str(" (not confirmed: a solve from that start speed did not succeed either)");
+    at
+}
+
+/// `at` with its unchecked bound, when the check was cancelled.
+fn at_cancelled(mut at: InfeasibleAt, bound: StartSpeedBound) -> InfeasibleAt {
+    at.start_speed = Some(bound);
+    at.detail
+        .push_str(" (not confirmed: the check was cancelled)");
     at
 }
 

@@ -158,6 +158,7 @@ fn check(problem: &Problem, choice: SolverChoice, context: &str) -> Outcome {
         },
         guarantee: Some(LimitGuarantee::default()),
         rate_hz: RATE,
+        ..SolveOptions::default()
     };
     let solved = match run(problem, &options) {
         Ok(solved) => solved,

@@ -24,6 +24,7 @@ fn check(limits: Option<Limits>, rate_hz: f64) {
         solver: settings,
         guarantee: Some(LimitGuarantee::default()),
         rate_hz,
+        ..SolveOptions::default()
     };
     let sol = solve(&problem, &options).unwrap();
     let report = sol.guarantee().unwrap().clone();

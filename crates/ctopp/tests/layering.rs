@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// The library's layers, bottom first; a module's layer is its first path segment.
 const LIBRARY_LAYERS: &[&[&str]] = &[
-    &["error", "input", "series"],
+    &["cancel", "error", "input", "series"],
     &["model"],
     &["discrete"],
     &["solver"],

@@ -147,17 +147,19 @@ impl Ipm {
             };
             attempts.push(left(SolverKind::PathIpm, why));
         }
+        crate::cancel::checkpoint()?;
         let why = match ipm::solve_conic_profile(&program, cons, &self.settings) {
             Ok(answer) => match checked(problem, answer) {
                 Ok(answer) => return Ok(answer),
                 Err(why) => why,
             },
             Err(e) => match reach::located(e, cons) {
-                located @ Error::Infeasible(_) => return Err(located),
+                located @ (Error::Infeasible(_) | Error::Cancelled) => return Err(located),
                 e => e.to_string(),
             },
         };
         attempts.push(left(SolverKind::ConicIpm, why));
+        crate::cancel::checkpoint()?;
         let answer = clarabel::solve_program(&program, cons, &self.settings)
             .map_err(|e| reach::located(e, cons))?;
         let (profile, mut report) = answer;
@@ -213,7 +215,8 @@ fn with_attempts(mut report: SolverReport, earlier: Vec<Attempt>) -> SolverRepor
     report
 }
 
-/// Infeasibility located by reachability: no other solver can change it.
+/// Infeasibility located by reachability (no other solver can change it), or a cancelled
+/// solve (no other solver is wanted).
 fn is_certain_infeasibility(e: &Error) -> bool {
-    matches!(e, Error::Infeasible(_))
+    matches!(e, Error::Infeasible(_) | Error::Cancelled)
 }

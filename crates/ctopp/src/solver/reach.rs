@@ -688,8 +688,10 @@ impl Solver for Reachability {
 /// Solves the time-optimal problem by reachability (see the module doc).
 pub fn solve(cons: &Constraints) -> Result<(Profile, SolverReport)> {
     let started = Instant::now();
+    crate::cancel::checkpoint()?;
     let planes = Planes::new(cons);
     let sets = backward(cons, &planes)?;
+    crate::cancel::checkpoint()?;
     let (b, bound) = forward(cons, &planes, &sets)?;
     check_traversable(cons, &b)?;
     let profile = Profile::from_b(cons.s().to_vec(), b)?;

@@ -166,11 +166,13 @@ pub fn solve_scp_from(
     };
     let mut iterates = vec![profile.clone()];
     while out.iterations < settings.max_iterations {
+        crate::cancel::checkpoint()?;
         let next = discrete
             .relinearized(profile.b())
             .and_then(|lin| solve(&lin, Some(&profile)).map(|solved| (lin, solved)));
         let (lin, (next, next_report)) = match next {
             Ok(step) => step,
+            Err(Error::Cancelled) => return Err(Error::Cancelled),
             Err(e) => {
                 out.stop = format!("subproblem failed: {e}");
                 break;
@@ -233,6 +235,7 @@ fn cold_start(
 ) -> Result<(DiscreteProblem, Profile, SolverReport)> {
     let (mut start, _) = solve(discrete, None)?;
     loop {
+        crate::cancel::checkpoint()?;
         let lin = discrete.relinearized(start.b())?;
         match solve(&lin, Some(&start)) {
             Ok((p, r)) => return Ok((lin, p, r)),

@@ -201,6 +201,7 @@ pub fn solve_program(program: &ConicProgram, settings: &IpmSettings) -> Result<I
     let mut best: Option<(Quality, Iterate)> = None;
     let mut last_step = 1.0;
     for iter in 0..=settings.max_iterations {
+        crate::cancel::checkpoint()?;
         iterations = iter;
         let r = residuals(&kkt, &it, q, b);
         let quality = Quality::of(&it, &r, norm_b, norm_q);

@@ -129,6 +129,7 @@ impl PathProgram<'_> {
         // the best iterate with the gap and the primal residual met, by dual residual
         let mut best: Option<(f64, State, u32)> = None;
         for iter in 0..=max_iterations {
+            crate::cancel::checkpoint().ok()?; // the caller's fallback sees the token too
             let fx = self.objective(&st.x, &mut w.grad, &mut w.h_diag, &mut w.h_off)?
                 + dot(&self.u_cost, &st.x[self.u_offset()..]);
             // one pass: residuals, s∘z (the predictor's right-hand side), the Newton matrix

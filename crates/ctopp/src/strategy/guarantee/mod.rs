@@ -118,6 +118,7 @@ pub fn solve_within_limits(
     let mut reference: Option<Profile> = None;
     let mut first_time = None;
     let (solution, trajectory, findings) = loop {
+        crate::cancel::checkpoint()?;
         let discrete = run.discrete()?;
         let solution = solve_round(discrete, solver, reference.as_ref())?;
         run.record(&solution);

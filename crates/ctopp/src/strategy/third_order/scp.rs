@@ -67,6 +67,7 @@ pub fn iterate(
         stop: "iteration cap".into(),
     };
     for _ in 1..MAX_ITERATIONS {
+        crate::cancel::checkpoint()?;
         let next = match solve_iterate(
             problem,
             points,
