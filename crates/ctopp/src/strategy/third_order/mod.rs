@@ -52,6 +52,7 @@ pub fn solve_third_order(
         durations: vec![scp.best.profile.duration()?],
     };
     loop {
+        crate::cancel::checkpoint()?;
         let trajectory = Trajectory::sample(
             problem.robot.as_ref(),
             problem.path.as_ref(),
