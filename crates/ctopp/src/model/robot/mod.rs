@@ -13,10 +13,12 @@ pub mod rates;
 pub mod rnea;
 mod scara;
 mod urdf;
+mod xml_depth;
 
 pub use kinematic::{KinematicRobot, MAX_KINEMATIC_JOINTS};
 pub use scara::{Scara, ScaraParams};
-pub use urdf::{check_xml_depth, UrdfOptions, UrdfRobot};
+pub use urdf::{UrdfOptions, UrdfRobot};
+pub use xml_depth::{check_xml_depth, MAX_XML_DEPTH};
 
 use nalgebra::{DMatrix, DVector, Matrix4, UnitQuaternion, Vector3, Vector4};
 

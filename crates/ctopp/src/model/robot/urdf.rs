@@ -18,13 +18,9 @@ use super::rnea::{BodyInertia, Chain, ChainJoint, MAX_DOF};
 use super::{sign, JointInfo, JointKind, PathCoefficients, Robot};
 use crate::error::{Error, Result};
 use crate::input::{read_text, MAX_URDF_BYTES};
+use crate::model::robot::xml_depth::check_xml_depth;
 use crate::model::robot::LinkPlacement;
 use crate::model::robot::PoseSample;
-
-/// Deepest element nesting accepted: real URDFs nest about six levels (robot, link, visual,
-/// geometry, mesh); the XML parsers recurse per level, so a hostile depth would overflow the
-/// stack.
-pub const MAX_XML_DEPTH: usize = 100;
 
 /// How to cut a chain out of a URDF tree, and the gravity it moves in.
 #[derive(Debug, Clone, PartialEq)]
@@ -796,33 +792,5 @@ fn no_joints(tree: &Tree, base: usize, tip: usize) -> Error {
             format!("tip_link `{t}`"),
             format!("is joined to base_link `{b}` by fixed joints only: there is no joint to move; choose links with a revolute or prismatic joint between them{hint}"),
         )
-    }
-}
-
-/// Refuses XML nested deeper than [`MAX_XML_DEPTH`], with a streaming (non-recursive) read.
-/// Malformed XML is left for the URDF parser to report.
-pub fn check_xml_depth(text: &str) -> Result<()> {
-    use quick_xml::events::Event;
-    let mut reader = quick_xml::Reader::from_str(text);
-    let mut depth = 0usize;
-    loop {
-        match reader.read_event() {
-            Ok(Event::Start(_)) => {
-                depth += 1;
-                if depth > MAX_XML_DEPTH {
-                    let read = text
-                        .get(..reader.buffer_position() as usize)
-                        .unwrap_or(text);
-                    let line = read.matches('\n').count() + 1;
-                    return Err(urdf_err(
-                        "file",
-                        format!("nests elements more than {MAX_XML_DEPTH} levels deep (at line {line}); a URDF needs about six: is it the right file?"),
-                    ));
-                }
-            }
-            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
-            Ok(Event::Eof) | Err(_) => return Ok(()),
-            Ok(_) => {}
-        }
     }
 }
