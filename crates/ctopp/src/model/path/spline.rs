@@ -43,6 +43,12 @@ impl SplineEnds {
     }
 }
 
+/// A `q'` sign change closer than this fraction of its segment to a knot is the knot's: a
+/// clamped end (`q' = q'' = 0`) leaves round-off roots about `√ε h ≈ 1.5·10⁻⁸ h` from it, and a
+/// grid point there would make an interval 10⁻⁹ wide, which the third-order program cannot
+/// scale (issue 20: its SCP stalled on the Franka example).
+const TURN_MARGIN: f64 = 1e-6;
+
 /// A cubic or quintic spline through joint-space points: one polynomial per segment and joint.
 #[derive(Debug, Clone)]
 pub struct JointSplinePath {
@@ -445,8 +451,7 @@ impl JointPath for JointSplinePath {
             let mut turns = Vec::new();
             for j in 0..self.dof {
                 let h = width(seg);
-                // a turn within 1e-9 of the segment from a knot is on the knot's grid point
-                let inside = |t: &f64| *t > 1e-9 * h && *t < (1.0 - 1e-9) * h;
+                let inside = |t: &f64| *t > TURN_MARGIN * h && *t < (1.0 - TURN_MARGIN) * h;
                 let roots = self.turning_points(seg, j).into_iter().filter(inside);
                 turns.extend(roots.map(|t| PathFeature {
                     s: self.knots[seg] + t,

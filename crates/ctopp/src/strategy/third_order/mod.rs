@@ -17,6 +17,7 @@ use crate::model::problem::{Grid, Objective, Problem};
 use crate::outcome::report::{GuaranteeReport, ThirdOrderReport, Worst};
 use crate::outcome::solution::Solution;
 use crate::outcome::trajectory::Trajectory;
+use crate::solver::interface::SolveStatus;
 use crate::solver::profile::Profile;
 use crate::solver::settings::{SolverChoice, SolverSettings};
 use crate::strategy::guarantee::LimitGuarantee;
@@ -300,8 +301,11 @@ struct Summary {
     initial_points: usize,
 }
 
-/// The time-optimal second-order profile on the given grid (reachability, no third-order
-/// limit): the caps of the feasible start, the scale, and the cost of the jerk limits.
+/// The time-optimal second-order profile on the given grid (no third-order limit): the caps
+/// of the feasible start, the scale, and the cost of the jerk limits. The automatic choice,
+/// not reachability alone: near a clamped end (`q' = q'' = 0`) the one-step map is not monotone
+/// and reachability's greedy profile can be far from optimal (18.3 s for 2.04 s on the Franka
+/// example at 1001 points, certified gap 0.89); the SOCP then runs.
 fn second_order(problem: &Problem) -> Result<Profile> {
     let mut plain = problem.clone();
     plain.limits.jerk = None;
@@ -310,11 +314,7 @@ fn second_order(problem: &Problem) -> Result<Profile> {
     plain.boundary.end_acceleration = None;
     plain.objective = Objective::default();
     let discrete = Arc::new(DiscreteProblem::from_problem(&plain)?);
-    let settings = SolverSettings {
-        solver: SolverChoice::Reachability,
-        ..SolverSettings::default()
-    };
-    let solution = solve_discrete(discrete, settings.solver().as_ref(), None)?;
+    let solution = solve_discrete(discrete, SolverSettings::default().solver().as_ref(), None)?;
     Ok(solution.profile().clone())
 }
 
@@ -379,6 +379,10 @@ fn finish(
     let discrete = Arc::new(DiscreteProblem::from_problem(&solved)?);
     let mut report = scp.best.report.clone();
     report.checked = true;
+    if !scp.converged {
+        // the last program's certificate is not the iteration's: it stopped short of 1e-7
+        report.status = SolveStatus::AlmostOptimal;
+    }
     // the solve is every program of every round, not the last one alone
     report.solve_time = summary.started.elapsed();
     let third = ThirdOrderReport {

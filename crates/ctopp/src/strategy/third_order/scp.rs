@@ -86,6 +86,17 @@ pub fn iterate(
             out.stop = "no decrease: the last program's answer was not kept".into();
             break;
         }
+        if change < 0.0 {
+            // a rise within the solver's accuracy: the previous, lower iterate stays
+            out.final_change = change;
+            out.converged = -change <= TOLERANCE;
+            out.stop = if out.converged {
+                "converged".into()
+            } else {
+                format!("stalled: the next objective rose by {:.1e} (within the solver's accuracy, {ROW_SLACK:.0e}); the previous iterate is kept", -change)
+            };
+            break;
+        }
         out.objectives.push(next.objective);
         out.best = next;
         out.final_change = change;
