@@ -477,13 +477,19 @@ impl Builder<'_> {
             );
             match (rates, reference) {
                 (RateRows::Start(caps, _), _) => self.start_row(e, &l, form, caps[index]),
-                (_, Some(r)) if form.value(r.da, r.a, r.b).abs() < LINEAR_BELOW * form.limit => {
+                (_, Some(r))
+                    if r.b >= REFERENCE_FLOOR * self.scale
+                        && form.value(r.da, r.a, r.b).abs() < LINEAR_BELOW * form.limit =>
+                {
                     let b0 = r.b.max(REFERENCE_FLOOR * self.scale);
                     let bound = form.limit / (2.0 * b0).sqrt();
                     push_range(&mut self.rows.nonneg, &l, -bound - form.r, bound - form.r);
                     trust_region = true;
                 }
-                (_, Some(r)) => self.cone_row(e, &l, form, r.b),
+                (_, Some(r)) => {
+                    let b0 = cone_reference(form.l(r.da, r.a, r.b), r.b, form.limit, self.scale);
+                    self.cone_row(e, &l, form, b0);
+                }
                 (_, None) => {}
             }
         }
@@ -509,9 +515,9 @@ impl Builder<'_> {
         self.rows.nonneg.push((expr, 1.0));
     }
 
-    /// `ℓ² ≤ 2 − b/b₀` with `ℓ = L √b₀/R`: the cone `(λ₀L² + b/λ₀)/2 ≤ R`, `λ₀ = b₀/R`.
+    /// `ℓ² ≤ 2 − b/b₀` with `ℓ = L √b₀/R`: the cone `(λ₀L² + b/λ₀)/2 ≤ R`, `λ₀ = b₀/R`
+    /// (`b₀` from [`cone_reference`]).
     fn cone_row(&mut self, e: &PointExpr, l: &Expr, form: &RateForm, b0: f64) {
-        let b0 = b0.max(REFERENCE_FLOOR * self.scale);
         let f = b0.sqrt() / form.limit;
         let ell: Expr = l.iter().map(|&(j, v)| (j, f * v)).collect();
         let beta: Expr = e.b.iter().map(|&(j, v)| (j, v * self.scale / b0)).collect();
@@ -576,6 +582,20 @@ impl Builder<'_> {
         program.q = cost.clone();
         (program, cost)
     }
+}
+
+/// The `b₀` of a cone row about a reference `(L₀, b₀)`: `b₀` itself, floored at
+/// [`REFERENCE_FLOOR`]` · B` for the program's scaling, but never above the largest `λR` whose
+/// cone the reference still meets, `λ₊R = R (R + √(R² − b₀L₀²))/L₀²` (the larger root of
+/// `L₀²λ² − 2Rλ + b₀ = 0`): a floor alone could put the reference outside its own row, and the
+/// next objective could then rise (formulation §8.3).
+fn cone_reference(l0: f64, b0: f64, limit: f64, scale: f64) -> f64 {
+    let floored = b0.max(REFERENCE_FLOOR * scale);
+    let room = limit * limit - b0 * l0 * l0;
+    if floored == b0 || l0 == 0.0 || room < 0.0 {
+        return floored;
+    }
+    floored.min(limit * (limit + room.sqrt()) / (l0 * l0))
 }
 
 /// `scale · Σ f · expr` over the given parts.
@@ -699,6 +719,28 @@ fn solve(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The reference meets its own cone row `(λL₀² + b₀/λ)/2 ≤ R`, `λ = b̂/R`, however small
+    /// its `b₀`, and `b̂` is the floor where that allows.
+    #[test]
+    fn a_cone_row_keeps_its_reference_inside() {
+        let (limit, scale) = (2.0, 1.0);
+        for (l0, b0) in [
+            (1e3, 1e-7),
+            (10.0, 1e-6),
+            (0.0, 1e-9),
+            (1.0, 1.0),
+            (1e2, 3.9e-4),
+        ] {
+            let b = cone_reference(l0, b0, limit, scale);
+            let lambda = b / limit;
+            let row = (lambda * l0 * l0 + b0 / lambda) / 2.0;
+            assert!(row <= limit * (1.0 + 1e-12), "{l0} {b0}: {row}");
+            assert!(b >= b0, "{l0} {b0}: {b}");
+        }
+        assert_eq!(cone_reference(0.0, 1e-9, limit, scale), REFERENCE_FLOOR);
+        assert_eq!(cone_reference(1.0, 0.5, limit, scale), 0.5);
+    }
 
     #[test]
     fn largest_jerk_solves_its_equation() {

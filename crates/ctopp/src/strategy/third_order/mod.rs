@@ -46,7 +46,12 @@ pub fn solve_third_order(
     let second = second_order(problem)?;
     let scale = typical_speed_squared(&second);
     let mut s = problem.grid.points().to_vec();
-    let (mut scp, coarse_iterations) = first_grid(problem, &limits, &s, &second, scale, settings)?;
+    if guarantee.is_some() {
+        s = graded_ends(&s, problem)?;
+    }
+    let second_on_s = resampled_second(&second, &s)?;
+    let (mut scp, coarse_iterations) =
+        first_grid(problem, &limits, &s, &second_on_s, scale, settings)?;
     let mut zones: Vec<Zone> = Vec::new();
     let mut run = Rounds {
         per_round: vec![scp.objectives.len() + coarse_iterations],
@@ -115,6 +120,45 @@ pub fn solve_third_order(
     }
 }
 
+/// Halvings of the first and last interval towards an end at rest in the default mode.
+const END_HALVINGS: u32 = 2;
+
+/// `s` with the interval at each end at rest where the path stands still (`q' = 0`, a clamped
+/// spline) halved [`END_HALVINGS`] times towards it: there the joints barely move as the path
+/// speed rises, the optimal `s̈(s)` is far from the start arc and linear pieces (formulation
+/// §8.2), and the duration's error is first order in the end interval (the Franka example at
+/// 1001 points: 2.0753 s uniform, 2.0682 s graded, about 2.0655 s converged). Where `q' ≠ 0`
+/// the arc fits, and halving it made Clarabel stop ("insufficient progress") on a Panda path.
+fn graded_ends(s: &[f64], problem: &Problem) -> Result<Vec<f64>> {
+    let n = s.len();
+    let mut out = s.to_vec();
+    let (start, end) = (
+        problem.boundary.start_speed == 0.0 && stands_still(problem, 0.0)?,
+        problem.boundary.end_speed == 0.0 && stands_still(problem, 1.0)?,
+    );
+    for j in 1..=END_HALVINGS {
+        let f = 0.5f64.powi(j as i32);
+        if start {
+            out.push(s[0] + f * (s[1] - s[0]));
+        }
+        if end {
+            out.push(s[n - 1] - f * (s[n - 1] - s[n - 2]));
+        }
+    }
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    Ok(out)
+}
+
+/// Whether every joint's `q'` is zero at `s` (to round-off of the path's own size).
+fn stands_still(problem: &Problem, s: f64) -> Result<bool> {
+    let n = problem.robot.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    problem.path.eval(s, &mut q, &mut dq, &mut ddq)?;
+    let size = 1.0 + q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    Ok(dq.iter().all(|d| d.abs() <= 1e-9 * size))
+}
+
 /// Grids with more intervals than this are started from the solution on a coarser grid of
 /// about this many intervals (every m-th point): its iterates are cheap, and the fine grid then
 /// needs only a few.
@@ -144,14 +188,16 @@ fn first_grid(
             settings,
         )
     };
-    let stride = (s.len() - 1) / COARSE_INTERVALS;
+    let base = problem.grid.points();
+    let stride = (base.len() - 1) / COARSE_INTERVALS;
     if stride < 2 {
         return Ok((from_caps(s, second)?, 0));
     }
-    let mut coarse: Vec<f64> = s.iter().step_by(stride).copied().collect();
-    if coarse.last() != s.last() {
+    // every m-th point of the given grid, without the graded ends
+    let mut coarse: Vec<f64> = base.iter().step_by(stride).copied().collect();
+    if coarse.last() != base.last() {
         coarse.pop();
-        coarse.push(s[s.len() - 1]);
+        coarse.push(base[base.len() - 1]);
     }
     let coarse_second = resampled_second(second, &coarse)?;
     let warm = from_caps(&coarse, &coarse_second).and_then(|c| {
@@ -172,7 +218,8 @@ fn first_grid(
     }
 }
 
-/// The second-order profile's `b` at the points `s` (a subset of its grid), as a profile.
+/// The second-order profile's `b` at the points `s` (its `b` is linear on each of its
+/// intervals), as a profile.
 fn resampled_second(second: &Profile, s: &[f64]) -> Result<Profile> {
     let old = second.s();
     let b = s
@@ -444,6 +491,27 @@ fn finish(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn graded_ends_halve_the_end_intervals_where_the_path_stands_still() {
+        use crate::model::path::spline_fit::SplineEnds;
+        use crate::model::path::JointSplinePath;
+        let mut problem = crate::model::demo::demo_problem(11).unwrap();
+        let s = [0.0, 0.25, 0.5, 1.0];
+        // the demo's ellipse moves at both ends: no grading
+        assert_eq!(graded_ends(&s, &problem).unwrap(), s.to_vec());
+        let w = vec![vec![0.0; 4], vec![0.3, 0.2, 0.1, 0.05], vec![0.5; 4]];
+        problem.path = Arc::new(JointSplinePath::through(&w, None, SplineEnds::Clamped).unwrap());
+        assert_eq!(
+            graded_ends(&s, &problem).unwrap(),
+            vec![0.0, 0.0625, 0.125, 0.25, 0.5, 0.75, 0.875, 1.0]
+        );
+        problem.boundary.end_speed = 0.1;
+        assert_eq!(
+            graded_ends(&s, &problem).unwrap(),
+            vec![0.0, 0.0625, 0.125, 0.25, 0.5, 1.0]
+        );
+    }
 
     #[test]
     fn halving_keeps_every_point() {
