@@ -528,8 +528,8 @@ impl CallbackRobot {
         self.error.lock().ok().and_then(|mut slot| slot.take())
     }
 
-    /// Stops calling the function (Ctrl-C): the solve then finishes quickly on zero torques,
-    /// in the background, and its outcome is discarded.
+    /// Stops calling the function (Ctrl-C): until the solve stops at its cancel token it
+    /// runs on zero torques, and its outcome is discarded.
     pub fn cancel(&self) {
         self.record(pyo3::exceptions::PyKeyboardInterrupt::new_err(
             "the solve was interrupted",

@@ -141,7 +141,7 @@ fn checked_start_speed(
         }
     }
     at.detail
-        .push_str(" (not confirmed: a solve from that start speed did not succeed either)");
+        .push_str(" (not confirmed: no solve from it in this mode succeeded)");
     at
 }
 
