@@ -839,7 +839,9 @@ pub fn solver_reason(
 ) -> String {
     let ran = solution.report().solver;
     if solution.third_order().is_some() {
-        return "jerk / torque-rate limits: Clarabel on the third-order program's convex iterates (formulation §8), whatever the choice".into();
+        return format!(
+            "jerk / torque-rate limits: {ran} on the third-order program's convex iterates (formulation §8; ctopp's banded interior point, Clarabel where it refuses or is chosen)"
+        );
     }
     if choice != ctopp::SolverChoice::Auto {
         return format!("{ran}: chosen in the problem file");

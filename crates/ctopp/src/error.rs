@@ -307,12 +307,17 @@ pub enum SolverKind {
     ConicIpm,
     /// Clarabel on the same conic program.
     Clarabel,
+    /// ctopp's banded interior point on a program of the third-order iteration (formulation §8).
+    ThirdOrderIpm,
 }
 
 impl SolverKind {
     /// Whether this is ctopp's own interior point (path or conic form).
     pub fn is_interior_point(self) -> bool {
-        matches!(self, SolverKind::PathIpm | SolverKind::ConicIpm)
+        matches!(
+            self,
+            SolverKind::PathIpm | SolverKind::ConicIpm | SolverKind::ThirdOrderIpm
+        )
     }
 }
 
@@ -323,6 +328,7 @@ impl fmt::Display for SolverKind {
             SolverKind::PathIpm => "interior-point (path form)",
             SolverKind::ConicIpm => "interior-point (conic)",
             SolverKind::Clarabel => "Clarabel",
+            SolverKind::ThirdOrderIpm => "interior-point (third-order, banded)",
         })
     }
 }

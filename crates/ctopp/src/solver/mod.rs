@@ -15,6 +15,7 @@ pub mod reach;
 pub mod settings;
 pub mod socp;
 pub mod third_order;
+pub mod third_order_ipm;
 
 pub use clarabel::Clarabel;
 pub use fallback::{Auto, Ipm, AUTO_MAX_GAP};

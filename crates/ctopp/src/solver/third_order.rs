@@ -14,13 +14,14 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SupportedConeT};
 
 use crate::discrete::third_order::{CheckedPoint, CheckedPoints, RateForm};
-use crate::error::{Error, Result, SolverKind, Stage};
+use crate::error::{Attempt, Error, Result, SolverKind, Stage};
 use crate::model::problem::Problem;
 use crate::solver::clarabel::solved_status;
 use crate::solver::interface::SolverReport;
 use crate::solver::profile::Profile;
-use crate::solver::settings::SolverSettings;
+use crate::solver::settings::{SolverChoice, SolverSettings};
 use crate::solver::socp::ConicProgram;
+use crate::solver::third_order_ipm;
 
 /// Floor on a reference `b₀` at a checked point, relative to `B` (keeps `λ₀ > 0`).
 const REFERENCE_FLOOR: f64 = 1e-4;
@@ -161,8 +162,74 @@ struct Builder<'a> {
     working: Option<&'a HashSet<RowId>>,
 }
 
-/// Builds and solves one program of the iteration.
+/// Builds and solves one program of the iteration: ctopp's banded interior point first
+/// (`solver::third_order_ipm`, every row at once), Clarabel with its working set when that
+/// refuses (the refusal recorded in the report's attempts) or when Clarabel is the choice.
 pub fn solve_iterate(
+    problem: &Problem,
+    points: &CheckedPoints,
+    scale: f64,
+    rates: RateRows<'_>,
+    settings: &SolverSettings,
+) -> Result<Iterate> {
+    let refusal = match settings.solver {
+        SolverChoice::Clarabel => None,
+        _ => match banded(problem, points, scale, rates, settings) {
+            Ok(iterate) => return Ok(iterate),
+            Err(refusal) => Some(refusal),
+        },
+    };
+    let mut iterate = solve_iterate_clarabel(problem, points, scale, rates, settings)?;
+    if let Some(refusal) = refusal {
+        iterate.report.attempts.insert(
+            0,
+            Attempt {
+                solver: SolverKind::ThirdOrderIpm,
+                kept: false,
+                why: refusal.to_string(),
+                round: 0,
+            },
+        );
+    }
+    Ok(iterate)
+}
+
+/// The program solved by ctopp's banded interior point.
+fn banded(
+    problem: &Problem,
+    points: &CheckedPoints,
+    scale: f64,
+    rates: RateRows<'_>,
+    settings: &SolverSettings,
+) -> std::result::Result<Iterate, third_order_ipm::Refusal> {
+    let e = Ends::of(problem);
+    let (rates, guess) = match rates {
+        RateRows::Start(caps, second) => (third_order_ipm::Rates::Start(caps), second),
+        RateRows::About(r) => (third_order_ipm::Rates::About(r), r),
+    };
+    let request = third_order_ipm::Request {
+        problem,
+        points,
+        scale,
+        rates,
+        ends: third_order_ipm::Boundary {
+            b_start: e.b_start,
+            b_end: e.b_end,
+            a_start: e.a_start,
+            a_end: e.a_end,
+        },
+        guess,
+    };
+    let answer = third_order_ipm::solve(&request, settings)?;
+    Ok(Iterate {
+        profile: answer.profile,
+        objective: answer.objective,
+        report: answer.report,
+    })
+}
+
+/// Builds and solves one program of the iteration with Clarabel.
+pub fn solve_iterate_clarabel(
     problem: &Problem,
     points: &CheckedPoints,
     scale: f64,
