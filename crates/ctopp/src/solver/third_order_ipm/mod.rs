@@ -38,6 +38,11 @@ use crate::solver::third_order_ipm::working::{grow, MAX_PASSES};
 const MAX_ITERATIONS: u32 = 100;
 /// Fraction of the step to the boundary.
 const STEP_FRACTION: f64 = 0.99;
+/// Added to the primal diagonal of the Newton matrix (the variables are of order 1, `b/B`,
+/// `s̈/B`): the `s̈` are tied to each other by the relations alone where the working set leaves
+/// few rows, and the matrix can be singular to round-off there; the proximal steps converge to
+/// the same point, more slowly. A pass that fails with it is tried once more without.
+const PROXIMAL: f64 = 1e-9;
 /// A step shorter than this is no progress.
 const MIN_STEP: f64 = 1e-10;
 /// Multipliers beyond this (the objective is of order 1) mean no feasible point:
@@ -112,7 +117,9 @@ pub fn solve(request: &Request<'_>, settings: &SolverSettings) -> Result<Answer,
             screen: request.guess,
             working: screened.then_some(&forced),
         };
-        let mut answer = solve_program(&Program::build(&inputs), request, settings)?;
+        let program = Program::build(&inputs);
+        let mut answer = solve_program(&program, request, settings, PROXIMAL)
+            .or_else(|_| solve_program(&program, request, settings, 0.0))?;
         iterations += answer.report.iterations;
         if !screened || !grow(&mut forced, request.points, &answer.profile) {
             answer.report.iterations = iterations;
@@ -126,11 +133,12 @@ pub fn solve(request: &Request<'_>, settings: &SolverSettings) -> Result<Answer,
     ))
 }
 
-/// Solves one program (one pass of the working set).
+/// Solves one program (one pass of the working set), with `proximal` in the factors.
 fn solve_program(
     program: &Program,
     request: &Request<'_>,
     settings: &SolverSettings,
+    proximal: f64,
 ) -> Result<Answer, Refusal> {
     let started = Instant::now();
     let sides = sides(program);
@@ -170,16 +178,14 @@ fn solve_program(
                 ),
             ));
         }
-        let Some(kkt) = Kkt::new(program, &sides, &st, &ev) else {
-            return Err(failed(
-                Termination::NumericalError,
-                "the Newton matrix is not quasi-definite",
-            ));
-        };
-        // no lower complementarity than the gap asks: beyond it `z/s` swamps the Newton matrix
-        // and the dual residual can no longer be resolved
         let mu_floor =
             MU_FLOOR * tol * ev.f.abs().max(GAP_FLOOR) / (st.s.len() + st.sq.len()).max(1) as f64;
+        let Some(kkt) = Kkt::new(program, &sides, &st, &ev, proximal) else {
+            return Err(failed(
+                Termination::NumericalError,
+                "the Newton matrix is singular",
+            ));
+        };
         let alpha = predictor_corrector(program, &sides, &mut st, &ev, &kkt, mu_floor);
         if alpha.is_nan() || alpha < MIN_STEP {
             return Err(failed(

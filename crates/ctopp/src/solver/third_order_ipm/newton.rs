@@ -186,7 +186,14 @@ pub(super) struct Step {
 
 impl Kkt {
     /// Builds and factors the matrix at `st`; `None` when it is singular.
-    pub(super) fn new(p: &Program, sides: &[Side], st: &State, ev: &Eval) -> Option<Kkt> {
+    /// `proximal` is added to the primal diagonal.
+    pub(super) fn new(
+        p: &Program,
+        sides: &[Side],
+        st: &State,
+        ev: &Eval,
+        proximal: f64,
+    ) -> Option<Kkt> {
         let nv = p.fixed.len();
 
         let dim = 3 * (p.n + 1);
@@ -234,6 +241,12 @@ impl Kkt {
         }
         // the padding multiplier of the last point
         m.add(dim - 1, dim - 1, -1.0);
+        // a proximal term (see `PROXIMAL` in the module `mod`)
+        for (j, row) in m.band.iter_mut().enumerate() {
+            if j % 3 != 2 {
+                row[0] += proximal;
+            }
+        }
         let factor = BandLu::new(&m)?;
         Some(Kkt { exact: m, factor })
     }
