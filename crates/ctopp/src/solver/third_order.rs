@@ -163,8 +163,8 @@ struct Builder<'a> {
 }
 
 /// Builds and solves one program of the iteration: ctopp's banded interior point first
-/// (`solver::third_order_ipm`, every row at once), Clarabel with its working set when that
-/// refuses (the refusal recorded in the report's attempts) or when Clarabel is the choice.
+/// (`solver::third_order_ipm`, the same program and working set), Clarabel when that refuses
+/// (the refusal recorded in the report's attempts) or when Clarabel is the choice.
 pub fn solve_iterate(
     problem: &Problem,
     points: &CheckedPoints,

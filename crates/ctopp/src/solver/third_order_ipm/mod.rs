@@ -1,11 +1,12 @@
 //! ctopp's own interior point for one convex program of the third-order iteration
-//! (formulation §8.2–8.3), the same program as the Clarabel one of `solver::third_order`
-//! with every row: a primal–dual method (Mehrotra's predictor–corrector; slacks for the
-//! inequalities; the conservative cones as smooth convex quadratic rows, whose Hessian is rank
-//! one) whose Newton matrix is banded, so each step is O(N) (see `newton`).
+//! (formulation §8.2–8.3), the same program as the Clarabel one of `solver::third_order`, with
+//! the same working set (`working`): a primal–dual method (Mehrotra's predictor–corrector;
+//! slacks for the inequalities; the conservative cones as smooth convex quadratic rows, whose
+//! Hessian is rank one) whose Newton matrix is banded, so each step is O(N) (see `newton`).
 //!
 //! An answer is returned only when certified (gap and primal residual at a tenth of the
-//! tolerance, as Clarabel is asked, the dual residual, relative to the gradient, at the tolerance) and when its profile meets every row of the program to [`ROW_SLACK`];
+//! tolerance, as Clarabel is asked; the dual residual, relative to the terms it sums, at the
+//! tolerance) and when its profile meets every row of the program to `certify::ROW_SLACK`;
 //! anything else is a [`Refusal`], and the caller solves the program with Clarabel.
 
 mod band;
