@@ -56,6 +56,13 @@ fn franka_example_is_what_a_position_controller_takes() {
         assert!(*r <= 1.001, "{t}");
     }
     assert!(t["iterations"].as_u64().unwrap() >= 2, "{t}");
+    // the first grid's solve is timed (it was reported as 0 ms)
+    let g = &s["guarantee"];
+    let (first, total) = (
+        g["first_solve_time_ms"].as_f64().unwrap(),
+        g["total_time_ms"].as_f64().unwrap(),
+    );
+    assert!(first > 0.0 && first <= total, "{g}");
     let csv = std::fs::read_to_string(out_dir.join("trajectory.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -52,6 +52,7 @@ pub fn solve_third_order(
     let second_on_s = resampled_second(&second, &s)?;
     let (mut scp, coarse_iterations) =
         first_grid(problem, &limits, &s, &second_on_s, scale, settings)?;
+    let first_solve = started.elapsed();
     let mut zones: Vec<Zone> = Vec::new();
     let mut run = Rounds {
         per_round: vec![scp.objectives.len() + coarse_iterations],
@@ -78,6 +79,7 @@ pub fn solve_third_order(
             let summary = Summary {
                 second_order_duration: second.duration()?,
                 started,
+                first_solve,
                 initial_points: problem.grid.points().len(),
             };
             return finish(problem, &s, scp, &checked, &run, summary, guarantee)
@@ -346,6 +348,8 @@ struct Rounds {
 struct Summary {
     second_order_duration: f64,
     started: Instant,
+    /// From the start to the first grid's SCP answer (the second-order solve included).
+    first_solve: std::time::Duration,
     initial_points: usize,
 }
 
@@ -484,7 +488,7 @@ fn finish(
         differences: checked.differences.clone(),
         worst,
         last_change,
-        plain_time: std::time::Duration::ZERO,
+        plain_time: summary.first_solve,
         total_time: summary.started.elapsed(),
     }))
 }
