@@ -410,3 +410,27 @@ fn path_form_certifies_random_problems_and_agrees() {
         "path form certified {certified} of {solved}"
     );
 }
+
+/// At 10 001 points with torque variation the path form's dual residual used to stall at
+/// 4.3e-10 (refinement stopped after three steps on a poorly conditioned factor), leaving the
+/// conic certificate's gap at 2.4e-7. It now reaches ~5e-11, and the gap ~2.5e-8: certified at
+/// 1e-7, not yet at the 1e-8 the size gate in `ipm/mod.rs` waits for. Same optimum as Clarabel.
+#[test]
+fn path_form_with_torque_variation_at_10001_points() {
+    let problem = demo(10001, 0.0, 0.01);
+    let (program, cons) = program_of(&problem);
+    let loose = IpmSettings {
+        tolerance: 1e-7,
+        ..verbose()
+    };
+    let path = ipm::solve_path_form(&program, &loose).expect("certified at 1e-7");
+    let c = path.certificate;
+    let (_, clarabel) =
+        ctopp::solver::clarabel::solve_program(&program, &cons, &reference()).unwrap();
+    let r = clarabel.certificate.unwrap();
+    let rel = (c.primal_objective - r.primal_objective).abs() / r.primal_objective.abs();
+    println!("path {} its {c:?}, Clarabel {r:?}, rel {rel:.2e}", path.iterations);
+    assert!(c.dual_residual <= 1e-10, "{c:?}");
+    assert!(c.relative_gap <= 5e-8 && c.primal_residual <= 1e-10, "{c:?}");
+    assert!(rel <= 1e-7, "{c:?} vs Clarabel's {r:?}");
+}

@@ -9,8 +9,13 @@ use crate::solver::ipm::path::band::Banded;
 use crate::solver::ipm::path::layout::{axpy3, dot3, PathProgram, State};
 
 /// At most this many iterative-refinement steps per Newton solve; they stop once the
-/// unreduced residual is below `REFINE_TOLERANCE` relative to the right-hand sides.
-pub(super) const REFINE_STEPS: usize = 3;
+/// unreduced residual is below `REFINE_TOLERANCE` relative to the right-hand sides, or falls
+/// by less than `REFINE_STALL` in a step. Where both rows of many variation pairs are active
+/// (`z/s` ~1e12 on `g gᵀ` next to `∇²f ∝ Δs`) the factor is poor and refinement gains only
+/// ~0.7× a step: three steps left the dual residual at 4e-10 on the 10 001-point demo, twenty
+/// reach 4.6e-11.
+pub(super) const REFINE_STEPS: usize = 20;
+pub(super) const REFINE_STALL: f64 = 0.95;
 pub(super) const REFINE_TOLERANCE: f64 = 1e-13;
 
 impl PathProgram<'_> {
@@ -160,7 +165,7 @@ impl PathProgram<'_> {
             let err = (inf(ed) / scale[0])
                 .max(inf(ep) / scale[1])
                 .max(inf(ec) / scale[2]);
-            if err <= REFINE_TOLERANCE || err >= 0.5 * last {
+            if err <= REFINE_TOLERANCE || err >= REFINE_STALL * last {
                 break;
             }
             last = err;
@@ -230,13 +235,12 @@ impl PathProgram<'_> {
             .zip(t_pairs.chunks_exact(2).zip(d_pairs.chunks_exact(2)));
         let (dx_beta, rhs_u) = dx.split_at_mut(uo);
         for ((pair, (t, d)), rhs_u) in pairs.zip(rhs_u) {
-            *rhs_u -= pair.a_u * (t[0] + t[1]);
-            let f = (d[0] - d[1]) / (pair.a_u * (d[0] + d[1]));
-            axpy3(
-                -(t[0] - t[1]) - f * *rhs_u,
-                &pair.g,
-                &mut dx_beta[pair.j as usize..],
-            );
+            // (t₁ − t₂) + M_βu/M_uu·(r_u − α(t₁ + t₂)), with t₁, t₂ huge and opposite on an
+            // active pair combined first: (2(D₂t₁ − D₁t₂) + (D₁ − D₂) r_u/α) / (D₁ + D₂)
+            let (a, sum) = (pair.a_u, d[0] + d[1]);
+            let coef = (2.0 * (d[1] * t[0] - d[0] * t[1]) + (d[0] - d[1]) * *rhs_u / a) / sum;
+            *rhs_u -= a * (t[0] + t[1]);
+            axpy3(-coef, &pair.g, &mut dx_beta[pair.j as usize..]);
         }
         band.solve(&mut dx[..uo]);
         for (r, row) in rows.iter().enumerate() {
@@ -265,10 +269,16 @@ impl PathProgram<'_> {
             .zip(ds[first..].chunks_exact_mut(2))
             .zip(d[first..].chunks_exact(2).zip(rp[first..].chunks_exact(2)));
         for ((pair, du), ((dz, ds), (d, rp))) in self.pairs.iter().zip(du).zip(slots) {
-            let a = pair.a_u;
+            let (a, sum) = (pair.a_u, d[0] + d[1]);
             let g_dx = dot3(&pair.g, &dx_beta[pair.j as usize..]);
-            *du = (*du - a * (d[0] - d[1]) * g_dx) / (a * a * (d[0] + d[1]));
-            let gdx = [g_dx + a * *du, -g_dx + a * *du];
+            let r_u = *du / a;
+            *du = (r_u - (d[0] - d[1]) * g_dx) / (a * sum);
+            // ±gΔβ + αΔu in closed form: on an active pair the sum cancels, and D = z/s
+            // (huge there) would multiply its rounding into Δz
+            let gdx = [
+                (2.0 * d[1] * g_dx + r_u) / sum,
+                (-2.0 * d[0] * g_dx + r_u) / sum,
+            ];
             for k in 0..2 {
                 dz[k] += d[k] * gdx[k];
                 ds[k] = -rp[k] - gdx[k];
