@@ -106,11 +106,10 @@ fn torque_variation_agrees_with_clarabel() {
     }
 }
 
-/// At 10 001 points, what `solver = "socp"` returns (the path form with energy, the conic
-/// method with torque variation) is Clarabel's optimum, and its status says how well it is
-/// certified: optimal only with gap and residuals ≤ 1e-8. (With torque variation the conic
-/// method's dual residual stalls near 2e-8 there, reported as near-optimal; Clarabel's own
-/// certificate on that program has a gap of 2e-7.)
+/// At 10 001 points, what `solver = "socp"` returns (the path form, with energy or torque
+/// variation) is Clarabel's optimum, and its status says how well it is certified: optimal
+/// only with gap and residuals ≤ 1e-8. (Clarabel's own certificate on the torque-variation
+/// program has a gap of 2e-7.)
 #[test]
 fn socp_solver_agrees_with_clarabel_at_10001_points() {
     use ctopp::solver::{Clarabel, Ipm, SolveStatus, Solver};
@@ -411,26 +410,31 @@ fn path_form_certifies_random_problems_and_agrees() {
     );
 }
 
-/// At 10 001 points with torque variation the path form's dual residual used to stall at
-/// 4.3e-10 (refinement stopped after three steps on a poorly conditioned factor), leaving the
-/// conic certificate's gap at 2.4e-7. It now reaches ~5e-11, and the gap ~2.5e-8: certified at
-/// 1e-7, not yet at the 1e-8 the size gate in `ipm/mod.rs` waits for. Same optimum as Clarabel.
+/// At 10 001 points with torque variation the path form answers, certified to 1e-8 on the
+/// conic program (its dual residual used to stall at 4.3e-10, the gap at 2.4e-7, because the
+/// band factor's relative regularization swamped `∇²f` beside active variation pairs), and
+/// its optimum is Clarabel's.
 #[test]
-fn path_form_with_torque_variation_at_10001_points() {
-    let problem = demo(10001, 0.0, 0.01);
-    let (program, cons) = program_of(&problem);
-    let loose = IpmSettings {
-        tolerance: 1e-7,
-        ..verbose()
-    };
-    let path = ipm::solve_path_form(&program, &loose).expect("certified at 1e-7");
-    let c = path.certificate;
-    let (_, clarabel) =
-        ctopp::solver::clarabel::solve_program(&program, &cons, &reference()).unwrap();
-    let r = clarabel.certificate.unwrap();
+fn path_form_answers_torque_variation_at_10001_points() {
+    use ctopp::error::SolverKind;
+    use ctopp::solver::{Clarabel, Ipm, SolveStatus, Solver};
+    let discrete = ctopp::DiscreteProblem::from_problem(&demo(10001, 0.0, 0.01)).unwrap();
+    let (_, ours) = Ipm::new(SolverSettings::default())
+        .solve(&discrete, None)
+        .unwrap();
+    let (_, theirs) = Clarabel::new(reference()).solve(&discrete, None).unwrap();
+    let (c, r) = (ours.certificate.unwrap(), theirs.certificate.unwrap());
     let rel = (c.primal_objective - r.primal_objective).abs() / r.primal_objective.abs();
-    println!("path {} its {c:?}, Clarabel {r:?}, rel {rel:.2e}", path.iterations);
-    assert!(c.dual_residual <= 1e-10, "{c:?}");
-    assert!(c.relative_gap <= 5e-8 && c.primal_residual <= 1e-10, "{c:?}");
+    println!(
+        "{:?} {:?} {c:?}, Clarabel {r:?}, rel {rel:.2e}",
+        ours.solver, ours.status
+    );
+    assert_eq!(ours.solver, SolverKind::PathIpm, "the path form answers");
+    assert_eq!(ours.status, SolveStatus::Optimal);
+    assert!(c.relative_gap <= 1e-8, "{c:?}");
+    assert!(
+        c.primal_residual <= 1e-8 && c.dual_residual <= 1e-8,
+        "{c:?}"
+    );
     assert!(rel <= 1e-7, "{c:?} vs Clarabel's {r:?}");
 }

@@ -28,10 +28,6 @@ use crate::solver::profile::Profile;
 use crate::solver::settings::SolverSettings;
 use crate::solver::socp::ConicProgram;
 
-/// With torque variation the path form is tried below this many intervals only: beyond, on
-/// the demo at 10 000 intervals, its residual floor (about 4e-10) summed over the speeds
-/// leaves the conic certificate's gap above 1e-8, and the conic method would run after it.
-const PATH_FORM_VARIATION_MAX_INTERVALS: usize = 5000;
 /// The path form gives up after this many iterations (it certifies in 8–40; an infeasible
 /// program then goes to the conic method, which detects it).
 const PATH_FORM_MAX_ITERATIONS: u32 = 80;
@@ -558,13 +554,10 @@ pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option
     )
 }
 
-/// Whether the path form is worth trying on `program`: it has one, and with torque variation
-/// it has fewer than [`PATH_FORM_VARIATION_MAX_INTERVALS`] intervals.
+/// Whether the path form is worth trying on `program`: it has one (at every size, with or
+/// without torque variation).
 pub fn path_form_applies(program: &ConicProgram) -> bool {
-    program
-        .path_form
-        .as_ref()
-        .is_some_and(|f| f.variation_count == 0 || f.intervals < PATH_FORM_VARIATION_MAX_INTERVALS)
+    program.path_form.is_some()
 }
 
 /// The path form's answer as a profile and report ([`SolverKind::PathIpm`]); `None` when it

@@ -4,8 +4,12 @@
 // Kernels index several arrays by the same row; index loops say that more plainly.
 #![allow(clippy::needless_range_loop)]
 
-/// Regularization of the Newton matrix's diagonal, relative to each entry.
-pub(super) const REGULARIZATION: f64 = 1e-14;
+/// A pivot that cancellation leaves below this fraction of its diagonal entry is raised to it.
+/// Only such pivots: regularizing every entry by 1e-14 perturbed those carrying an active
+/// variation pair's `z/s` (~1e12) by ~1e-2, far above `∇²f ∝ Δs` beside them, and refinement
+/// then stalled with the dual residual at 4e-10 on the 10 001-point demo (the conic gap at
+/// 2.4e-7).
+pub(super) const PIVOT_FLOOR: f64 = 1e-14;
 
 /// A symmetric matrix of bandwidth 2 (`band[j] = [A_jj, A_j,j+1, A_j,j+2]`) and, once
 /// factored, its `LDLᵀ` (`[d_j, L_j+1,j, L_j+2,j]`).
@@ -40,13 +44,15 @@ impl Banded {
         b[2][0] += wa2 * a[2];
     }
 
-    /// `LDLᵀ` in place, the diagonal regularized relative to each entry (one active row's huge
-    /// `z/s` must not swamp the others); `None` when a pivot is not positive (the matrix is
-    /// positive definite in exact arithmetic: `∇²f ⪰ 0`, `D > 0`).
+    /// `LDLᵀ` in place, a pivot lost to cancellation raised to [`PIVOT_FLOOR`] of its entry
+    /// (one active row's huge `z/s` must not swamp the others); `None` when a diagonal entry
+    /// is not positive or a value not finite (the matrix is positive definite in exact
+    /// arithmetic: `∇²f ⪰ 0`, `D > 0`).
     pub(super) fn factor(mut self) -> Option<Self> {
         let n = self.band.len();
         for j in 0..n {
-            let mut d = self.band[j][0] * (1.0 + REGULARIZATION) + f64::MIN_POSITIVE;
+            let ajj = self.band[j][0];
+            let mut d = ajj;
             let mut a1 = if j + 1 < n { self.band[j][1] } else { 0.0 };
             if j >= 1 {
                 let [d1, l11, l12] = self.band[j - 1];
@@ -58,9 +64,10 @@ impl Banded {
                 let [d2, _, l22] = self.band[j - 2];
                 d -= l22 * l22 * d2;
             }
-            if d.is_nan() || d <= 0.0 || !d.is_finite() {
+            if !(d.is_finite() && ajj.is_finite() && ajj > 0.0) {
                 return None;
             }
+            let d = d.max(PIVOT_FLOOR * ajj + f64::MIN_POSITIVE);
             let a2 = if j + 2 < n { self.band[j][2] } else { 0.0 };
             self.band[j] = [d, a1 / d, a2 / d];
         }
