@@ -10,12 +10,10 @@ use crate::solver::ipm::path::layout::{axpy3, dot3, PathProgram, State};
 
 /// At most this many iterative-refinement steps per Newton solve; they stop once the
 /// unreduced residual is below `REFINE_TOLERANCE` relative to the right-hand sides, or falls
-/// by less than `REFINE_STALL` in a step. Where both rows of many variation pairs are active
-/// (`z/s` ~1e12 on `g gᵀ` next to `∇²f ∝ Δs`) the factor is poor and refinement gains only
-/// ~0.7× a step: three steps left the dual residual at 4e-10 on the 10 001-point demo, twenty
-/// reach 4.6e-11.
-pub(super) const REFINE_STEPS: usize = 20;
-pub(super) const REFINE_STALL: f64 = 0.95;
+/// by less than `REFINE_STALL` in a step (a factor that accurate needs no more; see
+/// `band::PIVOT_FLOOR` for the one that was not).
+pub(super) const REFINE_STEPS: usize = 3;
+pub(super) const REFINE_STALL: f64 = 0.5;
 pub(super) const REFINE_TOLERANCE: f64 = 1e-13;
 
 impl PathProgram<'_> {
