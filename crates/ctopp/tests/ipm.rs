@@ -412,8 +412,8 @@ fn path_form_certifies_random_problems_and_agrees() {
 
 /// At 10 001 points with torque variation the path form answers, certified to 1e-8 on the
 /// conic program (its dual residual used to stall at 4.3e-10, the gap at 2.4e-7, because the
-/// band factor's relative regularization swamped `∇²f` beside active variation pairs), and
-/// its optimum is Clarabel's.
+/// band factor's relative regularization swamped `∇²f` beside active variation pairs; the size
+/// gate kept it out), and its optimum is Clarabel's.
 #[test]
 fn path_form_answers_torque_variation_at_10001_points() {
     use ctopp::error::SolverKind;

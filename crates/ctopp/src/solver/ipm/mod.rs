@@ -28,6 +28,10 @@ use crate::solver::profile::Profile;
 use crate::solver::settings::SolverSettings;
 use crate::solver::socp::ConicProgram;
 
+/// With torque variation the path form is tried up to this many intervals: it certifies the
+/// 10 001-point demo (gap 1.9e-9), but at 20 001, 50 001 and 100 001 points it does not
+/// within [`PATH_FORM_MAX_ITERATIONS`], and the conic method would run after it.
+const PATH_FORM_VARIATION_MAX_INTERVALS: usize = 10_000;
 /// The path form gives up after this many iterations (it certifies in 8–40; an infeasible
 /// program then goes to the conic method, which detects it).
 const PATH_FORM_MAX_ITERATIONS: u32 = 80;
@@ -554,10 +558,13 @@ pub fn solve_path_form(program: &ConicProgram, settings: &IpmSettings) -> Option
     )
 }
 
-/// Whether the path form is worth trying on `program`: it has one (at every size, with or
-/// without torque variation).
+/// Whether the path form is worth trying on `program`: it has one, and with torque variation
+/// it has at most [`PATH_FORM_VARIATION_MAX_INTERVALS`] intervals.
 pub fn path_form_applies(program: &ConicProgram) -> bool {
-    program.path_form.is_some()
+    program
+        .path_form
+        .as_ref()
+        .is_some_and(|f| f.variation_count == 0 || f.intervals <= PATH_FORM_VARIATION_MAX_INTERVALS)
 }
 
 /// The path form's answer as a profile and report ([`SolverKind::PathIpm`]); `None` when it
