@@ -16,6 +16,7 @@ pub mod settings;
 pub mod socp;
 pub mod third_order;
 pub mod third_order_ipm;
+pub mod working_set;
 
 pub use clarabel::Clarabel;
 pub use fallback::{Auto, Ipm, AUTO_MAX_GAP};

@@ -22,6 +22,7 @@ use crate::solver::profile::Profile;
 use crate::solver::settings::{SolverChoice, SolverSettings};
 use crate::solver::socp::ConicProgram;
 use crate::solver::third_order_ipm;
+use crate::solver::working_set::{grow, near_bound, RowId, CAP, MAX_PASSES, RATE, SCREEN};
 
 /// Floor on a reference `b₀` at a checked point, relative to `B` (keeps `λ₀ > 0`).
 const REFERENCE_FLOOR: f64 = 1e-4;
@@ -31,26 +32,10 @@ const REFERENCE_FLOOR: f64 = 1e-4;
 /// far cheaper than a cone, and the cone's own `b ≤ 2b₀` bound is the same.
 const LINEAR_BELOW: f64 = 0.6;
 
-/// About a reference, a second-order row or cap with more than this fraction of its range
-/// left, and a third-order row below this fraction of its limit, are left out (a working set):
-/// the answer is checked against every row and the broken ones are put back.
-const SCREEN: f64 = 0.8;
-/// Solves of one program at most while the working set grows; the last takes every row.
-const MAX_PASSES: usize = 12;
-/// A broken row is put back at this many checked points on either side too.
-const NEIGHBOURS: usize = 6;
 /// Where no limit bounds the path speed (a path standing still at an end, `q' = q'' = 0`), `b`
 /// stays below this multiple of the scale `B` (ṡ within 100× its typical value): the time
 /// spent there is negligible either way, and the program stays well scaled.
 const SPEED_CAP: f64 = 1e4;
-/// Relative slack of a row's check on an answer (the solver's accuracy).
-const CHECK_SLACK: f64 = 1e-7;
-/// A row of a checked point: its index among the point's second-order rows, [`CAP`], or
-/// [`RATE`] plus its index among the point's third-order forms.
-type RowId = (usize, usize);
-const CAP: usize = usize::MAX;
-const RATE: usize = 1 << 32;
-
 /// How the jerk and torque-rate rows are written.
 #[derive(Debug, Clone, Copy)]
 pub enum RateRows<'a> {
@@ -265,65 +250,11 @@ pub fn solve_iterate_clarabel(
         if !screened {
             return Ok(iterate);
         }
-        let broken = broken_rows(points, &iterate.profile);
-        let before = forced.len();
-        // breaks cluster: the same row at the neighbouring points goes in too
-        let last = points.points.len() - 1;
-        for (index, row) in broken {
-            let (lo, hi) = (
-                index.saturating_sub(NEIGHBOURS),
-                (index + NEIGHBOURS).min(last),
-            );
-            forced.extend((lo..=hi).map(|i| (i, row)));
-        }
-        if forced.len() == before {
+        if !grow(&mut forced, points, &iterate.profile) {
             return Ok(iterate);
         }
     }
     unreachable!("the last pass takes every row")
-}
-
-/// The rows `profile` breaks at the checked points outside the end arcs (the true jerk and
-/// torque rate, not their convex rows).
-fn broken_rows(points: &CheckedPoints, profile: &Profile) -> Vec<RowId> {
-    let mut out = Vec::new();
-    for (index, p) in points.points.iter().enumerate() {
-        if profile.is_arc(p.interval) {
-            continue;
-        }
-        let st = profile.point_state(p.interval, p.sigma);
-        for (i, row) in p.rows.iter().enumerate() {
-            let v = row.alpha * st.a + row.beta * st.b;
-            let slack = CHECK_SLACK * range_norm(row.lo, row.hi);
-            if v > row.hi + slack || v < row.lo - slack {
-                out.push((index, i));
-            }
-        }
-        if st.b > p.cap * (1.0 + CHECK_SLACK) {
-            out.push((index, CAP));
-        }
-        for (j, form) in p.rates.iter().enumerate() {
-            if form.value(st.da, st.a, st.b).abs() > form.limit * (1.0 + CHECK_SLACK) {
-                out.push((index, RATE + j));
-            }
-        }
-    }
-    out
-}
-
-/// The largest finite `|bound|` of a row.
-fn range_norm(lo: f64, hi: f64) -> f64 {
-    [lo, hi]
-        .iter()
-        .filter(|v| v.is_finite())
-        .fold(0.0f64, |m, v| m.max(v.abs()))
-}
-
-/// Whether a row's value `v` at the reference is within [`SCREEN`] of its range of a bound.
-fn near_bound(v: f64, lo: f64, hi: f64) -> bool {
-    let norm = range_norm(lo, hi);
-    (hi.is_finite() && v > hi - (1.0 - SCREEN) * norm)
-        || (lo.is_finite() && v < lo + (1.0 - SCREEN) * norm)
 }
 
 impl Builder<'_> {

@@ -14,7 +14,6 @@ mod certify;
 mod newton;
 mod objective;
 mod program;
-mod working;
 
 use std::collections::HashSet;
 use std::fmt;
@@ -33,7 +32,7 @@ use crate::solver::third_order_ipm::certify::{
 };
 use crate::solver::third_order_ipm::newton::{sides, Eval, Kkt, Side, State, Step};
 use crate::solver::third_order_ipm::program::{Inputs, Program};
-use crate::solver::third_order_ipm::working::{grow, MAX_PASSES};
+use crate::solver::working_set::{grow, MAX_PASSES};
 
 /// Iterations at most (it certifies in 20–40).
 const MAX_ITERATIONS: u32 = 100;

@@ -9,7 +9,7 @@ use crate::discrete::third_order::{CheckedPoint, CheckedPoints, RateForm};
 use crate::model::problem::Problem;
 use crate::model::robot::PathCoefficients;
 use crate::solver::profile::Profile;
-use crate::solver::third_order_ipm::working::{near_bound, RowId, CAP, RATE, SCREEN};
+use crate::solver::working_set::{near_bound, RowId, CAP, RATE, SCREEN};
 
 /// Floor on a reference `b₀` at a checked point, relative to `B` (as the Clarabel program).
 const REFERENCE_FLOOR: f64 = 1e-4;

@@ -1,5 +1,5 @@
-//! The working set of the Clarabel program (`solver::third_order`), kept the same here so both
-//! solvers solve the same program: about the reference, a second-order row or cap with more
+//! The working set of the third-order programs, shared by Clarabel's (`solver::third_order`) and
+//! the banded interior point's (`solver::third_order_ipm`) so that both solve the same program: about the reference, a second-order row or cap with more
 //! than 20 % of its range left and a third-order row below 80 % of its limit are left out; the
 //! answer is checked against the true rows (`√b |L|`, not its convex row) at every checked
 //! point, and the broken ones go back in with the same row at six points on either side. The
@@ -12,9 +12,9 @@ use crate::discrete::third_order::CheckedPoints;
 use crate::solver::profile::Profile;
 
 /// Fraction of a range or limit below which a row is screened out.
-pub(super) const SCREEN: f64 = 0.8;
+pub const SCREEN: f64 = 0.8;
 /// Solves of one program at most; the last takes every row.
-pub(super) const MAX_PASSES: usize = 12;
+pub const MAX_PASSES: usize = 12;
 /// A broken row goes back in at this many checked points on either side too.
 const NEIGHBOURS: usize = 6;
 /// Relative slack of the check of an answer's rows (the solver's accuracy).
@@ -22,12 +22,14 @@ const CHECK_SLACK: f64 = 1e-7;
 
 /// A row of a checked point: its index among the point's second-order rows, [`CAP`], or
 /// [`RATE`] plus its index among the point's third-order forms.
-pub(super) type RowId = (usize, usize);
-pub(super) const CAP: usize = usize::MAX;
-pub(super) const RATE: usize = 1 << 32;
+pub type RowId = (usize, usize);
+/// The [`RowId`] of a checked point's speed cap.
+pub const CAP: usize = usize::MAX;
+/// The [`RowId`] offset of a checked point's jerk and torque-rate rows.
+pub const RATE: usize = 1 << 32;
 
 /// The largest finite `|bound|` of a row.
-pub(super) fn range_norm(lo: f64, hi: f64) -> f64 {
+pub fn range_norm(lo: f64, hi: f64) -> f64 {
     [lo, hi]
         .iter()
         .filter(|v| v.is_finite())
@@ -35,7 +37,7 @@ pub(super) fn range_norm(lo: f64, hi: f64) -> f64 {
 }
 
 /// Whether a row's value `v` at the reference is within [`SCREEN`] of its range of a bound.
-pub(super) fn near_bound(v: f64, lo: f64, hi: f64) -> bool {
+pub fn near_bound(v: f64, lo: f64, hi: f64) -> bool {
     let norm = range_norm(lo, hi);
     (hi.is_finite() && v > hi - (1.0 - SCREEN) * norm)
         || (lo.is_finite() && v < lo + (1.0 - SCREEN) * norm)
@@ -69,7 +71,7 @@ fn broken_rows(points: &CheckedPoints, profile: &Profile) -> Vec<RowId> {
 }
 
 /// Puts the rows `profile` breaks, and their neighbours, into `forced`; whether any was new.
-pub(super) fn grow(forced: &mut HashSet<RowId>, points: &CheckedPoints, profile: &Profile) -> bool {
+pub fn grow(forced: &mut HashSet<RowId>, points: &CheckedPoints, profile: &Profile) -> bool {
     let before = forced.len();
     let last = points.points.len() - 1;
     for (index, row) in broken_rows(points, profile) {
