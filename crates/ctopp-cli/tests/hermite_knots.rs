@@ -7,7 +7,8 @@
 
 use std::path::Path;
 
-use ctopp::model::problem::{Grid, Problem};
+use ctopp::model::grid::Grid;
+use ctopp::model::problem::Problem;
 use ctopp::pipeline::{run, SolveOptions};
 use ctopp::SolverSettings;
 

@@ -209,15 +209,15 @@ pub(crate) fn max_points(grid: &GridSection, points: usize) -> Result<usize> {
     let Some(given) = grid.max_points else {
         return Ok(default
             .max(4 * points)
-            .min(ctopp::model::problem::MAX_GRID_POINTS));
+            .min(ctopp::model::grid::MAX_GRID_POINTS));
     };
     match usize::try_from(given) {
-        Ok(m) if m >= points && m <= ctopp::model::problem::MAX_GRID_POINTS => Ok(m),
+        Ok(m) if m >= points && m <= ctopp::model::grid::MAX_GRID_POINTS => Ok(m),
         _ => bail!(ctopp::Error::invalid(
             "grid.max_points",
             format!(
                 "bounds the refined grid of the guaranteed mode: it must be at least grid.points ({points}) and at most {}, got {given}",
-                ctopp::model::problem::MAX_GRID_POINTS
+                ctopp::model::grid::MAX_GRID_POINTS
             )
         )),
     }

@@ -5,8 +5,8 @@
 //! velocity limits at the grid points `s_k`.
 
 use crate::error::Result;
+use crate::model::grid::Grid;
 use crate::model::path::JointPath;
-use crate::model::problem::Grid;
 use crate::model::robot::{viscous_path_coefficient, PathCoefficients, Robot};
 use crate::series::JointSeries;
 

@@ -3,8 +3,10 @@
 use std::sync::Arc;
 
 use crate::error::Result;
+use crate::model::boundary::Boundary;
+use crate::model::grid::Grid;
 use crate::model::path::{EllipticArc, IkPath};
-use crate::model::problem::{Boundary, Grid, Limits, Objective, Problem};
+use crate::model::problem::{Limits, Objective, Problem};
 use crate::model::robot::{Robot, Scara};
 
 /// The seed problem of formulation §3: the SCARA on its ellipse under the default torque limits.

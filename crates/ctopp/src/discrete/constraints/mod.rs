@@ -43,7 +43,7 @@ pub use viscous_torque::ViscousTorque;
 
 use crate::discrete::samples::PathSamples;
 use crate::error::{Error, InfeasibleAt, LimitKind, Result};
-use crate::model::problem::Boundary;
+use crate::model::boundary::Boundary;
 
 /// Coefficients below this size (relative to the row's scale) are treated as zero.
 const ZERO_COEFF: f64 = 1e-12;

@@ -35,7 +35,8 @@ use crate::discrete::constraints::{range_ratio, Backoff, LimitSet, State, Tighte
 use crate::discrete::problem::DiscreteProblem;
 use crate::discrete::samples::PathSamples;
 use crate::error::{Attempt, Error, Result};
-use crate::model::problem::{Grid, Problem};
+use crate::model::grid::Grid;
+use crate::model::problem::Problem;
 use crate::outcome::finite_differences::DifferenceRatios;
 use crate::outcome::report::{GuaranteeReport, Worst};
 use crate::outcome::solution::Solution;
@@ -247,13 +248,13 @@ fn check_settings(g: &LimitGuarantee) -> Result<()> {
             format!("must be 1 … 100, got {}", g.max_rounds),
         ));
     }
-    if g.max_points > crate::model::problem::MAX_GRID_POINTS {
+    if g.max_points > crate::model::grid::MAX_GRID_POINTS {
         return Err(Error::invalid(
             "grid.max_points",
             format!(
                 "{} is more than the {} points supported",
                 g.max_points,
-                crate::model::problem::MAX_GRID_POINTS
+                crate::model::grid::MAX_GRID_POINTS
             ),
         ));
     }

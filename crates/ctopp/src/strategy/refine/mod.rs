@@ -339,7 +339,8 @@ mod tests {
     use super::*;
     use crate::error::LimitKind;
     use crate::model::demo::demo_problem;
-    use crate::model::problem::{Grid, Limits};
+    use crate::model::grid::Grid;
+    use crate::model::problem::Limits;
 
     fn uniform(n: usize) -> Vec<f64> {
         (0..n).map(|k| k as f64 / (n - 1) as f64).collect()
