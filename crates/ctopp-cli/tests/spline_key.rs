@@ -105,3 +105,42 @@ fn a_quintic_problem_solves_end_to_end() {
     assert!(!out.status.success());
     assert!(stderr(&out).contains("path.spline"), "{}", stderr(&out));
 }
+
+/// A clamped quintic stands still to second order at its ends: without a jerk limit the
+/// default mode cannot hold the limits next to them, and the error says why and what helps
+/// (not "raise max_rounds"); the plain grid solution and the jerk-limited run solve.
+#[test]
+fn a_clamped_quintic_without_jerk_limits_says_why_the_default_mode_fails() {
+    let text = std::fs::read_to_string(examples().join("panda_franka.toml")).unwrap();
+    let second_order: String = text
+        .lines()
+        .filter(|l| !l.starts_with("jerk") && !l.starts_with("torque_rate"))
+        .map(|l| format!("{l}\n"))
+        .collect::<String>()
+        .replace("urdf/panda.urdf", "URDF_DIR/panda.urdf");
+    let out = solve_text(&second_order);
+    assert!(!out.status.success(), "must not exit 0");
+    let e = stderr(&out);
+    assert!(e.contains("path.ends"), "{e}");
+    assert!(e.contains("next to the end at s = 1"), "{e}");
+    assert!(e.contains("stands still to second order there"), "{e}");
+    assert!(e.contains("add jerk limits"), "{e}");
+    assert!(!e.contains("raise that setting"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let urdf = examples().join("urdf");
+    let plain = second_order.replace("URDF_DIR", urdf.to_str().unwrap());
+    std::fs::write(dir.path().join("p.toml"), plain).unwrap();
+    let out = ctopp(
+        &[
+            "solve",
+            "p.toml",
+            "--out",
+            "out",
+            "--no-plots",
+            "--no-report",
+            "--plain",
+        ],
+        dir.path(),
+    );
+    assert!(out.status.success(), "{}", stderr(&out));
+}

@@ -183,7 +183,9 @@ fn run_once(problem: &Problem, options: &SolveOptions) -> Result<Run> {
             Ok((solution, trajectory))
         }),
     };
-    let (solution, trajectory) = solved.map_err(|e| with_likely_cause(e, &discrete))?;
+    let (solution, trajectory) = solved
+        .map_err(|e| with_likely_cause(e, &discrete))
+        .map_err(|e| with_standstill_end(e, problem))?;
     Ok(Run {
         solution,
         trajectory,
@@ -212,6 +214,54 @@ fn with_likely_cause(e: Error, discrete: &DiscreteProblem) -> Error {
         },
         other => other,
     }
+}
+
+/// Worst excesses this close to an end are blamed on the end (in `s`).
+const END_ZONE: f64 = 0.02;
+
+/// Limits that cannot be held next to an end at rest where the path stands still to second
+/// order (`q' = q'' = 0`, a clamped quintic's end): without a jerk limit the fastest `ṡ` grows
+/// without bound towards it while `ṡ = 0` is imposed (docs/limits-and-guarantees.md), so no
+/// grid or round helps. Says so, and what does.
+fn with_standstill_end(e: Error, problem: &Problem) -> Error {
+    let Error::LimitsNotHeld {
+        worst: Some(worst), ..
+    } = &e
+    else {
+        return e;
+    };
+    let b = &problem.boundary;
+    let end = if worst.s <= END_ZONE && b.start_speed == 0.0 {
+        0.0
+    } else if worst.s >= 1.0 - END_ZONE && b.end_speed == 0.0 {
+        1.0
+    } else {
+        return e;
+    };
+    if !stands_still_to_second_order(problem, end) {
+        return e;
+    }
+    Error::invalid(
+        "path.ends",
+        format!(
+            "the limits do not hold within the tolerance next to the end at s = {end} ({worst}), and more rounds or grid points would not help: the path stands still to second order there (q' = q'' = 0 for every joint, as at a clamped quintic's end), so without a jerk limit the fastest ṡ grows without bound towards it while ṡ = 0 is imposed; add jerk limits ([limits] jerk, which make s̈ continuous), use a cubic spline or other ends, or take the plain grid solution"
+        ),
+    )
+}
+
+/// Whether every joint's `q'` and `q''` vanish at `end` (against `q'` at mid-path).
+fn stands_still_to_second_order(problem: &Problem, end: f64) -> bool {
+    let n = problem.path.dof();
+    let (mut q, mut dq, mut ddq) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    if problem.path.eval(0.5, &mut q, &mut dq, &mut ddq).is_err() {
+        return false;
+    }
+    let scale = dq.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-12);
+    if problem.path.eval(end, &mut q, &mut dq, &mut ddq).is_err() {
+        return false;
+    }
+    let tiny = |v: &[f64]| v.iter().all(|x| x.abs() <= 1e-9 * scale);
+    tiny(&dq) && tiny(&ddq)
 }
 
 fn check_rate(rate_hz: f64) -> Result<()> {
