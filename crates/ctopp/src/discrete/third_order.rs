@@ -60,6 +60,41 @@ impl RateForm {
     pub fn value(&self, da: f64, a: f64, b: f64) -> f64 {
         b.max(0.0).sqrt() * self.l(da, a, b)
     }
+
+    /// On an end arc of width `ds` (constant path jerk from rest, formulation §8.3), at
+    /// distance `r` from the rest end (`sign` +1 at the start, −1 at the end): the largest
+    /// `|s̈|` at the arc's moving end that keeps this row, `None` when nothing bounds it.
+    pub fn arc_acceleration_bound(&self, r: f64, sign: f64, ds: f64) -> Option<f64> {
+        let big = (self.u + sign * 3.0 * r * self.v + 4.5 * r * r * self.w).abs();
+        let small = self.r.abs() * (6.0 * r).powf(2.0 / 3.0) / 2.0;
+        let j = largest_jerk(big, small, self.limit);
+        j.is_finite().then(|| j.powf(2.0 / 3.0) * (6.0 * ds).cbrt())
+    }
+}
+
+/// The largest `j ≥ 0` with `A j + C j^{1/3} ≤ R` (bisection; `∞` when nothing bounds it).
+fn largest_jerk(big: f64, small: f64, limit: f64) -> f64 {
+    if big <= 0.0 && small <= 0.0 {
+        return f64::INFINITY;
+    }
+    let f = |j: f64| big * j + small * j.cbrt() - limit;
+    let mut hi = 1.0;
+    while f(hi) < 0.0 && hi < 1e300 {
+        hi *= 4.0;
+    }
+    let mut lo = 0.0;
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) <= 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo <= 1e-15 * hi {
+            break;
+        }
+    }
+    lo
 }
 
 /// One checked point: interval k at offset `σ` (0, `Δs/2` or `Δs`), on the interval's side.
@@ -363,5 +398,18 @@ impl Probe<'_> {
             }
         }
         (rows, cap)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn largest_jerk_solves_its_equation() {
+        let j = largest_jerk(2.0, 3.0, 10.0);
+        assert!((2.0 * j + 3.0 * j.cbrt() - 10.0).abs() < 1e-12, "{j}");
+        assert_eq!(largest_jerk(0.0, 0.0, 1.0), f64::INFINITY);
+        assert!((largest_jerk(2.0, 0.0, 10.0) - 5.0).abs() < 1e-12);
     }
 }

@@ -539,11 +539,8 @@ impl Builder<'_> {
             (ds - p.sigma, -1.0, l.a(n - 1))
         };
         for form in &p.rates {
-            let big = (form.u + sign * 3.0 * r * form.v + 4.5 * r * r * form.w).abs();
-            let small = form.r.abs() * (6.0 * r).powf(2.0 / 3.0) / 2.0;
-            let j = largest_jerk(big, small, form.limit);
-            if j.is_finite() {
-                let a_max = j.powf(2.0 / 3.0) * (6.0 * ds).cbrt() / self.scale;
+            if let Some(bound) = form.arc_acceleration_bound(r, sign, ds) {
+                let a_max = bound / self.scale;
                 self.rows
                     .nonneg
                     .push((vec![(var, -sign / a_max.max(1e-300))], 1.0));
@@ -626,31 +623,6 @@ fn push_range(rows: &mut Vec<(Expr, f64)>, expr: &Expr, lo: f64, hi: f64) {
             -lo / norm,
         ));
     }
-}
-
-/// The largest `j ≥ 0` with `A j + C j^{1/3} ≤ R` (bisection; `∞` when nothing bounds it).
-fn largest_jerk(big: f64, small: f64, limit: f64) -> f64 {
-    if big <= 0.0 && small <= 0.0 {
-        return f64::INFINITY;
-    }
-    let f = |j: f64| big * j + small * j.cbrt() - limit;
-    let mut hi = 1.0;
-    while f(hi) < 0.0 && hi < 1e300 {
-        hi *= 4.0;
-    }
-    let mut lo = 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) <= 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-15 * hi {
-            break;
-        }
-    }
-    lo
 }
 
 fn solve(
@@ -738,13 +710,5 @@ mod tests {
         }
         assert_eq!(cone_reference(0.0, 1e-9, limit, scale), REFERENCE_FLOOR);
         assert_eq!(cone_reference(1.0, 0.5, limit, scale), 0.5);
-    }
-
-    #[test]
-    fn largest_jerk_solves_its_equation() {
-        let j = largest_jerk(2.0, 3.0, 10.0);
-        assert!((2.0 * j + 3.0 * j.cbrt() - 10.0).abs() < 1e-12, "{j}");
-        assert_eq!(largest_jerk(0.0, 0.0, 1.0), f64::INFINITY);
-        assert!((largest_jerk(2.0, 0.0, 10.0) - 5.0).abs() < 1e-12);
     }
 }

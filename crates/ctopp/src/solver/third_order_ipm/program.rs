@@ -357,11 +357,8 @@ impl Program {
         };
         debug_assert!(k == 0 || k == n - 1);
         for form in &p.rates {
-            let big = (form.u + sign * 3.0 * r * form.v + 4.5 * r * r * form.w).abs();
-            let small = form.r.abs() * (6.0 * r).powf(2.0 / 3.0) / 2.0;
-            let j = largest_jerk(big, small, form.limit);
-            if j.is_finite() {
-                let a_max = (j.powf(2.0 / 3.0) * (6.0 * ds).cbrt() / inputs.scale).max(1e-300);
+            if let Some(bound) = form.arc_acceleration_bound(r, sign, ds) {
+                let a_max = (bound / inputs.scale).max(1e-300);
                 let mut c = [0.0; 4];
                 c[var] = sign / a_max;
                 self.linear.push(LinearRow {
@@ -433,29 +430,4 @@ fn midpoint_torques(
             (out, g[i] / tau_scale[i])
         })
         .collect()
-}
-
-/// The largest `j ≥ 0` with `A j + C j^{1/3} ≤ R` (bisection; `∞` when nothing bounds it).
-fn largest_jerk(big: f64, small: f64, limit: f64) -> f64 {
-    if big <= 0.0 && small <= 0.0 {
-        return f64::INFINITY;
-    }
-    let f = |j: f64| big * j + small * j.cbrt() - limit;
-    let mut hi = 1.0;
-    while f(hi) < 0.0 && hi < 1e300 {
-        hi *= 4.0;
-    }
-    let mut lo = 0.0;
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if f(mid) <= 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-        if hi - lo <= 1e-15 * hi {
-            break;
-        }
-    }
-    lo
 }
